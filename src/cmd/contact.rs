@@ -73,6 +73,9 @@ pub struct ContactArgs {
     /// Folder for the SVG plots and contact.csv.
     #[arg(long, default_value = "out/contact")]
     out: PathBuf,
+    /// Also write the plots as PNG beside the SVG (embedded font).
+    #[arg(long)]
+    png: bool,
 }
 
 fn mm(s: &str) -> anyhow::Result<f64> {
@@ -111,7 +114,7 @@ pub fn run(a: &ContactArgs) -> anyhow::Result<()> {
     };
     let report =
         contact_report(&req).map_err(|e| anyhow::anyhow!("{e} (built-in profiles: {})", builtin_names().join(", ")))?;
-    let plots = report.write_plots(&a.out).map_err(anyhow::Error::msg)?;
+    let plots = report.write_plots(&a.out, a.png)?;
     let csv = report.csv();
     let csv_path = a.out.join("contact.csv");
     std::fs::write(&csv_path, &csv).with_context(|| format!("cannot write '{}'", csv_path.display()))?;

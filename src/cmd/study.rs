@@ -76,9 +76,12 @@ pub struct StudyArgs {
     /// Also write the CSV table to FILE.
     #[arg(long, value_name = "FILE")]
     csv: Option<PathBuf>,
-    /// SVG plot of the first quantity against the first parameter.
+    /// SVG plot of the first quantity that is not a round-off zero (rigid-body modes are skipped) against the first parameter.
     #[arg(long, default_value = "out/study/study.svg")]
     plot: PathBuf,
+    /// Also write the plot as PNG beside the SVG (embedded font).
+    #[arg(long)]
+    png: bool,
     #[command(flatten)]
     export: ExportArgs,
 }
@@ -130,11 +133,10 @@ pub fn run(a: &StudyArgs) -> anyhow::Result<()> {
         pool.current_num_threads(),
         1e3 * secs * pool.current_num_threads() as f64 / plan.len().max(1) as f64
     );
-    let title = format!("{}: {} over {}", asm.model.name, result.quantities[0], result.parameters.join(", "));
     if let Some(dir) = a.plot.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(|e| anyhow::anyhow!("cannot create '{}': {e}", dir.display()))?;
     }
-    match result.plot(&title, sampling == Sampling::Grid).write_svg(&a.plot) {
+    match result.plot(&asm.model.name, sampling == Sampling::Grid).write(&a.plot, a.png) {
         Ok(()) => eprintln!("wrote {}", a.plot.display()),
         Err(rail_core::plot::PlotError::NoData(_)) => eprintln!("no plot: no variant has a finite result"),
         Err(e) => return Err(e.into()),

@@ -51,6 +51,7 @@ fn study_of_modes_is_a_tidy_table() {
         "--plot",
         tmp("s.svg").to_str().expect("utf-8"),
     ]);
+    assert_layout_ok(&[&tmp("s.svg")]);
     let lines: Vec<&str> = csv.lines().collect();
     assert!(lines[0].starts_with("k_px,f1_hz,f2_hz,") && lines[0].ends_with(",note"), "{}", lines[0]);
     assert_eq!(lines.len(), 4, "header and three variants:\n{csv}");

@@ -69,6 +69,12 @@ fn response_json_geometry_and_rms() {
     assert_eq!(j["psd_constants_verified"], false);
     let rms = j["rms"]["displacement"].as_f64().expect("rms");
     assert!(rms.is_finite() && rms > 0.0);
+    // --plot FILE writes the two PSD plots, FILE with _displacement and
+    // _acceleration suffixes, both passing the layout checks.
+    let d = tmp("response-plot");
+    ok(&["response", "--speed", "30km/h", "--points", "300", "--plot", d.join("psd.svg").to_str().expect("path")]);
+    assert_eq!(assert_layout_ok(&[&d]), 2);
+    let _ = std::fs::remove_dir_all(&d);
 }
 
 /// At the car cg of emu17_paper the four receptances coincide (bogie yaw
@@ -132,6 +138,7 @@ fn track_band_rms_matches_the_library() {
     assert_eq!(j["constants_verified"], false);
     let svg = std::fs::read_to_string(&plot).expect("svg");
     assert!(svg.contains("[cycles/m]") && svg.contains("m^2/(cycle/m)"));
+    assert_layout_ok(&[&plot]);
     let text = ok(&["track", "erri-high-alignment", "--band", "0.02:0.2", "--plot", plot.to_str().expect("path")]);
     assert!(text.contains("RMS over 0.02-0.2 cycles/m") && text.contains("verified"));
     let _ = std::fs::remove_dir_all(&d);

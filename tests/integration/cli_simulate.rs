@@ -56,6 +56,7 @@ fn simulate_linear_matches_response_and_writes_files() {
         let svg = std::fs::read_to_string(out.join(f)).unwrap_or_default();
         assert!(svg.contains("<svg") && svg.contains("time t [s]"), "{f}");
     }
+    assert_layout_ok(&[&out]);
     let dynamic = ok(&["simulate", "models/emu17_paper.toml", "--speed", "30km/h", "--length", "1km", "--out", dir]);
     assert!(dynamic.contains("linear (dynamic)"), "{dynamic}");
     for ch in ["car_lateral displacement", "car_lateral acceleration"] {
@@ -117,6 +118,7 @@ fn nonlinear_simulation_and_hunting() {
     assert!(nl > 250.0 && nl < lin, "{h}");
     let svg = std::fs::read_to_string(out.join("bifurcation.svg")).unwrap_or_default();
     assert!(svg.contains("<svg") && svg.contains("linear critical"), "bifurcation.svg");
+    assert_layout_ok(&[&out.join("bifurcation.svg")]);
     let csv = std::fs::read_to_string(out.join("bifurcation.csv")).unwrap_or_default();
     assert!(csv.starts_with("t [s],speed [km/h],amplitude [m],max_creep_ratio,flange_contact\n"), "{csv}");
     let _ = std::fs::remove_dir_all(&out);

@@ -23,6 +23,7 @@ fn coach_critical_speed_and_plots() {
             "{f}"
         );
     }
+    assert_eq!(assert_layout_ok(&[&out]), 3, "damping, frequency, root locus");
     let _ = std::fs::remove_dir_all(&out);
 }
 

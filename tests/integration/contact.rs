@@ -35,6 +35,7 @@ fn contact_json_has_jumps_conicity_parameters_and_plots() {
         assert!(svg.starts_with("<svg"), "{path}");
     }
     assert!(dir.join("contact.csv").exists() && dir.join("delta_r.svg").exists());
+    assert!(assert_layout_ok(&[&dir]) >= 3, "the contact plots pass the layout checks");
 }
 
 #[test]

@@ -273,8 +273,59 @@ pub struct StudyResult {
     pub parameters: Vec<String>,
     /// Result column names with their units, e.g. `critical_speed_m_s`.
     pub quantities: Vec<String>,
+    /// The SI unit of each varied parameter (`N/m`), from its declared
+    /// dimension; empty where the model declares no unit.
+    pub parameter_units: Vec<String>,
+    /// The SI unit of each result column (`Hz`, `m/s`, `-`).
+    pub quantity_units: Vec<String>,
     /// One row per variant, in plan order.
     pub rows: Vec<Row>,
+}
+
+/// The SI unit of each column of [`quantities`] (same order): the
+/// parameters' units from their declared dimensions, the RMS units from the
+/// output's kind (m or rad), a gradient in result unit per parameter unit.
+fn quantity_units(
+    asm: &Assembler,
+    of: &Of,
+    varies: &[Vary],
+    gradient: bool,
+    parameter_units: &[String],
+) -> Vec<String> {
+    let mut u: Vec<String> = match of {
+        Of::CriticalSpeed { .. } => vec!["m/s".into(), "Hz".into()],
+        Of::Modes => vec!["Hz".into(); asm.model.ndof()],
+        Of::Rms(spec) => {
+            let rotation = asm
+                .parameters(&[])
+                .ok()
+                .and_then(|p| Output::parse(&asm.model, &p, &spec.output).ok())
+                .is_some_and(|o| o.rotation);
+            let (d, a) = if rotation { ("rad", "rad/s^2") } else { ("m", "m/s^2") };
+            vec![d.into(), a.into(), "m/s^2".into(), "-".into()]
+        }
+    };
+    if gradient {
+        let first = u[0].clone();
+        u.extend(varies.iter().zip(parameter_units).map(|(_, pu)| {
+            if pu.is_empty() {
+                format!("{first} per unit")
+            } else {
+                format!("{first}/({pu})")
+            }
+        }));
+    }
+    u
+}
+
+/// A column label with its unit: `f4 [Hz]` from `f4_hz`, `k_px [N/m]`.
+fn axis_label(name: &str, unit: &str) -> String {
+    let bare = ["_m_s2", "_m_s", "_hz"].iter().find_map(|suf| name.strip_suffix(suf)).unwrap_or(name);
+    if unit.is_empty() {
+        bare.to_string()
+    } else {
+        format!("{bare} [{unit}]")
+    }
 }
 
 /// The result columns of a study of `of` (`gradient`: the derivatives of
@@ -381,10 +432,48 @@ pub fn run(asm: &Assembler, study: &Study, plan: &[Vec<f64>], progress: &(dyn Fn
             }
         })
         .collect();
-    StudyResult { parameters: study.varies.iter().map(|v| v.name.clone()).collect(), quantities, rows }
+    let parameter_units: Vec<String> = study
+        .varies
+        .iter()
+        .map(|v| {
+            asm.model
+                .parameters
+                .iter()
+                .find(|p| p.name == v.name)
+                .and_then(|p| p.dimension)
+                .map_or(String::new(), |d| d.to_string())
+        })
+        .collect();
+    let quantity_units = quantity_units(asm, &study.of, &study.varies, study.gradient, &parameter_units);
+    StudyResult {
+        parameters: study.varies.iter().map(|v| v.name.clone()).collect(),
+        quantities,
+        parameter_units,
+        quantity_units,
+        rows,
+    }
 }
 
 impl StudyResult {
+    /// The result column [`StudyResult::plot`] draws: the first that is not
+    /// a round-off zero in every row, i.e. whose largest magnitude exceeds
+    /// 1e-9 of the table's largest (the rigid-body modes of a free vehicle
+    /// in `--of modes` come out near 1e-13 Hz against frequencies of order
+    /// 1 Hz, and a plot of them shows only round-off); the first column
+    /// when all are.
+    pub fn plotted(&self) -> usize {
+        let col_max = |j: usize| {
+            self.rows
+                .iter()
+                .filter_map(|r| r.results.get(j))
+                .filter(|x| x.is_finite())
+                .fold(0.0f64, |m, x| m.max(x.abs()))
+        };
+        let maxes: Vec<f64> = (0..self.quantities.len()).map(col_max).collect();
+        let top = maxes.iter().copied().fold(0.0f64, f64::max);
+        maxes.iter().position(|&m| m > 1e-9 * top).unwrap_or(0)
+    }
+
     /// The table as CSV: the parameters, the quantities, then `note`
     /// (empty, or why the row has no result); NaN is written as an empty
     /// field.
@@ -421,14 +510,23 @@ impl StudyResult {
         a
     }
 
-    /// A plot of the first quantity against the first parameter: with a
+    /// A plot of the quantity [`StudyResult::plotted`] against the first
+    /// parameter, axes labelled with their units, titled `MODEL: q over
+    /// p`: with a
     /// second grid parameter, one line per value of it (a carpet of lines,
     /// the usual parameter-study chart); for samples, a scatter.
-    pub fn plot(&self, title: &str, grid: bool) -> crate::plot::Plot {
+    pub fn plot(&self, model: &str, grid: bool) -> crate::plot::Plot {
         use crate::plot::{Plot, Series};
-        let q = self.quantities.first().cloned().unwrap_or_default();
-        let mut plot = Plot::new(title, self.parameters[0].clone(), q.clone());
-        let point = |r: &Row| (r.values[0], r.results.first().copied().unwrap_or(f64::NAN));
+        let j = self.plotted();
+        let q = self.quantities.get(j).cloned().unwrap_or_default();
+        let unit = |v: &[String], i: usize| v.get(i).cloned().unwrap_or_default();
+        let title = format!("{model}: {q} over {}", self.parameters.join(", "));
+        let mut plot = Plot::new(
+            title,
+            axis_label(&self.parameters[0], &unit(&self.parameter_units, 0)),
+            axis_label(&q, &unit(&self.quantity_units, j)),
+        );
+        let point = |r: &Row| (r.values[0], r.results.get(j).copied().unwrap_or(f64::NAN));
         if grid && self.parameters.len() >= 2 {
             let mut seconds: Vec<f64> = Vec::new();
             for r in &self.rows {
@@ -552,5 +650,28 @@ mod tests {
         assert!(r.rows[4].results.iter().all(|x| x.is_nan()));
         assert!(r.rows[4].note.as_deref().unwrap_or("").contains("not finite"), "{:?}", r.rows[4].note);
         assert!(r.to_csv().lines().next().unwrap_or("").ends_with(",note"));
+    }
+
+    /// The study plot of shipped emu17 (free laterally on its suspension:
+    /// rigid-body modes of (M, K_susp) at round-off frequencies) skips the
+    /// round-off columns and labels both axes with units: the parameter's
+    /// declared dimension and Hz.
+    #[test]
+    fn plot_skips_rigid_body_modes_and_has_units() {
+        let asm = Assembler::new(Model::from_str(crate::models::EMU17, "emu17.toml").expect("model")).expect("asm");
+        let vs = vec![vary("k_px", 2e5, 2e6, 3)];
+        let rows = plan(&vs, Sampling::Grid).expect("plan");
+        let study = Study { of: Of::Modes, varies: vs, base: vec![], gradient: false };
+        let r = run(&asm, &study, &rows, &|| {});
+        let j = r.plotted();
+        let top = r.rows.iter().flat_map(|row| row.results.iter().copied()).fold(0.0f64, f64::max);
+        for row in &r.rows {
+            assert!(row.results[..j].iter().all(|f| f.abs() < 1e-9 * top), "skipped columns are round-off: {row:?}");
+            assert!(row.results[j] > 1e-3, "the plotted mode is elastic: {row:?}");
+        }
+        assert!(j > 0, "emu17 has rigid-body modes on its suspension");
+        let svg = r.plot("emu17", true).to_svg().expect("svg");
+        assert!(svg.contains("k_px [N/m]") && svg.contains(&format!("f{} [Hz]", j + 1)), "axis labels with units");
+        assert_eq!(r.quantity_units.len(), r.quantities.len());
     }
 }

@@ -97,11 +97,7 @@ fn coupled_two_coach_train() {
 /// inside and between the intervals).
 #[test]
 fn two_unstable_intervals_on_the_wagon() {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../models/wagon2.toml");
-    let model = Model::from_path(&path).expect("model");
-    let asm = Assembler::new(model).expect("asm");
-    let p = asm.parameters(&[("k_px".into(), 0.8e6), ("lambda_e".into(), 0.1)]).expect("params");
-    let grid: Vec<f64> = (1..=40).map(|i| i as f64 * 10.0 / 3.6).collect();
+    let (asm, p, grid) = crate::util::wagon2_two_intervals();
     let crit = StabilityCriterion::default();
     let r = root_locus(&asm, &p, &grid, &crit, &mut |_, _| {}).expect("sweep");
     assert_eq!(r.intervals.len(), 2, "{:?}", r.intervals);

@@ -2,12 +2,9 @@
 //! interval shaded on the damping and frequency plots, speeds marked along
 //! the root-locus branches.
 
-use rail_core::assemble::Assembler;
-use rail_core::model::Model;
 use rail_core::report::check::check_svg;
 use rail_core::report::figures::{locus_marks, stability_figures};
 use rail_core::stability::{root_locus, StabilityCriterion};
-use std::path::PathBuf;
 
 /// wagon2 with the override of `eigen_models::two_unstable_intervals_on_the_wagon`
 /// (k_px = 0.8 MN/m, lambda_e = 0.1) on 10:400:10 km/h has two unstable
@@ -19,11 +16,7 @@ use std::path::PathBuf;
 /// checks.
 #[test]
 fn every_unstable_interval_is_shaded() {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../models/wagon2.toml");
-    let model = Model::from_path(&path).expect("model");
-    let asm = Assembler::new(model).expect("asm");
-    let p = asm.parameters(&[("k_px".into(), 0.8e6), ("lambda_e".into(), 0.1)]).expect("params");
-    let grid: Vec<f64> = (1..=40).map(|i| i as f64 * 10.0 / 3.6).collect();
+    let (asm, p, grid) = crate::util::wagon2_two_intervals();
     let r = root_locus(&asm, &p, &grid, &StabilityCriterion::default(), &mut |_, _| {}).expect("sweep");
     assert_eq!(r.intervals.len(), 2, "{:?}", r.intervals);
     let figs = stability_figures("wagon2", &r);

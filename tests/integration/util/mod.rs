@@ -71,3 +71,32 @@ pub fn tmp(name: &str) -> PathBuf {
     std::fs::create_dir_all(&d).expect("tmp dir");
     d
 }
+
+/// Asserts that every SVG file in `paths` (a file, or a folder whose `.svg`
+/// files are all checked) passes the layout checks of
+/// `rail_core::report::check` (text inside the canvas, labelled ends of
+/// log axes, legend disjoint from the data) and holds at least one plot;
+/// returns the number of SVG files checked, which must be at least one.
+pub fn assert_layout_ok(paths: &[&std::path::Path]) -> usize {
+    let mut files = Vec::new();
+    for p in paths {
+        if p.is_dir() {
+            for entry in std::fs::read_dir(p).unwrap_or_else(|e| panic!("{}: {e}", p.display())) {
+                let path = entry.expect("entry").path();
+                if path.extension().is_some_and(|x| x == "svg") {
+                    files.push(path);
+                }
+            }
+        } else {
+            files.push(p.to_path_buf());
+        }
+    }
+    assert!(!files.is_empty(), "no SVG in {paths:?}");
+    for f in &files {
+        let svg = std::fs::read_to_string(f).unwrap_or_else(|e| panic!("{}: {e}", f.display()));
+        let found = rail_core::report::check::check_svg(&svg).unwrap_or_else(|e| panic!("{}: {e}", f.display()));
+        assert!(found.problems.is_empty(), "{}: {:#?}", f.display(), found.problems);
+        assert!(found.plots >= 1, "{}: no plot area found", f.display());
+    }
+    files.len()
+}

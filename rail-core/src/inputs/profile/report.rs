@@ -26,7 +26,7 @@ use super::conicity::{equivalent_conicity, first_harmonic, Conicity, DeltaR};
 use super::geometry::{ContactGeometry, ContactState, ContactSweep, Side, TrackGeometry, WheelsetGeometry};
 use super::read::{load, ProfileOptions};
 use super::{Profile, ProfileKind};
-use crate::plot::{Plot, Series};
+use crate::plot::{Plot, PlotError, Series};
 use serde_json::{json, Value};
 use std::f64::consts::PI;
 use std::fmt::Write;
@@ -418,18 +418,23 @@ impl ContactReport {
         format!("{}/{}, {} mm, {}", self.wheel.name, self.rail.name, t.gauge, slope_text(t.inclination.tan()))
     }
 
-    /// Writes the SVG plots into `dir`; returns their paths.
-    pub fn write_plots(&self, dir: &Path) -> Result<Vec<PathBuf>, String> {
-        std::fs::create_dir_all(dir).map_err(|e| format!("cannot create '{}': {e}", dir.display()))?;
+    /// Writes the SVG plots into `dir`, each with a PNG beside it when
+    /// `png` (embedded font, [`crate::report::png`]); returns the SVG paths.
+    pub fn write_plots(&self, dir: &Path, png: bool) -> Result<Vec<PathBuf>, PlotError> {
+        std::fs::create_dir_all(dir).map_err(|e| PlotError::Write {
+            title: "contact geometry".into(),
+            path: dir.display().to_string(),
+            message: e.to_string(),
+        })?;
         let s = self.sweep.samples(|s| s.delta_r());
         let mut plots = Vec::new();
         let title = self.short_label();
         let jumps = |f: &dyn Fn(&ContactState) -> f64| -> Vec<(f64, f64)> {
             self.sweep.jumps.iter().flat_map(|j| [(j.before.y, f(&j.before)), (j.after.y, f(&j.after))]).collect()
         };
-        let mut add = |name: &str, plot: Plot| -> Result<(), String> {
+        let mut add = |name: &str, plot: Plot| -> Result<(), PlotError> {
             let path = dir.join(name);
-            plot.write_svg(&path).map_err(|e| e.to_string())?;
+            plot.write(&path, png)?;
             plots.push(path);
             Ok(())
         };
