@@ -6,11 +6,12 @@
 //! `cargo bench --bench response`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use num_complex::Complex64;
 use rail_core::assemble::Assembler;
 use rail_core::damped;
 use rail_core::model::Model;
-use rail_core::response::{combine, decompose, Formula, GridSpec, InputGeometry, ModalTransfer, Output, Spacing};
+use rail_core::response::{
+    combine, decompose, Formula, GridSpec, InputGeometry, ModalTransfer, Output, ReceptanceBlock, Spacing,
+};
 use std::hint::black_box;
 
 struct Case {
@@ -39,16 +40,12 @@ fn case() -> Case {
 /// the input spectrum factor, which both routes share).
 fn modal(cs: &Case) -> f64 {
     let mut acc = 0.0;
-    let mut alpha = vec![Complex64::new(0.0, 0.0); cs.geo.names.len()];
+    let (mut blk, mut gain) = (ReceptanceBlock::new(), Vec::with_capacity(cs.f.len()));
     for &v in &cs.speeds {
         let sys = cs.asm.system_at(&cs.p, v).expect("matrices");
         let dec = decompose(&sys.m, &sys.c, &sys.k).expect("eigen");
         let mt = ModalTransfer::new(&sys, &cs.c, &dec).expect("modal");
-        let tau = cs.geo.lags(v);
-        for &f in &cs.f {
-            mt.receptances(f, &mut alpha);
-            acc += combine(&alpha, &tau, f, Formula::Exact);
-        }
+        acc += sweep_one(cs, &mt, v, &mut blk, &mut gain);
     }
     acc
 }
@@ -68,13 +65,31 @@ fn decompose_all(cs: &Case) -> Vec<ModalTransfer> {
 /// The per-frequency part of `modal` alone.
 fn frequencies(cs: &Case, mts: &[ModalTransfer]) -> f64 {
     let mut acc = 0.0;
-    let mut alpha = vec![Complex64::new(0.0, 0.0); cs.geo.names.len()];
+    let (mut blk, mut gain) = (ReceptanceBlock::new(), Vec::with_capacity(cs.f.len()));
     for (mt, &v) in mts.iter().zip(&cs.speeds) {
-        let tau = cs.geo.lags(v);
-        for &f in &cs.f {
-            mt.receptances(f, &mut alpha);
-            acc += combine(&alpha, &tau, f, Formula::Exact);
-        }
+        acc += sweep_one(cs, mt, v, &mut blk, &mut gain);
+    }
+    acc
+}
+
+/// One speed's frequencies, as `response::analyze_speed` does them: the
+/// receptances of the whole grid as one block, then the combined gain.
+fn sweep_one(cs: &Case, mt: &ModalTransfer, v: f64, blk: &mut ReceptanceBlock, gain: &mut Vec<f64>) -> f64 {
+    mt.receptances_block(&cs.f, blk);
+    gain.clear();
+    blk.gain(&cs.f, &cs.geo.lags(v), Formula::Exact, gain);
+    gain.iter().sum()
+}
+
+/// The receptances alone (no combination over the inputs), the whole grid
+/// as one block per speed: the rest of `modal_frequencies_only` is the
+/// combination over the inputs (phase factors, `sin_cos`).
+fn receptances_only(cs: &Case, mts: &[ModalTransfer]) -> f64 {
+    let mut blk = ReceptanceBlock::new();
+    let mut acc = 0.0;
+    for mt in mts {
+        mt.receptances_block(&cs.f, &mut blk);
+        acc += blk.re(0)[0];
     }
     acc
 }
@@ -125,6 +140,7 @@ fn bench(c: &mut Criterion) {
     });
     let mts = decompose_all(&cs);
     g.bench_function("modal_frequencies_only", |b| b.iter(|| black_box(frequencies(black_box(&cs), &mts))));
+    g.bench_function("modal_receptances_only", |b| b.iter(|| black_box(receptances_only(black_box(&cs), &mts))));
     g.finish();
 }
 

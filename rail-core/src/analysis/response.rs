@@ -60,6 +60,9 @@ use nalgebra::{DMatrix, DVector};
 use num_complex::Complex64;
 use std::f64::consts::PI;
 
+mod block;
+pub use block::{ReceptanceBlock, BLOCK};
+
 /// Errors of the response computations. Every message says what was
 /// expected.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -483,6 +486,9 @@ pub struct ModalTransfer {
     /// decomposition gives them), summed together in
     /// [`ModalTransfer::receptances`], or a single mode.
     groups: Vec<(usize, bool)>,
+    /// The same constants in structure-of-arrays form, for
+    /// [`ModalTransfer::receptances_block`].
+    soa: block::ModalSoa,
 }
 
 impl ModalTransfer {
@@ -536,8 +542,10 @@ impl ModalTransfer {
             switch_hz: f64::INFINITY,
             ninput: ni,
             groups: Vec::new(),
+            soa: block::ModalSoa::default(),
         };
         mt.groups = mode_groups(&mt);
+        mt.soa = block::ModalSoa::new(&mt);
         if mt.part_rate.is_empty() {
             // The round-off estimates of the two forms cross once (the
             // direct one falls as 1/w, the other as 1/w^2 above the modes):
@@ -605,59 +613,14 @@ impl ModalTransfer {
     /// Re P (x1 + x2) - Im P (y1 - y2) + i (Re P (y1 + y2) + Im P (x1 -
     /// x2))`, half the multiplications of the two complex products (the
     /// per-frequency loop is most of a response sweep).
+    ///
+    /// One frequency of [`ModalTransfer::receptances_block`] (the sweep's
+    /// route, a block of frequencies at once), which it calls.
     pub fn receptances(&self, f_hz: f64, alpha: &mut [Complex64]) {
-        let w = 2.0 * PI * f_hz;
-        let iw = Complex64::new(0.0, w);
-        for a in alpha.iter_mut() {
-            *a = Complex64::new(0.0, 0.0);
-        }
-        let ni = self.ninput;
-        let shifted = f_hz >= self.switch_hz;
-        let coef = if shifted { &self.part2 } else { &self.part };
-        let rate = !self.part_rate.is_empty();
-        for &(r, pair) in &self.groups {
-            let l = self.lambda[r];
-            // 1 / (i w - lambda) with one division.
-            let (zr, zi) = (-l.re, w - l.im);
-            let d = 1.0 / (zr * zr + zi * zi);
-            let (x1, y1) = (zr * d, -zi * d);
-            let row = &coef[r * ni..(r + 1) * ni];
-            if pair {
-                // The conjugate: i w - conj(lambda) = -Re + i (w + Im).
-                let zi2 = w + l.im;
-                let d2 = 1.0 / (zr * zr + zi2 * zi2);
-                let (x2, y2) = (zr * d2, -zi2 * d2);
-                let (sx, dy, sy, dx) = (x1 + x2, y1 - y2, y1 + y2, x1 - x2);
-                let pair_sum = |p: &Complex64| Complex64::new(p.re * sx - p.im * dy, p.re * sy + p.im * dx);
-                if rate {
-                    let rrow = &self.part_rate[r * ni..(r + 1) * ni];
-                    for ((a, p), pr) in alpha.iter_mut().zip(row).zip(rrow) {
-                        *a += pair_sum(p) + iw * pair_sum(pr);
-                    }
-                } else {
-                    for (a, p) in alpha.iter_mut().zip(row) {
-                        *a += pair_sum(p);
-                    }
-                }
-            } else {
-                let g = Complex64::new(x1, y1);
-                if rate {
-                    let rrow = &self.part_rate[r * ni..(r + 1) * ni];
-                    for ((a, p), pr) in alpha.iter_mut().zip(row).zip(rrow) {
-                        *a += (p + iw * pr) * g;
-                    }
-                } else {
-                    for (a, p) in alpha.iter_mut().zip(row) {
-                        *a += p * g;
-                    }
-                }
-            }
-        }
-        if shifted {
-            let s = (iw * iw).inv();
-            for (a, d) in alpha.iter_mut().zip(&self.direct) {
-                *a = (*a + d) * s;
-            }
+        let mut blk = ReceptanceBlock::new();
+        self.receptances_block(&[f_hz], &mut blk);
+        for (i, a) in alpha.iter_mut().enumerate().take(self.ninput) {
+            *a = blk.get(i, 0);
         }
     }
 }
@@ -693,33 +656,15 @@ pub fn decompose(m: &DMatrix<f64>, c: &DMatrix<f64>, k: &DMatrix<f64>) -> Result
     Ok(damped::eigen(&a)?)
 }
 
-/// `S_x(f) / S_u(f)` from the receptances and the lags (see module docs).
+/// `S_x(f) / S_u(f)` from the receptances and the lags (see module docs):
+/// one frequency of [`ReceptanceBlock::gain`], which it calls.
 pub fn combine(alpha: &[Complex64], tau: &[f64], f_hz: f64, formula: Formula) -> f64 {
-    let w = 2.0 * PI * f_hz;
-    match formula {
-        Formula::Exact => {
-            let mut s = Complex64::new(0.0, 0.0);
-            for (a, t) in alpha.iter().zip(tau) {
-                if *t == 0.0 {
-                    s += a;
-                } else {
-                    let (sn, cs) = (-w * t).sin_cos();
-                    s += a * Complex64::new(cs, sn);
-                }
-            }
-            s.norm_sqr()
-        }
-        Formula::Paper => {
-            let mut s = 0.0;
-            for i in 0..alpha.len() {
-                s += alpha[i].norm_sqr();
-                for j in i + 1..alpha.len() {
-                    s += 2.0 * alpha[i].norm() * alpha[j].norm() * (w * (tau[j] - tau[i])).cos();
-                }
-            }
-            s
-        }
-    }
+    let mut blk = ReceptanceBlock::new();
+    blk.reset(alpha.len(), 1);
+    blk.set(0, alpha);
+    let mut g = Vec::with_capacity(1);
+    blk.gain(&[f_hz], tau, formula, &mut g);
+    g[0]
 }
 
 /// Damped-mode summary of a decomposition: (frequency Hz, damping ratio),
@@ -890,17 +835,23 @@ pub fn analyze_speed(setup: &Setup, v: f64) -> Result<SpeedResponse, ResponseErr
     check_stable(&values, v)?;
     let f = refine_grid(&base, &values, setup.grid.refine);
     let input = input_psd(setup.spectrum, &f, v)?;
-    let mut alpha = vec![Complex64::new(0.0, 0.0); sys.ninput()];
+    // A chunk of the grid at a time: the receptance block stays small
+    // (a 1e7-point grid would otherwise hold 2 x inputs x 1e7 values).
+    const CHUNK: usize = 4096;
+    let mut blk = ReceptanceBlock::new();
     let mut gain = Vec::with_capacity(f.len());
-    for &fi in &f {
+    for fc in f.chunks(CHUNK) {
         match &modal {
-            Some(mt) => mt.receptances(fi, &mut alpha),
-            None => alpha = sys.receptances_dense(setup.output, fi)?,
+            Some(mt) => mt.receptances_block(fc, &mut blk),
+            None => {
+                blk.reset(sys.ninput(), fc.len());
+                for (k, &fi) in fc.iter().enumerate() {
+                    blk.set(k, &sys.receptances_dense(setup.output, fi)?);
+                }
+            }
         }
-        for (a, d) in alpha.iter_mut().zip(setup.feedthrough) {
-            *a += d;
-        }
-        gain.push(combine(&alpha, &tau, fi, setup.formula));
+        blk.add_feedthrough(setup.feedthrough);
+        blk.gain(fc, &tau, setup.formula, &mut gain);
     }
     let displacement = gain.iter().zip(&input).map(|(g, s)| g * s).collect();
     let psd = ResponsePsd { f_hz: f, input, gain, displacement };
@@ -1090,6 +1041,170 @@ mod tests {
     }
 
     use crate::test_models::coach;
+
+    /// The former one-frequency modal loop, kept as the reference of
+    /// [`ModalTransfer::receptances_block`].
+    fn reference_receptances(mt: &ModalTransfer, f_hz: f64, alpha: &mut [Complex64]) {
+        let w = 2.0 * PI * f_hz;
+        let iw = Complex64::new(0.0, w);
+        for a in alpha.iter_mut() {
+            *a = Complex64::new(0.0, 0.0);
+        }
+        let ni = mt.ninput;
+        let shifted = f_hz >= mt.switch_hz;
+        let coef = if shifted { &mt.part2 } else { &mt.part };
+        let rate = !mt.part_rate.is_empty();
+        for &(r, pair) in &mt.groups {
+            let l = mt.lambda[r];
+            // 1 / (i w - lambda) with one division.
+            let (zr, zi) = (-l.re, w - l.im);
+            let d = 1.0 / (zr * zr + zi * zi);
+            let (x1, y1) = (zr * d, -zi * d);
+            let row = &coef[r * ni..(r + 1) * ni];
+            if pair {
+                // The conjugate: i w - conj(lambda) = -Re + i (w + Im).
+                let zi2 = w + l.im;
+                let d2 = 1.0 / (zr * zr + zi2 * zi2);
+                let (x2, y2) = (zr * d2, -zi2 * d2);
+                let (sx, dy, sy, dx) = (x1 + x2, y1 - y2, y1 + y2, x1 - x2);
+                let pair_sum = |p: &Complex64| Complex64::new(p.re * sx - p.im * dy, p.re * sy + p.im * dx);
+                if rate {
+                    let rrow = &mt.part_rate[r * ni..(r + 1) * ni];
+                    for ((a, p), pr) in alpha.iter_mut().zip(row).zip(rrow) {
+                        *a += pair_sum(p) + iw * pair_sum(pr);
+                    }
+                } else {
+                    for (a, p) in alpha.iter_mut().zip(row) {
+                        *a += pair_sum(p);
+                    }
+                }
+            } else {
+                let g = Complex64::new(x1, y1);
+                if rate {
+                    let rrow = &mt.part_rate[r * ni..(r + 1) * ni];
+                    for ((a, p), pr) in alpha.iter_mut().zip(row).zip(rrow) {
+                        *a += (p + iw * pr) * g;
+                    }
+                } else {
+                    for (a, p) in alpha.iter_mut().zip(row) {
+                        *a += p * g;
+                    }
+                }
+            }
+        }
+        if shifted {
+            let s = (iw * iw).inv();
+            for (a, d) in alpha.iter_mut().zip(&mt.direct) {
+                *a = (*a + d) * s;
+            }
+        }
+    }
+
+    /// The former one-frequency `combine` (libm `sin_cos`), the reference of
+    /// [`ReceptanceBlock::gain`].
+    fn reference_combine(alpha: &[Complex64], tau: &[f64], f_hz: f64, formula: Formula) -> f64 {
+        let w = 2.0 * PI * f_hz;
+        match formula {
+            Formula::Exact => {
+                let mut s = Complex64::new(0.0, 0.0);
+                for (a, t) in alpha.iter().zip(tau) {
+                    if *t == 0.0 {
+                        s += a;
+                    } else {
+                        let (sn, cs) = (-w * t).sin_cos();
+                        s += a * Complex64::new(cs, sn);
+                    }
+                }
+                s.norm_sqr()
+            }
+            Formula::Paper => {
+                let mut s = 0.0;
+                for i in 0..alpha.len() {
+                    s += alpha[i].norm_sqr();
+                    for j in i + 1..alpha.len() {
+                        s += 2.0 * alpha[i].norm() * alpha[j].norm() * (w * (tau[j] - tau[i])).cos();
+                    }
+                }
+                s
+            }
+        }
+    }
+
+    /// The block route gives the former one-frequency loop's receptances
+    /// bit for bit (same operations in the same order, no FMA), on both
+    /// sides of the switch to the high-frequency form, with conjugate pairs
+    /// and real modes, with and without B_rate, on a sorted and a shuffled
+    /// grid. The combined gain uses a vectorized `sin_cos` (absolute error
+    /// below 3e-16, `linalg::trig`): it agrees with the libm one to 1e-14
+    /// relative to `(sum_i |alpha_i|)^2`, the scale of the sum's terms
+    /// (a few ulps of each term; measured below 1e-15).
+    #[test]
+    fn block_route_equals_the_one_frequency_loop() {
+        let (asm, p) = coach();
+        let o = Output::parse(&asm.model, &p, "c.y@7.315,0,-0.497").expect("output").dense(17);
+        let geo = InputGeometry::from_model(&asm.model, &p).expect("geometry");
+        let mut cases = Vec::new();
+        for kmh in [10.0, 70.0] {
+            let sys = asm.system_at(&p, kmh / 3.6).expect("mats");
+            let no_rate = System { b_rate: DMatrix::zeros(17, 4), ..sys.clone() };
+            cases.push((sys, o.clone(), geo.lags(kmh / 3.6)));
+            cases.push((no_rate, o.clone(), geo.lags(kmh / 3.6)));
+        }
+        // Two overdamped DOFs (four real eigenvalues) and one light one.
+        let m = DMatrix::from_diagonal(&DVector::from_vec(vec![2.0, 1.0, 3.0]));
+        let c = DMatrix::from_row_slice(3, 3, &[90.0, -10.0, 0.0, -10.0, 60.0, 0.0, 0.0, 0.0, 0.5]);
+        let k = DMatrix::from_row_slice(3, 3, &[300.0, -50.0, 0.0, -50.0, 200.0, -20.0, 0.0, -20.0, 900.0]);
+        let b = DMatrix::from_row_slice(3, 2, &[1.0, 0.0, 0.0, 2.0, 5.0, 1.0]);
+        let br = DMatrix::from_row_slice(3, 2, &[0.0, 0.3, 0.1, 0.0, 0.0, 0.2]);
+        let sum = DVector::from_vec(vec![1.0, -0.5, 2.0]);
+        for rate in [None, Some(br)] {
+            let sys = System::new(m.clone(), c.clone(), k.clone(), b.clone(), rate).expect("sys");
+            cases.push((sys, sum.clone(), vec![0.0, 0.41]));
+        }
+        let mut grid = GridSpec { start_hz: 0.01, stop_hz: 5000.0, points: 3001, spacing: Spacing::Log, refine: 0.0 }
+            .base()
+            .expect("grid");
+        let mut shuffled = grid.clone();
+        shuffled.reverse();
+        shuffled.rotate_left(1234);
+        grid.extend(shuffled);
+        let mut singles = 0;
+        let mut worst_gain = 0.0f64;
+        for (sys, out, tau) in &cases {
+            let (a, _) = damped::state_matrix(&sys.m, &sys.c, &sys.k).expect("A");
+            let dec = damped::eigen(&a).expect("eigen");
+            let mt = ModalTransfer::new(sys, out, &dec).expect("modal");
+            singles += mt.groups.iter().filter(|g| !g.1).count();
+            let mut blk = ReceptanceBlock::new();
+            mt.receptances_block(&grid, &mut blk);
+            let mut gain = Vec::new();
+            blk.gain(&grid, tau, Formula::Exact, &mut gain);
+            let mut alpha = vec![Complex64::new(0.0, 0.0); sys.ninput()];
+            let mut shifted = 0;
+            for (kf, &f) in grid.iter().enumerate() {
+                reference_receptances(&mt, f, &mut alpha);
+                shifted += usize::from(f >= mt.switch_hz);
+                for (i, a) in alpha.iter().enumerate() {
+                    let b = blk.get(i, kf);
+                    assert!(
+                        a.re.to_bits() == b.re.to_bits() && a.im.to_bits() == b.im.to_bits(),
+                        "{f} Hz input {i}: {a} vs {b}"
+                    );
+                }
+                let scale = alpha.iter().map(|a| a.norm()).sum::<f64>().powi(2);
+                let want = reference_combine(&alpha, tau, f, Formula::Exact);
+                worst_gain = worst_gain.max((gain[kf] - want).abs() / scale);
+                let paper = reference_combine(&alpha, tau, f, Formula::Paper);
+                assert_eq!(combine(&alpha, tau, f, Formula::Paper).to_bits(), paper.to_bits());
+            }
+            // Both forms are exercised when there is no B_rate.
+            if mt.part_rate.is_empty() {
+                assert!(shifted > 0 && shifted < grid.len(), "switch at {} Hz", mt.switch_hz);
+            }
+        }
+        assert!(singles >= 4, "real modes exercised: {singles}");
+        assert!(worst_gain < 1e-14, "gain vs libm sin_cos: {worst_gain:e}");
+    }
 
     /// Modal and dense receptances of the coach agree to 1e-9 relative
     /// (relative to the largest of the four at that frequency), at 30 and

@@ -39,9 +39,12 @@
 //! stable an offset. The bisection follows the mode that is unstable at the
 //! unstable end by its real part (the eigenvalue nearest the previous one),
 //! so the crossing `Re(lambda) = 0` is found to the speed tolerance rather
-//! than to the neutrality band; it stops when the bracket is narrower than
+//! than to the neutrality band; the next speed is chosen by a safeguarded
+//! regula falsi on that real part (Anderson-Björck variant, `bisect`),
+//! which needs about 2-7 eigenvalue computations where halving needs 15;
+//! it stops when the bracket is narrower than
 //! `max(speed_tolerance, ulps_floor eps v)` or after `max_bisections`
-//! halvings, whichever comes first, so no tolerance can make it loop. The
+//! steps, whichever comes first, so no tolerance can make it loop. The
 //! midpoint of the final bracket is reported. The critical speed is the
 //! first onset; the hunting mode at an onset is the crossing mode at the
 //! unstable end of its bracket. A model unstable at the lowest grid speed
@@ -435,8 +438,26 @@ pub fn nearest_eigenvalue(values: &[Complex64], target: Complex64) -> Option<usi
     values.iter().enumerate().min_by(|a, b| (a.1 - target).norm().total_cmp(&(b.1 - target).norm())).map(|(i, _)| i)
 }
 
-/// Bisects between a stable and an unstable speed, following the mode
-/// `track` that is unstable at `unstable` (module documentation).
+/// Narrows a bracket between a stable and an unstable speed to the
+/// crossing, following the mode `track` that is unstable at `unstable`
+/// (module documentation); `stable_values` are the eigenvalues already
+/// computed at `stable` (may be empty).
+///
+/// The followed mode's real part `g(v)` is smooth in v and changes sign in
+/// the bracket, so the next speed is regula falsi with the Anderson-Björck
+/// modification (N. Anderson and Å. Björck, BIT 13, 1973: when the same
+/// end is replaced twice in a row, the value kept at the other end is
+/// scaled by `1 - g_new / g_replaced`, or halved if that is not positive),
+/// which converges superlinearly instead of gaining one bit per eigenvalue
+/// computation. For a 20 km/h grid step and the default 0.001 km/h (15
+/// halvings) it takes 2 computations when g is linear, 4-7 on average for
+/// model functions `g` whose slope varies by up to a factor of ten over
+/// the bracket (simulated). It stays a bracketing method, with two
+/// safeguards: the point is kept at least half the target width inside
+/// the bracket (so the step that lands next to the crossing also closes
+/// the bracket), and a plain halving is taken after four steps in a row
+/// that did not halve the bracket, while g is unknown at the stable end,
+/// or when the instability moved to another mode.
 fn bisect(
     asm: &Assembler,
     params: &[f64],
@@ -444,30 +465,76 @@ fn bisect(
     mut stable: f64,
     mut unstable: f64,
     mut track: Complex64,
+    stable_values: &[Complex64],
 ) -> Result<Crossing, StabilityError> {
     let mut halvings = 0;
+    // g at the two ends (Illinois-scaled); at the stable end from the
+    // eigenvalues computed there, `None` until known.
+    let mut g_unstable = track.re;
+    let mut g_stable: Option<f64> =
+        nearest_eigenvalue(stable_values, track).map(|i| stable_values[i].re).filter(|g| *g <= 0.0);
+    // Which end the last step moved (true: the unstable one), and how many
+    // steps in a row did not halve the bracket.
+    let mut last_unstable: Option<bool> = None;
+    let mut slow = 0;
     while !crit.narrow(stable, unstable) && halvings < crit.max_bisections {
         halvings += 1;
+        let width = (unstable - stable).abs();
         let mid = 0.5 * (stable + unstable);
+        let mut x = mid;
+        if let (Some(gs), true) = (g_stable, slow < 4) {
+            let rf = stable + (unstable - stable) * (gs / (gs - g_unstable));
+            let target = crit.speed_tolerance.max(crit.ulps_floor * f64::EPSILON * stable.abs().max(unstable.abs()));
+            let inset = (0.499 * target).min(0.25 * width);
+            let (lo, hi) = (stable.min(unstable) + inset, stable.max(unstable) - inset);
+            if rf.is_finite() && lo < hi {
+                x = rf.clamp(lo, hi);
+            }
+        }
+        if x == stable || x == unstable {
+            x = mid;
+        }
         if mid == stable || mid == unstable {
             break;
         }
-        let (a, _) = state_at(asm, params, mid)?;
-        let values = damped::eigenvalues(&a).map_err(|e| StabilityError::Damped { speed: mid, source: e })?;
+        let (a, _) = state_at(asm, params, x)?;
+        let values = damped::eigenvalues(&a).map_err(|e| StabilityError::Damped { speed: x, source: e })?;
         let followed = nearest_eigenvalue(&values, track).map(|i| values[i]);
         match followed {
             Some(f) if f.re > 0.0 => {
-                unstable = mid;
+                if last_unstable == Some(true) {
+                    g_stable = g_stable.map(|g| g * anderson_bjorck(f.re, g_unstable));
+                }
+                unstable = x;
                 track = f;
+                g_unstable = f.re;
+                last_unstable = Some(true);
             }
             _ if crit.unstable(&values) => {
-                unstable = mid;
+                // Another mode is unstable here: follow it, bisect until
+                // its g is known at both ends.
+                unstable = x;
                 if let Some(i) = crit.least_stable(&values) {
                     track = values[i];
                 }
+                g_unstable = track.re;
+                g_stable = None;
+                last_unstable = Some(true);
             }
-            _ => stable = mid,
+            _ => {
+                let g = followed.map(|f| f.re);
+                if last_unstable == Some(false) {
+                    g_unstable *= match (g, g_stable) {
+                        (Some(g), Some(old)) => anderson_bjorck(g, old),
+                        _ => 0.5,
+                    };
+                }
+                stable = x;
+                g_stable = g;
+                last_unstable = Some(false);
+            }
         }
+        slow = if (unstable - stable).abs() <= 0.5 * width { 0 } else { slow + 1 };
     }
     let (p, _, _) = modes_at(asm, params, unstable, crit)?;
     let mode = p
@@ -481,6 +548,23 @@ fn bisect(
         .ok_or(StabilityError::EmptyGrid)?;
     let bracket = (stable.min(unstable), stable.max(unstable));
     Ok(Crossing { speed: 0.5 * (bracket.0 + bracket.1), bracket, mode, mode_speed: unstable })
+}
+
+/// The Anderson-Björck factor for the value kept at a bracket end when the
+/// other end was replaced twice in a row: `1 - g_new / g_old`, or 1/2 when
+/// that is not positive (or not a number).
+fn anderson_bjorck(g_new: f64, g_old: f64) -> f64 {
+    let m = 1.0 - g_new / g_old;
+    if m > 0.0 {
+        m
+    } else {
+        0.5
+    }
+}
+
+/// The eigenvalues of a point's modes (`Im >= 0`).
+fn eigenvalues(p: &SpeedPoint) -> Vec<Complex64> {
+    p.modes.iter().map(|m| m.eigenvalue).collect()
 }
 
 /// `MAC(a, b) = |a^H b|^2 / (|a|^2 |b|^2)` of two displacement shapes.
@@ -624,11 +708,11 @@ pub fn root_locus(
         }
         if unstable[s] {
             let track = points[s].least_stable().map(|m| m.eigenvalue).unwrap_or_default();
-            let c = bisect(asm, params, crit, grid[s - 1], grid[s], track)?;
+            let c = bisect(asm, params, crit, grid[s - 1], grid[s], track, &eigenvalues(&points[s - 1]))?;
             intervals.push(UnstableInterval { from: Some(c), to: None });
         } else {
             let track = points[s - 1].least_stable().map(|m| m.eigenvalue).unwrap_or_default();
-            let c = bisect(asm, params, crit, grid[s], grid[s - 1], track)?;
+            let c = bisect(asm, params, crit, grid[s], grid[s - 1], track, &eigenvalues(&points[s]))?;
             if let Some(last) = intervals.last_mut() {
                 last.to = Some(c);
             }

@@ -3,3 +3,4 @@
 pub mod eigen;
 pub mod fft;
 pub mod quadrature;
+pub mod trig;
