@@ -7,7 +7,6 @@ use rail_core::assemble::Assembler;
 use rail_core::inputs::synthesis::{Amplitudes, SynthesisSpec, TrackRecord, WheelsetInputs};
 use rail_core::model::Model;
 use rail_core::response::{InputGeometry, Output, System};
-use rail_core::simulate::system_from_fixed;
 use rail_core::system::FixedSystem;
 use rail_core::track::TrackSpectrum;
 use rail_derive::RailModel;
@@ -42,7 +41,7 @@ pub fn case() -> Case {
     let asm = Assembler::new(model).expect("assembler");
     let p = asm.parameters(&[]).expect("parameters");
     let sys = asm.system_at(&p, V).expect("matrices");
-    let fixed = system_from_fixed(&FixedSystem::<17, 4>::assemble::<Emu17Paper>(&Default::default(), V));
+    let fixed = FixedSystem::<17, 4>::assemble::<Emu17Paper>(&Default::default(), V).to_dynamic();
     let geo = InputGeometry::from_model(&asm.model, &p).expect("geometry");
     let spectrum = TrackSpectrum::by_name("fra5-alignment").expect("spectrum");
     let spec = SynthesisSpec {

@@ -1,5 +1,8 @@
-//! Statically sized models: the trait every `#[derive(RailModel)]` type
-//! implements, and fixed-size solvers generic over it.
+//! The system at one speed, [`System`], generic over its sizes: run-time
+//! (`Dyn`) for the assembler's path, compile-time (`Const`, alias
+//! [`FixedSystem`]) for generated models; the trait every
+//! `#[derive(RailModel)]` type implements, and fixed-size solvers generic
+//! over it.
 //!
 //! `N` is the number of DOFs, `NI` the number of track inputs. Equation of
 //! motion, as in [`crate::assemble`]:
@@ -13,11 +16,13 @@
 //! by it). Matrices from different models have different types when their
 //! sizes differ, so mixing them does not compile.
 
+use crate::assemble::Matrices;
 use crate::frf::FrfError;
 use crate::modal::{self, FixedModes, ModalError};
 use crate::model::ModelError;
+use crate::response::ResponseError;
 use nalgebra::allocator::Allocator;
-use nalgebra::{Const, DefaultAllocator, DimDiff, DimSub, SMatrix, U1};
+use nalgebra::{Const, DMatrix, DVector, DefaultAllocator, Dim, DimDiff, DimSub, Dyn, OMatrix, SMatrix, U1};
 use num_complex::Complex64;
 
 /// A model with compile-time sizes, generated from a model file by
@@ -91,26 +96,149 @@ where
     modal::natural_modes_fixed(&Mdl::mass(p), &Mdl::stiffness_suspension(p))
 }
 
-/// The matrices of a generated model at one speed, ready for repeated
-/// frequency-domain solves (fixed-size, no heap allocation).
+/// Matrices of `M q'' + C q' + K q = B u + B_rate u'` at one speed, with
+/// `n` DOFs of dimension `N` and `ni` track inputs of dimension `NI`:
+/// `System` (= `System<Dyn, Dyn>`, heap matrices) on the runtime path,
+/// [`FixedSystem<N, NI>`] (`Const` sizes, stack matrices, no heap
+/// allocation) for a generated model. One type, so the sizes are the only
+/// difference between the two paths.
 #[derive(Clone, Debug, PartialEq)]
-pub struct FixedSystem<const N: usize, const NI: usize> {
+pub struct System<N: Dim = Dyn, NI: Dim = Dyn>
+where
+    DefaultAllocator: Allocator<N, N> + Allocator<N, NI>,
+{
     /// Mass matrix M [kg, kg m^2].
-    pub m: SMatrix<f64, N, N>,
+    pub m: OMatrix<f64, N, N>,
     /// Damping C = C_susp + C_contact(v) [N s/m, N m s/rad].
-    pub c: SMatrix<f64, N, N>,
+    pub c: OMatrix<f64, N, N>,
     /// Stiffness K = K_susp + K_contact(v) [N/m, N m/rad].
-    pub k: SMatrix<f64, N, N>,
-    /// Input matrix B [N/m per m of irregularity].
-    pub b: SMatrix<f64, N, NI>,
+    pub k: OMatrix<f64, N, N>,
+    /// Input matrix B [N/m per m of irregularity], one column per input.
+    pub b: OMatrix<f64, N, NI>,
     /// Rate input matrix B_rate [N s/m per m of irregularity].
-    pub b_rate: SMatrix<f64, N, NI>,
+    pub b_rate: OMatrix<f64, N, NI>,
 }
 
-impl<const N: usize, const NI: usize> FixedSystem<N, NI> {
+/// The system of a generated model with `N` DOFs and `NI` inputs at
+/// compile-time sizes (the name generated code and users know).
+pub type FixedSystem<const N: usize, const NI: usize> = System<Const<N>, Const<NI>>;
+
+/// How a [`System`] of one size solves its receptance: nalgebra's LU
+/// ([`crate::frf::receptance`]) at run-time sizes, the stack LU
+/// [`receptance_fixed`] at compile-time sizes. Both evaluate the same
+/// `Z(w)`, `B + i w B_rate` and finiteness check of [`crate::frf`].
+pub trait ReceptanceSolver<NI: Dim>: Dim
+where
+    DefaultAllocator: Allocator<Self, Self> + Allocator<Self, NI>,
+{
+    /// `H(f) = (K - w^2 M + i w C)^-1 (B + i w B_rate)` of `sys` at `f_hz` [Hz].
+    fn receptance(sys: &System<Self, NI>, f_hz: f64) -> Result<OMatrix<Complex64, Self, NI>, FrfError>;
+}
+
+impl ReceptanceSolver<Dyn> for Dyn {
+    fn receptance(sys: &System, f_hz: f64) -> Result<DMatrix<Complex64>, FrfError> {
+        crate::frf::receptance(&sys.m, &sys.c, &sys.k, &sys.b, Some(&sys.b_rate), f_hz)
+    }
+}
+
+impl<const N: usize, const NI: usize> ReceptanceSolver<Const<NI>> for Const<N> {
+    fn receptance(sys: &FixedSystem<N, NI>, f_hz: f64) -> Result<SMatrix<Complex64, N, NI>, FrfError> {
+        receptance_fixed(&sys.m, &sys.c, &sys.k, &sys.b, &sys.b_rate, f_hz)
+    }
+}
+
+impl<N: Dim, NI: Dim> System<N, NI>
+where
+    DefaultAllocator: Allocator<N, N> + Allocator<N, NI>,
+{
+    /// Number of DOFs n.
+    pub fn ndof(&self) -> usize {
+        self.m.nrows()
+    }
+
+    /// Number of track inputs (columns of B).
+    pub fn ninput(&self) -> usize {
+        self.b.ncols()
+    }
+
+    /// Receptance `H(f) = (K - w^2 M + i w C)^-1 (B + i w B_rate)` [m or
+    /// rad per m of input] at `f_hz` [Hz], by the size's [`ReceptanceSolver`].
+    pub fn receptance(&self, f_hz: f64) -> Result<OMatrix<Complex64, N, NI>, FrfError>
+    where
+        N: ReceptanceSolver<NI>,
+    {
+        N::receptance(self, f_hz)
+    }
+
+    /// [`Self::receptance`] at each frequency [Hz].
+    pub fn receptance_sweep(&self, f_hz: &[f64]) -> Result<Vec<OMatrix<Complex64, N, NI>>, FrfError>
+    where
+        N: ReceptanceSolver<NI>,
+    {
+        f_hz.iter().map(|&f| self.receptance(f)).collect()
+    }
+}
+
+impl System {
+    /// Checks the sizes: M, C, K n x n, B n x ni; a missing B_rate is zero.
+    pub fn new(
+        m: DMatrix<f64>,
+        c: DMatrix<f64>,
+        k: DMatrix<f64>,
+        b: DMatrix<f64>,
+        b_rate: Option<DMatrix<f64>>,
+    ) -> Result<System, ResponseError> {
+        let n = m.nrows();
+        let ni = b.ncols();
+        let square = |x: &DMatrix<f64>| x.nrows() == n && x.ncols() == n;
+        if !(square(&m) && square(&c) && square(&k) && b.nrows() == n) {
+            return Err(ResponseError::Dimension(format!("M, C, K must be {n}x{n} and B {n}xN")));
+        }
+        let b_rate = b_rate.unwrap_or_else(|| DMatrix::zeros(n, ni));
+        if b_rate.nrows() != n || b_rate.ncols() != ni {
+            return Err(ResponseError::Dimension(format!("B_rate must be {n}x{ni}")));
+        }
+        Ok(System { m, c, k, b, b_rate })
+    }
+
+    /// Totals `C = C_susp + C_contact` and `K = K_susp + K_contact` of evaluated matrices.
+    pub fn from_matrices(mats: &Matrices) -> System {
+        System { m: mats.m.clone(), c: mats.c(), k: mats.k(), b: mats.b.clone(), b_rate: mats.b_rate.clone() }
+    }
+
+    /// Receptances `alpha_i = c^T H e_i` at `f_hz` by one dense complex LU.
+    pub fn receptances_dense(&self, c: &DVector<f64>, f_hz: f64) -> Result<Vec<Complex64>, ResponseError> {
+        let h = self.receptance(f_hz)?;
+        Ok((0..h.ncols()).map(|i| (0..h.nrows()).map(|j| h[(j, i)] * c[j]).sum()).collect())
+    }
+
+    /// One receptance over a frequency list: `alpha(f) = c^T H(f) e_input`
+    /// [output unit per m of input], by one dense complex LU per frequency
+    /// of that input column only.
+    pub fn receptance_curve(
+        &self,
+        c: &DVector<f64>,
+        input: usize,
+        f_hz: &[f64],
+    ) -> Result<Vec<Complex64>, ResponseError> {
+        if input >= self.ninput() {
+            return Err(ResponseError::Dimension(format!("input {input} of {}", self.ninput())));
+        }
+        let b = self.b.columns(input, 1).into_owned();
+        let br = self.b_rate.columns(input, 1).into_owned();
+        f_hz.iter()
+            .map(|&f| {
+                let h = crate::frf::receptance(&self.m, &self.c, &self.k, &b, Some(&br), f)?;
+                Ok((0..h.nrows()).map(|j| h[(j, 0)] * c[j]).sum())
+            })
+            .collect()
+    }
+}
+
+impl<const N: usize, const NI: usize> System<Const<N>, Const<NI>> {
     /// Assembles every matrix of `Mdl` at speed `v` [m/s].
     pub fn assemble<Mdl: RailModel<N, NI>>(p: &Mdl::Params, v: f64) -> Self {
-        FixedSystem {
+        System {
             m: Mdl::mass(p),
             c: Mdl::damping(p, v),
             k: Mdl::stiffness(p, v),
@@ -130,15 +258,17 @@ impl<const N: usize, const NI: usize> FixedSystem<N, NI> {
         Mdl::input_rate_into(p, v, &mut self.b_rate);
     }
 
-    /// Receptance `H(f) = (K - w^2 M + i w C)^-1 (B + i w B_rate)` at `f_hz`
-    /// [Hz], by [`receptance_fixed`].
-    pub fn receptance(&self, f_hz: f64) -> Result<SMatrix<Complex64, N, NI>, FrfError> {
-        receptance_fixed(&self.m, &self.c, &self.k, &self.b, &self.b_rate, f_hz)
-    }
-
-    /// [`Self::receptance`] at each frequency [Hz].
-    pub fn receptance_sweep(&self, f_hz: &[f64]) -> Result<Vec<SMatrix<Complex64, N, NI>>, FrfError> {
-        f_hz.iter().map(|&f| self.receptance(f)).collect()
+    /// The same matrices on the heap, as the runtime path's [`System`]
+    /// (for the solvers written for run-time sizes).
+    pub fn to_dynamic(&self) -> System {
+        let d = |m: &[f64], r: usize, c: usize| DMatrix::from_column_slice(r, c, m);
+        System {
+            m: d(self.m.as_slice(), N, N),
+            c: d(self.c.as_slice(), N, N),
+            k: d(self.k.as_slice(), N, N),
+            b: d(self.b.as_slice(), N, NI),
+            b_rate: d(self.b_rate.as_slice(), N, NI),
+        }
     }
 }
 

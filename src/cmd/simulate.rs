@@ -15,7 +15,7 @@ use rail_core::nalgebra::{Const, Dyn};
 use rail_core::response::System;
 use rail_core::simulate::job::{self, resolve_value, NonlinearRun, SimulateJob, SimulateReport};
 use rail_core::simulate::nonlinear::{Flange, NonlinearOptions, Rosenbrock23};
-use rail_core::simulate::{system_from_fixed, SimulationError, Start};
+use rail_core::simulate::{SimulationError, Start};
 use rail_core::system::{FixedSystem, RailModel};
 use rail_core::units::Dimension;
 use rail_core::units::{parse_length, parse_speed};
@@ -203,7 +203,7 @@ fn fixed_system<M: RailModel<17, 4>>(
     let p = M::params_with(&sets)?;
     Ok(move |v: f64| {
         rail_core::model::Model::check_speed(v).map_err(|e| SimulationError::Spec(e.to_string()))?;
-        Ok(system_from_fixed(&FixedSystem::<17, 4>::assemble::<M>(&p, v)))
+        Ok(FixedSystem::<17, 4>::assemble::<M>(&p, v).to_dynamic())
     })
 }
 

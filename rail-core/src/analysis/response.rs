@@ -49,7 +49,7 @@
 //! cross-check (tests require 1e-9 relative agreement) and the fallback
 //! when the state matrix has no eigenvector basis.
 
-use crate::assemble::{input_positions, Assembler, Matrices};
+use crate::assemble::{input_positions, Assembler};
 use crate::damped::{self, DampedError, Decomposition};
 use crate::frf;
 pub use crate::linalg::quadrature::{integrate, trapezoid};
@@ -376,85 +376,8 @@ pub const GRID_MERGE_REL: f64 = 1e-9;
 // The system at one speed
 // ---------------------------------------------------------------------------
 
-/// Matrices of `M q'' + C q' + K q = B u + B_rate u'` at one speed.
-#[derive(Clone, Debug)]
-pub struct System {
-    /// Mass matrix M [kg, kg m^2].
-    pub m: DMatrix<f64>,
-    /// Damping C = C_susp + C_contact(v) [N s/m, N m s/rad].
-    pub c: DMatrix<f64>,
-    /// Stiffness K = K_susp + K_contact(v) [N/m, N m/rad].
-    pub k: DMatrix<f64>,
-    /// Input matrix B [N/m per m of irregularity], one column per input.
-    pub b: DMatrix<f64>,
-    /// Rate input matrix B_rate [N s/m per m of irregularity].
-    pub b_rate: DMatrix<f64>,
-}
-
-impl System {
-    /// Checks the sizes: M, C, K n x n, B n x ni; a missing B_rate is zero.
-    pub fn new(
-        m: DMatrix<f64>,
-        c: DMatrix<f64>,
-        k: DMatrix<f64>,
-        b: DMatrix<f64>,
-        b_rate: Option<DMatrix<f64>>,
-    ) -> Result<System, ResponseError> {
-        let n = m.nrows();
-        let ni = b.ncols();
-        let square = |x: &DMatrix<f64>| x.nrows() == n && x.ncols() == n;
-        if !(square(&m) && square(&c) && square(&k) && b.nrows() == n) {
-            return Err(ResponseError::Dimension(format!("M, C, K must be {n}x{n} and B {n}xN")));
-        }
-        let b_rate = b_rate.unwrap_or_else(|| DMatrix::zeros(n, ni));
-        if b_rate.nrows() != n || b_rate.ncols() != ni {
-            return Err(ResponseError::Dimension(format!("B_rate must be {n}x{ni}")));
-        }
-        Ok(System { m, c, k, b, b_rate })
-    }
-
-    /// Totals `C = C_susp + C_contact` and `K = K_susp + K_contact` of evaluated matrices.
-    pub fn from_matrices(mats: &Matrices) -> System {
-        System { m: mats.m.clone(), c: mats.c(), k: mats.k(), b: mats.b.clone(), b_rate: mats.b_rate.clone() }
-    }
-
-    /// Number of DOFs n.
-    pub fn ndof(&self) -> usize {
-        self.m.nrows()
-    }
-    /// Number of track inputs (columns of B).
-    pub fn ninput(&self) -> usize {
-        self.b.ncols()
-    }
-
-    /// Receptances `alpha_i = c^T H e_i` at `f_hz` by one dense complex LU.
-    pub fn receptances_dense(&self, c: &DVector<f64>, f_hz: f64) -> Result<Vec<Complex64>, ResponseError> {
-        let h = frf::receptance(&self.m, &self.c, &self.k, &self.b, Some(&self.b_rate), f_hz)?;
-        Ok((0..h.ncols()).map(|i| (0..h.nrows()).map(|j| h[(j, i)] * c[j]).sum()).collect())
-    }
-
-    /// One receptance over a frequency list: `alpha(f) = c^T H(f) e_input`
-    /// [output unit per m of input], by one dense complex LU per frequency
-    /// of that input column only.
-    pub fn receptance_curve(
-        &self,
-        c: &DVector<f64>,
-        input: usize,
-        f_hz: &[f64],
-    ) -> Result<Vec<Complex64>, ResponseError> {
-        if input >= self.ninput() {
-            return Err(ResponseError::Dimension(format!("input {input} of {}", self.ninput())));
-        }
-        let b = self.b.columns(input, 1).into_owned();
-        let br = self.b_rate.columns(input, 1).into_owned();
-        f_hz.iter()
-            .map(|&f| {
-                let h = frf::receptance(&self.m, &self.c, &self.k, &b, Some(&br), f)?;
-                Ok((0..h.nrows()).map(|j| h[(j, 0)] * c[j]).sum())
-            })
-            .collect()
-    }
-}
+/// The system at one speed (its one home is [`crate::system`]).
+pub use crate::system::System;
 
 /// The modal form of one output's receptances at one speed.
 #[derive(Clone, Debug)]

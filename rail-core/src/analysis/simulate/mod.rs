@@ -142,20 +142,6 @@ impl TimeHistory {
     }
 }
 
-/// The matrices of a statically sized (generated) model as the dynamic
-/// [`System`] that [`Plant::from_system`] takes (the
-/// discretization runs once per run; the stepping then uses `Const` sizes).
-pub fn system_from_fixed<const N: usize, const NI: usize>(fs: &crate::system::FixedSystem<N, NI>) -> System {
-    let d = |m: &[f64], r: usize, c: usize| nalgebra::DMatrix::from_column_slice(r, c, m);
-    System {
-        m: d(fs.m.as_slice(), N, N),
-        c: d(fs.c.as_slice(), N, N),
-        k: d(fs.k.as_slice(), N, N),
-        b: d(fs.b.as_slice(), N, NI),
-        b_rate: d(fs.b_rate.as_slice(), N, NI),
-    }
-}
-
 /// The linear simulation on the dynamic path ([`simulate_linear_with`] with
 /// `Dyn` dimensions).
 pub fn simulate_linear(
