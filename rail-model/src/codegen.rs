@@ -57,6 +57,7 @@ const TOTALS: [(&str, &str, [MatrixKind; 2]); 2] = [
     ),
 ];
 use crate::model::{Model, ModelError};
+use crate::symbolic::functions::Code;
 use crate::symbolic::{Expr, Func};
 use std::collections::HashMap;
 use std::fmt::Write;
@@ -184,26 +185,6 @@ fn strlit(s: &str) -> String {
     format!("{s:?}")
 }
 
-fn func_method(f: Func) -> Option<&'static str> {
-    Some(match f {
-        Func::Sqrt => "sqrt",
-        Func::Exp => "exp",
-        Func::Ln => "ln",
-        Func::Log10 => "log10",
-        Func::Sin => "sin",
-        Func::Cos => "cos",
-        Func::Tan => "tan",
-        Func::Asin => "asin",
-        Func::Acos => "acos",
-        Func::Atan => "atan",
-        Func::Sinh => "sinh",
-        Func::Cosh => "cosh",
-        Func::Tanh => "tanh",
-        Func::Abs => "abs",
-        Func::KalkerF11 | Func::KalkerF22 | Func::KalkerF23 | Func::Conicity => return None,
-    })
-}
-
 fn is_compound(e: &Expr) -> bool {
     !matches!(e, Expr::Num(_) | Expr::Sym(_))
 }
@@ -287,13 +268,14 @@ impl<'a> Cse<'a> {
                     _ => format!("f64::powf({bc}, {})", self.emit(x)?),
                 }
             }
-            Expr::Call(f, _) if f.is_load_time() => return Err(load_time_error(*f)),
             Expr::Call(f, args) => {
+                let (head, tail) = match f.spec().code {
+                    Code::F64Method(m) => (format!("f64::{m}"), ""),
+                    Code::Fallible(path) => (format!("{RC}::{path}"), ".unwrap_or(f64::NAN)"),
+                    Code::Folded => return Err(load_time_error(*f)),
+                };
                 let a = args.iter().map(|t| self.emit(t)).collect::<Result<Vec<_>, _>>()?;
-                match func_method(*f) {
-                    Some(m) => format!("f64::{m}({})", a.join(", ")),
-                    None => format!("{RC}::contact::{}({}).unwrap_or(f64::NAN)", f.name(), a.join(", ")),
-                }
+                format!("{head}({}){tail}", a.join(", "))
             }
             Expr::Num(_) | Expr::Sym(_) => unreachable_simple(),
         };

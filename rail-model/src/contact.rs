@@ -1,6 +1,8 @@
 //! Wheel–rail normal contact (Hertz) and Kalker's linear creep coefficients.
 //!
-//! This module is self-contained (std only). It provides
+//! The physics is self-contained (std only); the last section registers
+//! the creep coefficients as functions of the model language
+//! ([`crate::symbolic::functions`]). It provides
 //!
 //! 1. [`hertz_contact`] / [`hertz_from_curvatures`]: the Hertz elliptical
 //!    contact of a wheel on a rail, with the eccentricity obtained by
@@ -132,6 +134,8 @@
 //! * J. A. Greenwood, "Formulas for moderately elliptical Hertzian
 //!   contacts", J. Tribol. 107 (1985) 501–504 (starting guess only).
 
+use crate::symbolic::functions::{Code, DimRule, Eval, FuncSpec};
+use crate::units::Dimension;
 use std::f64::consts::PI;
 
 // ---------------------------------------------------------------------------
@@ -611,6 +615,63 @@ pub fn kalker_f22(n: f64, r_w: f64, r_wt: f64, r_r: f64, e: f64, nu: f64) -> Res
 pub fn kalker_f23(n: f64, r_w: f64, r_wt: f64, r_r: f64, e: f64, nu: f64) -> Result<f64, ContactError> {
     creep_coefficients(n, r_w, r_wt, r_r, e, nu).map(|c| c.f23)
 }
+
+// ---------------------------------------------------------------------------
+// The creep coefficients as functions of the model language
+// ---------------------------------------------------------------------------
+
+/// The dimensions of the arguments of Kalker's creep coefficients, with
+/// what each is: normal load [N], wheel rolling radius, wheel and rail
+/// transverse radii [m], Young's modulus [Pa], Poisson's ratio [1].
+const KALKER_ARGS: [(Dimension, &str); 6] = [
+    (Dimension::FORCE, "the normal load"),
+    (Dimension::LENGTH, "the rolling radius"),
+    (Dimension::LENGTH, "the wheel's transverse radius"),
+    (Dimension::LENGTH, "the rail's transverse radius"),
+    (Dimension::new(1, -1, -2), "Young's modulus"),
+    (Dimension::NONE, "Poisson's ratio"),
+];
+
+/// One of [`kalker_f11`], [`kalker_f22`], [`kalker_f23`] registered in the
+/// expression language under its own name: six arguments in its order,
+/// `ContactError`s as messages, generated as a call of the same function.
+const fn kalker_spec(
+    name: &'static str,
+    eval: fn(&[f64]) -> Result<f64, String>,
+    path: &'static str,
+    result: Dimension,
+) -> FuncSpec {
+    FuncSpec {
+        name,
+        arity: 6,
+        eval: Eval::Fallible(eval),
+        derivative: None,
+        code: Code::Fallible(path),
+        dims: DimRule::Args { args: &KALKER_ARGS, result },
+    }
+}
+
+/// `kalker_f11(N, r_w, R_w, R_r, E, nu)` [N] in the expression language.
+pub const KALKER_F11: FuncSpec = kalker_spec(
+    "kalker_f11",
+    |a| kalker_f11(a[0], a[1], a[2], a[3], a[4], a[5]).map_err(|e| e.to_string()),
+    "contact::kalker_f11",
+    Dimension::FORCE,
+);
+/// `kalker_f22(N, r_w, R_w, R_r, E, nu)` [N] in the expression language.
+pub const KALKER_F22: FuncSpec = kalker_spec(
+    "kalker_f22",
+    |a| kalker_f22(a[0], a[1], a[2], a[3], a[4], a[5]).map_err(|e| e.to_string()),
+    "contact::kalker_f22",
+    Dimension::FORCE,
+);
+/// `kalker_f23(N, r_w, R_w, R_r, E, nu)` [N m] in the expression language.
+pub const KALKER_F23: FuncSpec = kalker_spec(
+    "kalker_f23",
+    |a| kalker_f23(a[0], a[1], a[2], a[3], a[4], a[5]).map_err(|e| e.to_string()),
+    "contact::kalker_f23",
+    Dimension::MOMENT,
+);
 
 // ---------------------------------------------------------------------------
 // Tests

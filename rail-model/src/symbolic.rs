@@ -19,188 +19,8 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::fmt;
 use std::ops::Range;
 
-/// Built-in functions of the expression language.
-///
-/// The contact functions evaluate Hertz contact and Kalker's linear creep
-/// coefficients (see [`crate::contact`]); their arguments are, in order, the
-/// normal load per wheel N [N], the wheel rolling radius r_w [m], the wheel
-/// transverse profile radius R_w [m] (`inf` for a coned tread), the rail head
-/// radius R_r [m], Young's modulus E [Pa] and Poisson's ratio nu [-].
-///
-/// `conicity(wheel, rail, gauge, inclination, amplitude)` is a *load-time*
-/// function: its profile arguments are quoted texts (built-in names or file
-/// paths relative to the model file), the others constant numbers (gauge [m],
-/// rail inclination as a ratio such as `1/40`, amplitude [m]). The model
-/// loader evaluates it from the profiles ([`crate::profile::model_function`])
-/// and puts the number in the expression, recording where it came from in
-/// the parameter's source; no `Conicity` call survives loading, and
-/// [`Func::apply`] and the code generator refuse one.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub enum Func {
-    /// `sqrt(x)`.
-    Sqrt,
-    /// `exp(x)`.
-    Exp,
-    /// Natural logarithm `ln(x)`.
-    Ln,
-    /// Base-10 logarithm `log10(x)`.
-    Log10,
-    /// `sin(x)`, x in rad.
-    Sin,
-    /// `cos(x)`, x in rad.
-    Cos,
-    /// `tan(x)`, x in rad.
-    Tan,
-    /// `asin(x)` [rad].
-    Asin,
-    /// `acos(x)` [rad].
-    Acos,
-    /// `atan(x)` [rad].
-    Atan,
-    /// `sinh(x)`.
-    Sinh,
-    /// `cosh(x)`.
-    Cosh,
-    /// `tanh(x)`.
-    Tanh,
-    /// `abs(x)`.
-    Abs,
-    /// `kalker_f11(N, r_w, R_w, R_r, E, nu)`: Kalker's longitudinal creep coefficient f11 [N].
-    KalkerF11,
-    /// `kalker_f22(N, r_w, R_w, R_r, E, nu)`: Kalker's lateral creep coefficient f22 [N].
-    KalkerF22,
-    /// `kalker_f23(N, r_w, R_w, R_r, E, nu)`: Kalker's lateral/spin creep coefficient f23 [N m].
-    KalkerF23,
-    /// `conicity(wheel, rail, gauge, inclination, amplitude)`, evaluated at load.
-    Conicity,
-}
-
-impl Func {
-    /// Every function with its name in the language and its arity.
-    pub const ALL: [(Func, &'static str, usize); 18] = [
-        (Func::Sqrt, "sqrt", 1),
-        (Func::Exp, "exp", 1),
-        (Func::Ln, "ln", 1),
-        (Func::Log10, "log10", 1),
-        (Func::Sin, "sin", 1),
-        (Func::Cos, "cos", 1),
-        (Func::Tan, "tan", 1),
-        (Func::Asin, "asin", 1),
-        (Func::Acos, "acos", 1),
-        (Func::Atan, "atan", 1),
-        (Func::Sinh, "sinh", 1),
-        (Func::Cosh, "cosh", 1),
-        (Func::Tanh, "tanh", 1),
-        (Func::Abs, "abs", 1),
-        (Func::KalkerF11, "kalker_f11", 6),
-        (Func::KalkerF22, "kalker_f22", 6),
-        (Func::KalkerF23, "kalker_f23", 6),
-        (Func::Conicity, "conicity", 5),
-    ];
-
-    /// Functions evaluated when the model is loaded (their arguments may be
-    /// quoted texts); see the type's documentation.
-    pub fn is_load_time(self) -> bool {
-        self == Func::Conicity
-    }
-
-    /// The name in the expression language, e.g. `kalker_f22`.
-    pub fn name(self) -> &'static str {
-        Self::ALL.iter().find(|(f, _, _)| *f == self).map(|e| e.1).unwrap_or("?")
-    }
-
-    /// The number of arguments (1, or 6 for the contact functions).
-    pub fn arity(self) -> usize {
-        Self::ALL.iter().find(|(f, _, _)| *f == self).map(|e| e.2).unwrap_or(1)
-    }
-
-    /// The function with this name in the expression language, if any.
-    pub fn from_name(name: &str) -> Option<Func> {
-        Self::ALL.iter().find(|(_, n, _)| *n == name).map(|e| e.0)
-    }
-
-    /// Evaluates the function; `Err` carries a message for a domain error.
-    pub fn apply(self, a: &[f64]) -> Result<f64, String> {
-        use crate::contact;
-        let x = a.first().copied().unwrap_or(f64::NAN);
-        let r = match self {
-            Func::Sqrt => x.sqrt(),
-            Func::Exp => x.exp(),
-            Func::Ln => x.ln(),
-            Func::Log10 => x.log10(),
-            Func::Sin => x.sin(),
-            Func::Cos => x.cos(),
-            Func::Tan => x.tan(),
-            Func::Asin => x.asin(),
-            Func::Acos => x.acos(),
-            Func::Atan => x.atan(),
-            Func::Sinh => x.sinh(),
-            Func::Cosh => x.cosh(),
-            Func::Tanh => x.tanh(),
-            Func::Abs => x.abs(),
-            Func::KalkerF11 | Func::KalkerF22 | Func::KalkerF23 => {
-                if a.len() != 6 {
-                    return Err(format!("{} takes 6 arguments", self.name()));
-                }
-                let f = match self {
-                    Func::KalkerF11 => contact::kalker_f11,
-                    Func::KalkerF22 => contact::kalker_f22,
-                    _ => contact::kalker_f23,
-                };
-                return f(a[0], a[1], a[2], a[3], a[4], a[5]).map_err(|e| e.to_string());
-            }
-            Func::Conicity => {
-                return Err(
-                    "conicity(...) is evaluated when the model is loaded; it cannot be applied to numbers".into()
-                )
-            }
-        };
-        if r.is_nan() && !a.iter().any(|v| v.is_nan()) {
-            return Err(format!("{}({}) is outside the function's domain", self.name(), fmt_num(x)));
-        }
-        Ok(r)
-    }
-
-    /// Derivative of a one-argument function at `x`, as an expression.
-    /// `None` for the multi-argument contact functions, which are
-    /// differentiated numerically by [`Expr::diff`]'s caller if needed.
-    fn derivative(self, x: &Expr) -> Option<Expr> {
-        let one = |e: Expr| Some(e);
-        match self {
-            Func::Sqrt => one(Expr::mul(vec![
-                Expr::Num(0.5),
-                Expr::pow(Expr::call(Func::Sqrt, vec![x.clone()]), Expr::Num(-1.0)),
-            ])),
-            Func::Exp => one(Expr::call(Func::Exp, vec![x.clone()])),
-            Func::Ln => one(Expr::pow(x.clone(), Expr::Num(-1.0))),
-            Func::Log10 => {
-                one(Expr::mul(vec![Expr::Num(1.0 / std::f64::consts::LN_10), Expr::pow(x.clone(), Expr::Num(-1.0))]))
-            }
-            Func::Sin => one(Expr::call(Func::Cos, vec![x.clone()])),
-            Func::Cos => one(Expr::neg(Expr::call(Func::Sin, vec![x.clone()]))),
-            Func::Tan => one(Expr::pow(Expr::call(Func::Cos, vec![x.clone()]), Expr::Num(-2.0))),
-            Func::Asin => one(Expr::pow(
-                Expr::add(vec![Expr::Num(1.0), Expr::neg(Expr::pow(x.clone(), Expr::Num(2.0)))]),
-                Expr::Num(-0.5),
-            )),
-            Func::Acos => one(Expr::neg(Expr::pow(
-                Expr::add(vec![Expr::Num(1.0), Expr::neg(Expr::pow(x.clone(), Expr::Num(2.0)))]),
-                Expr::Num(-0.5),
-            ))),
-            Func::Atan => {
-                one(Expr::pow(Expr::add(vec![Expr::Num(1.0), Expr::pow(x.clone(), Expr::Num(2.0))]), Expr::Num(-1.0)))
-            }
-            Func::Sinh => one(Expr::call(Func::Cosh, vec![x.clone()])),
-            Func::Cosh => one(Expr::call(Func::Sinh, vec![x.clone()])),
-            Func::Tanh => one(Expr::pow(Expr::call(Func::Cosh, vec![x.clone()]), Expr::Num(-2.0))),
-            // d|x|/dx = x/|x|, undefined at 0 (evaluates to NaN there).
-            Func::Abs => {
-                one(Expr::mul(vec![x.clone(), Expr::pow(Expr::call(Func::Abs, vec![x.clone()]), Expr::Num(-1.0))]))
-            }
-            Func::KalkerF11 | Func::KalkerF22 | Func::KalkerF23 | Func::Conicity => None,
-        }
-    }
-}
+pub mod functions;
+pub use functions::{Func, FuncSpec, MAX_ARITY};
 
 /// A symbolic expression in canonical or raw form.
 #[derive(Clone, Debug, PartialEq)]
@@ -1392,7 +1212,7 @@ impl Parser<'_> {
             Tok::Ident(name) => {
                 if self.peek_op() == Some('(') {
                     let Some(func) = Func::from_name(&name) else {
-                        let names: Vec<&str> = Func::ALL.iter().map(|f| f.1).collect();
+                        let names: Vec<&str> = Func::ALL.iter().map(|f| f.name()).collect();
                         return Err(ExprError {
                             span,
                             message: format!("unknown function '{name}'; known functions: {}", names.join(", ")),
@@ -1615,11 +1435,11 @@ impl Compiled {
             Compiled::PowI(b, n) => b.eval(values)?.powi(*n),
             Compiled::Pow(b, e) => b.eval(values)?.powf(e.eval(values)?),
             Compiled::Call(f, args) => {
-                let mut vals = [0.0; 6];
-                for (i, a) in args.iter().enumerate().take(6) {
+                let mut vals = [0.0; MAX_ARITY];
+                for (i, a) in args.iter().enumerate().take(MAX_ARITY) {
                     vals[i] = a.eval(values)?;
                 }
-                f.apply(&vals[..args.len().min(6)])?
+                f.apply(&vals[..args.len().min(MAX_ARITY)])?
             }
         })
     }

@@ -18,6 +18,7 @@
 //! unit, which is the author's statement); a role checks exact and loose
 //! dimensions alike (its numbers are counts: `2*k_py`, `-2*f22*dy/v`).
 
+use crate::symbolic::functions::DimRule;
 use crate::symbolic::{Expr, Func, MAX_DEPTH};
 use crate::units::Dimension;
 
@@ -148,27 +149,18 @@ fn walk(e: &Expr, sym: &dyn Fn(&str) -> Dim, depth: usize) -> Result<Dim, String
     })
 }
 
-/// The dimensions of the arguments of Kalker's creep coefficients: normal
-/// load [N], wheel rolling radius, wheel and rail transverse radii [m],
-/// Young's modulus [Pa], Poisson's ratio [1].
-const KALKER_ARGS: [(Dimension, &str); 6] = [
-    (Dimension::FORCE, "the normal load"),
-    (Dimension::LENGTH, "the rolling radius"),
-    (Dimension::LENGTH, "the wheel's transverse radius"),
-    (Dimension::LENGTH, "the rail's transverse radius"),
-    (Dimension::new(1, -1, -2), "Young's modulus"),
-    (Dimension::NONE, "Poisson's ratio"),
-];
-
+/// The dimension of a call of `f` by its rule in the function table
+/// ([`crate::symbolic::functions`]).
 fn call(f: Func, args: &[Expr], dims: &[Dim]) -> Result<Dim, String> {
     let one = Dim::Exact(Dimension::NONE);
-    Ok(match f {
-        Func::Sqrt => dims.first().copied().unwrap_or(Dim::Unknown).map(|d| d.powf(0.5)),
-        Func::Abs => dims.first().copied().unwrap_or(Dim::Unknown),
-        Func::KalkerF11 | Func::KalkerF22 | Func::KalkerF23 => {
-            for ((d, a), (want, what)) in dims.iter().zip(args).zip(KALKER_ARGS) {
+    let first = || dims.first().copied().unwrap_or(Dim::Unknown);
+    Ok(match f.spec().dims {
+        DimRule::Power(p) => first().map(|d| d.powf(p)),
+        DimRule::Same => first(),
+        DimRule::Args { args: needs, result } => {
+            for ((d, a), (want, what)) in dims.iter().zip(args).zip(needs) {
                 if let Dim::Exact(d) = d {
-                    if *d != want {
+                    if d != want {
                         return Err(format!(
                             "argument '{a}' of {} is {what}, which needs {want}, but it has dimension {d}",
                             f.name()
@@ -176,16 +168,10 @@ fn call(f: Func, args: &[Expr], dims: &[Dim]) -> Result<Dim, String> {
                     }
                 }
             }
-            if f == Func::KalkerF23 {
-                Dim::Exact(Dimension::MOMENT)
-            } else {
-                Dim::Exact(Dimension::FORCE)
-            }
+            Dim::Exact(result)
         }
-        // Evaluated at load to a number; never reaches here.
-        Func::Conicity => one,
-        // Transcendental functions take and give pure numbers (angles in rad).
-        _ => {
+        DimRule::Number => one,
+        DimRule::PureNumber => {
             if let (Some(Dim::Exact(d)), Some(a)) = (dims.first(), args.first()) {
                 if !d.is_none() {
                     return Err(format!(

@@ -24,7 +24,20 @@ use super::conicity::{equivalent_conicity, DeltaR};
 use super::geometry::{ContactGeometry, TrackGeometry, WheelsetGeometry};
 use super::read::{load, ProfileOptions};
 use super::ProfileKind;
+use crate::symbolic::functions::{Code, DimRule, Eval, FuncSpec};
 use std::path::Path;
+
+/// `conicity(...)` in the expression language: five arguments, evaluated by
+/// the model loader (through [`conicity`]) when the file is read, so the
+/// expression and the generated code hold its number.
+pub const CONICITY: FuncSpec = FuncSpec {
+    name: "conicity",
+    arity: 5,
+    eval: Eval::LoadTime,
+    derivative: None,
+    code: Code::Folded,
+    dims: DimRule::Number,
+};
 
 /// Flange-back distance below the gauge, mm: 1435 - 1360 for the Manchester
 /// benchmark (CONTACT `test_mbench.f90`).
