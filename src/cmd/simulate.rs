@@ -202,7 +202,7 @@ fn fixed_system<M: RailModel<17, 4>>(
     let sets: Vec<(&str, f64)> = overrides.iter().map(|(k, v)| (k.as_str(), *v)).collect();
     let p = M::params_with(&sets)?;
     Ok(move |v: f64| {
-        rail_core::model::Model::check_speed(v).map_err(|e| SimulationError::Spec(e.to_string()))?;
+        rail_core::model::Model::check_speed(v)?;
         Ok(FixedSystem::<17, 4>::assemble::<M>(&p, v).to_dynamic())
     })
 }

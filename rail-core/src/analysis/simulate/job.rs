@@ -191,9 +191,8 @@ where
         None => {
             // Above the critical speed the linear response grows without
             // bound: refuse, as `rail response` does.
-            crate::response::check_stable(&crate::response::state_eigenvalues(&sys)?, v).map_err(|e| {
-                SimulationError::Spec(format!("{e}; the nonlinear contact (--nonlinear) bounds the motion"))
-            })?;
+            crate::response::check_stable(&crate::response::state_eigenvalues(&sys)?, v)
+                .map_err(SimulationError::Unstable)?;
             let req = LinearRequest {
                 outputs: &outputs,
                 record: &record,

@@ -43,6 +43,11 @@ pub enum SimulationError {
     #[error("simulation: {0}")]
     /// Invalid request (what was expected is in the message).
     Spec(String),
+    #[error("simulation: {0}; the nonlinear contact (--nonlinear) bounds the motion")]
+    /// The linear system is not asymptotically stable at the requested
+    /// speed ([`crate::response::check_stable`]), so its response grows
+    /// without bound.
+    Unstable(#[source] ResponseError),
     #[error("simulation: non-finite values in {0}")]
     /// Non-finite numbers where finite ones were expected.
     NonFinite(String),
