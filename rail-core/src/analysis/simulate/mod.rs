@@ -43,6 +43,11 @@ pub enum SimulationError {
     #[error("simulation: {0}")]
     /// Invalid request (what was expected is in the message).
     Spec(String),
+    #[error("simulation: {0}; the nonlinear contact (--nonlinear) bounds the motion")]
+    /// The linear system is not asymptotically stable at the requested
+    /// speed ([`crate::response::check_stable`]), so its response grows
+    /// without bound.
+    Unstable(#[source] ResponseError),
     #[error("simulation: non-finite values in {0}")]
     /// Non-finite numbers where finite ones were expected.
     NonFinite(String),
@@ -139,20 +144,6 @@ impl TimeHistory {
     /// Root mean square of a sample series.
     pub fn rms(x: &[f64]) -> f64 {
         (x.iter().map(|v| v * v).sum::<f64>() / x.len().max(1) as f64).sqrt()
-    }
-}
-
-/// The matrices of a statically sized (generated) model as the dynamic
-/// [`System`] that [`Plant::from_system`] takes (the
-/// discretization runs once per run; the stepping then uses `Const` sizes).
-pub fn system_from_fixed<const N: usize, const NI: usize>(fs: &crate::system::FixedSystem<N, NI>) -> System {
-    let d = |m: &[f64], r: usize, c: usize| nalgebra::DMatrix::from_column_slice(r, c, m);
-    System {
-        m: d(fs.m.as_slice(), N, N),
-        c: d(fs.c.as_slice(), N, N),
-        k: d(fs.k.as_slice(), N, N),
-        b: d(fs.b.as_slice(), N, NI),
-        b_rate: d(fs.b_rate.as_slice(), N, NI),
     }
 }
 
