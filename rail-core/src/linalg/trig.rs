@@ -19,6 +19,16 @@
 //!
 //! Arguments with `|x| >= REDUCTION_LIMIT` (where `n` would exceed 2^19)
 //! or non-finite ones go to libm's `sin_cos`, element by element.
+//!
+//! The constants below are fdlibm's, copied as published, under its notice:
+//! "Copyright (C) 1993 by Sun Microsystems, Inc. All rights reserved.
+//! Developed at SunPro, a Sun Microsystems, Inc. business. Permission to
+//! use, copy, modify, and distribute this software is freely granted,
+//! provided that this notice is preserved."
+
+// The constants keep fdlibm's decimal text (more digits than an f64 holds)
+// so that they can be compared with the source.
+#![allow(clippy::excessive_precision)]
 
 /// pi/2 = PIO2_1 + PIO2_2 + PIO2_3 + ...: the first 33 bits.
 const PIO2_1: f64 = 1.570_796_326_734_125_614_17e+00;
@@ -125,7 +135,12 @@ mod tests {
             let c = k as f64 * std::f64::consts::FRAC_PI_2;
             x.extend([c, c * (1.0 + 1e-15), c + 1e-9, c - 1e-12]);
         }
-        x.extend([0.0, -0.0, 1e-300, 1e-8, -3e-5, 0.785, 0.7854, 2.35619]);
+        // Arguments next to pi/4 and 3 pi/4 (the polynomials' range ends),
+        // written as decimals on purpose.
+        #[allow(clippy::approx_constant)]
+        let near_ends = [0.785, 0.7854, 2.35619];
+        x.extend([0.0, -0.0, 1e-300, 1e-8, -3e-5]);
+        x.extend(near_ends);
         let far = [REDUCTION_LIMIT, -REDUCTION_LIMIT * 3.0, 1e12, f64::INFINITY, f64::NAN];
         x.extend(far);
         let mut s = vec![0.0; x.len()];
