@@ -134,6 +134,7 @@ pub(crate) fn run(asm: &Assembler, p: &[f64], r: &Request) -> Res<Arrays> {
         start,
         nonlinear,
         out_dir: None,
+        png: false,
         path_name: "dynamic",
     };
     let report = job::simulate(&spec, Dyn(2 * asm.model.ndof()), Dyn(asm.model.ninput())).map_err(rail)?;

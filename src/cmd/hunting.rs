@@ -35,6 +35,9 @@ pub struct HuntingArgs {
     /// Folder for bifurcation.csv and bifurcation.svg.
     #[arg(long, default_value = "out/hunting")]
     out: PathBuf,
+    /// Also write the plots as PNG beside the SVG (embedded font).
+    #[arg(long)]
+    png: bool,
     #[command(flatten)]
     contact: ContactArgs,
 }
@@ -62,6 +65,7 @@ pub fn run(a: &HuntingArgs) -> anyhow::Result<()> {
         ramp,
         linear_step_m_s: 5.0 / 3.6,
         out_dir: Some(&a.out),
+        png: a.png,
     })?;
     println!(
         "model {}: ramp {:.1} -> {:.1} km/h at {:.2} km/h per s, mu = {}, contact half-distance {} m, normal load {} N{}",

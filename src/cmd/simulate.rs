@@ -127,6 +127,9 @@ pub struct SimulateArgs {
     /// Folder for simulation.csv and the SVG plots.
     #[arg(long, default_value = "out/simulate")]
     out: PathBuf,
+    /// Also write the plots as PNG beside the SVG (embedded font).
+    #[arg(long)]
+    png: bool,
     /// Nonlinear wheel-rail contact (creep saturation, optional flange).
     #[arg(long)]
     nonlinear: bool,
@@ -245,6 +248,7 @@ pub fn run(a: &SimulateArgs) -> anyhow::Result<()> {
         start,
         nonlinear,
         out_dir: Some(&a.out),
+        png: a.png,
         path_name: "dynamic",
     };
     let report = match (builtin, asm.model.name.as_str()) {

@@ -29,7 +29,7 @@ fn rms_of(text: &str, channel: &str) -> f64 {
 fn simulate_linear_matches_response_and_writes_files() {
     let out = tmp("simulate");
     let dir = out.to_str().unwrap_or(".");
-    let so = ok(&["simulate", "--speed", "30km/h", "--length", "1km", "--out", dir]);
+    let so = ok(&["simulate", "--speed", "30km/h", "--length", "1km", "--out", dir, "--png"]);
     assert!(so.contains("linear (fixed, generated emu17_paper)"), "{so}");
     assert!(so.contains("periodic steady state"), "{so}");
     let rec = number_after(&so, "record RMS");
@@ -57,6 +57,10 @@ fn simulate_linear_matches_response_and_writes_files() {
         assert!(svg.contains("<svg") && svg.contains("time t [s]"), "{f}");
     }
     assert_layout_ok(&[&out]);
+    // --png: each plot also as PNG, with text drawn by the embedded font.
+    let (w, h, ink) =
+        rail_core::report::png::ink_pixels(&std::fs::read(out.join("track.png")).expect("track.png")).expect("decodes");
+    assert!(w > 1000 && h > 500 && ink > 5000, "{w} x {h}, {ink} ink pixels");
     let dynamic = ok(&["simulate", "models/emu17_paper.toml", "--speed", "30km/h", "--length", "1km", "--out", dir]);
     assert!(dynamic.contains("linear (dynamic)"), "{dynamic}");
     for ch in ["car_lateral displacement", "car_lateral acceleration"] {

@@ -128,10 +128,9 @@ fn response_errors_have_one_prefix() {
 
 /// Regression test for the `--tolerance=1e-15m/s` hang of issue 10 (the
 /// bisection at stability.rs ran while `hi - lo > tol`; below one ulp the
-/// midpoint rounds back to an end). The fix belongs to the eigen/stability
-/// branch; this only pins it.
+/// midpoint rounds back to an end). The bisection now ends at a floor of a
+/// few ulps (`StabilityCriterion::ulps_floor`); this pins it through the CLI.
 #[test]
-#[ignore = "fixed on the eigen branch"]
 fn stability_tolerance_below_an_ulp_terminates() {
     for tol in ["1e-15m/s", "5e-324m/s"] {
         let start = Instant::now();

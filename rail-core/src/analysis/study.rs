@@ -455,23 +455,32 @@ pub fn run(asm: &Assembler, study: &Study, plan: &[Vec<f64>], progress: &(dyn Fn
 }
 
 impl StudyResult {
-    /// The result column [`StudyResult::plot`] draws: the first that is not
-    /// a round-off zero in every row, i.e. whose largest magnitude exceeds
-    /// 1e-9 of the table's largest (the rigid-body modes of a free vehicle
-    /// in `--of modes` come out near 1e-13 Hz against frequencies of order
-    /// 1 Hz, and a plot of them shows only round-off); the first column
-    /// when all are.
+    /// The result column [`StudyResult::plot`] draws: the first that is
+    /// not a round-off zero in every row (its largest magnitude above 1e-9
+    /// of the table's largest: the rigid-body modes of a free vehicle in
+    /// `--of modes` come out at 0 or near 1e-13 Hz) and that varies over
+    /// the study (a spread above 1e-9 of its magnitude: a mode the varied
+    /// parameter does not touch is constant to round-off); failing that the
+    /// first that is not a round-off zero, and the first column when all are.
     pub fn plotted(&self) -> usize {
-        let col_max = |j: usize| {
-            self.rows
-                .iter()
-                .filter_map(|r| r.results.get(j))
-                .filter(|x| x.is_finite())
-                .fold(0.0f64, |m, x| m.max(x.abs()))
-        };
-        let maxes: Vec<f64> = (0..self.quantities.len()).map(col_max).collect();
-        let top = maxes.iter().copied().fold(0.0f64, f64::max);
-        maxes.iter().position(|&m| m > 1e-9 * top).unwrap_or(0)
+        let stats: Vec<(f64, f64, f64)> = (0..self.quantities.len())
+            .map(|j| {
+                self.rows
+                    .iter()
+                    .filter_map(|r| r.results.get(j))
+                    .filter(|x| x.is_finite())
+                    .fold((0.0f64, f64::INFINITY, f64::NEG_INFINITY), |(m, lo, hi), &x| {
+                        (m.max(x.abs()), lo.min(x), hi.max(x))
+                    })
+            })
+            .collect();
+        let top = stats.iter().map(|s| s.0).fold(0.0f64, f64::max);
+        let nonzero = |s: &(f64, f64, f64)| s.0 > 1e-9 * top;
+        stats
+            .iter()
+            .position(|s| nonzero(s) && s.2 - s.1 > 1e-9 * s.0)
+            .or_else(|| stats.iter().position(nonzero))
+            .unwrap_or(0)
     }
 
     /// The table as CSV: the parameters, the quantities, then `note`
@@ -666,9 +675,22 @@ mod tests {
         let j = r.plotted();
         let top = r.rows.iter().flat_map(|row| row.results.iter().copied()).fold(0.0f64, f64::max);
         for row in &r.rows {
-            assert!(row.results[..j].iter().all(|f| f.abs() < 1e-9 * top), "skipped columns are round-off: {row:?}");
             assert!(row.results[j] > 1e-3, "the plotted mode is elastic: {row:?}");
         }
+        // Every skipped column is a round-off zero or constant to round-off
+        // (f3, the car's lateral mode on the secondary, does not depend on
+        // the primary's k_px), and the plotted one varies.
+        let spread = |k: usize| {
+            let v: Vec<f64> = r.rows.iter().map(|row| row.results[k]).collect();
+            let (lo, hi) = v.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
+            (hi - lo, lo.abs().max(hi.abs()))
+        };
+        for k in 0..j {
+            let (d, m) = spread(k);
+            assert!(m < 1e-9 * top || d <= 1e-9 * m, "column {k} skipped: spread {d} of {m}");
+        }
+        let (d, m) = spread(j);
+        assert!(d > 1e-3 * m, "the plotted column varies: {d} of {m}");
         assert!(j > 0, "emu17 has rigid-body modes on its suspension");
         let svg = r.plot("emu17", true).to_svg().expect("svg");
         assert!(svg.contains("k_px [N/m]") && svg.contains(&format!("f{} [Hz]", j + 1)), "axis labels with units");

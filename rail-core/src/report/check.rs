@@ -1,7 +1,7 @@
 //! Layout checks of a plot SVG, read back through usvg with the embedded
 //! font (so text extents are those of the real glyphs): every text inside
 //! the canvas, the title above the plot area, the x tick labels apart,
-//! labelled ticks at both ends of log axes, and the legend box disjoint from
+//! no tick label repeated on an axis, labelled ticks at both ends of log axes, and the legend box disjoint from
 //! the bounding box of the drawn data. Used by the tests of every plot.
 
 use resvg::usvg::{self, Node, Rect};
@@ -69,6 +69,18 @@ fn texts_in(n: &Node) -> Vec<Bbox> {
     }
 }
 
+/// The strings of the text elements under `n`.
+fn strings_in(n: &Node) -> Vec<String> {
+    let mut v = Vec::new();
+    match n {
+        Node::Group(g) => walk(g, &mut v),
+        _ => v.push(n),
+    }
+    v.iter()
+        .filter_map(|c| if let Node::Text(t) = c { Some(t.chunks().iter().map(|k| k.text()).collect()) } else { None })
+        .collect()
+}
+
 fn paths_in(n: &Node) -> Option<Bbox> {
     let Node::Group(g) = n else { return None };
     let mut v = Vec::new();
@@ -125,6 +137,14 @@ pub fn check_svg(svg: &str) -> Result<Findings, super::png::PngError> {
             if labels.is_empty() {
                 f.problems.push(format!("{p}: no {axis} tick labels"));
                 continue;
+            }
+            // Distinct ticks need distinct labels: a repeated label means
+            // the format hides the differences (a round-off range drawn
+            // as if it were data).
+            let mut strings = strings_in(ticks);
+            strings.sort();
+            if let Some(w) = strings.windows(2).find(|w| w[0] == w[1]) {
+                f.problems.push(format!("{p}: {axis} tick label '{}' repeats", w[0]));
             }
             if axis == "x" {
                 labels.sort_by(|a, b| a.x0.total_cmp(&b.x0));

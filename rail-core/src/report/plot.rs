@@ -364,10 +364,18 @@ fn finite_range(values: impl Iterator<Item = f64>, scale: Scale) -> Option<(f64,
 /// the top; ranges that start near zero start at zero. Unless `fixed`, the
 /// ends are moved out to the next tick so that both are labelled.
 fn linear_axis(mut lo: f64, mut hi: f64, headroom: bool, fixed: bool, target: f64, step: Option<f64>) -> AxisLayout {
-    if hi - lo <= f64::EPSILON * hi.abs().max(lo.abs()).max(1e-300) {
-        let d = (lo.abs() * 0.1).max(1e-12);
-        lo -= d;
-        hi += d;
+    // Data constant to round-off (a spread of at most 1e-9 of its
+    // magnitude, e.g. a frequency that does not depend on the varied
+    // parameter, or exact zeros) is drawn as a flat line in a range of
+    // +-10 % of its value (+-1 about zero): stretching the round-off over
+    // the whole height would show noise as data, with tick labels that
+    // cannot tell the ticks apart.
+    let mag = hi.abs().max(lo.abs());
+    if hi - lo <= 1e-9 * mag || mag == 0.0 {
+        let mid = 0.5 * (lo + hi);
+        let d = if mag > 0.0 { 0.1 * mag } else { 1.0 };
+        lo = mid - d;
+        hi = mid + d;
     }
     if !fixed {
         let span = hi - lo;
@@ -1156,6 +1164,56 @@ mod tests {
         let found = super::super::check::check_svg(&bad).expect("parses");
         assert!(found.problems.iter().any(|p| p.contains("legend box overlaps")), "{:#?}", found.problems);
         assert!(found.problems.iter().any(|p| p.contains("leaves the")), "{:#?}", found.problems);
+    }
+
+    /// Data constant to round-off (a natural frequency that does not depend
+    /// on the varied parameter, 1.4541712581721513-1.454171258172169 Hz from
+    /// `rail study emu17 --of modes --vary k_px=...`) and exact zeros get a
+    /// flat line in a readable range with distinct tick labels; the layout
+    /// check catches repeated labels, which is what that data drew before
+    /// (five ticks all labelled "1").
+    #[test]
+    fn round_off_constant_data_is_drawn_flat() {
+        let a = linear_axis(1.4541712581721513, 1.454171258172169, true, false, 7.0, None);
+        assert!(a.lo < 1.35 && a.hi > 1.55 && a.hi - a.lo < 0.5, "{} .. {}", a.lo, a.hi);
+        let z = linear_axis(0.0, 0.0, true, false, 7.0, None);
+        assert!(z.lo <= -1.0 && z.hi >= 1.0 && z.hi < 2.0, "{} .. {}", z.lo, z.hi);
+        for axis in [&a, &z] {
+            let mut labels: Vec<&str> = axis.major.iter().map(|t| t.1.as_str()).collect();
+            labels.sort();
+            labels.dedup();
+            assert_eq!(labels.len(), axis.major.len(), "{:?}", axis.major);
+        }
+        let pts = vec![(2e5, 1.4541712581721593), (6.5e5, 1.454171258172169), (2e6, 1.4541712581721513)];
+        let svg =
+            Plot::new("f3 over k_px", "k_px [N/m]", "f3 [Hz]").with(Series::line("f3", pts)).to_svg().expect("svg");
+        let found = super::super::check::check_svg(&svg).expect("parses");
+        assert!(found.problems.is_empty(), "{:#?}", found.problems);
+        // The same plot with its y tick labels all made "1" fails the check.
+        let mut bad = String::new();
+        let mut rest = svg.as_str();
+        let mut in_y = false;
+        while let Some(i) = rest.find('<') {
+            bad.push_str(&rest[..i]);
+            rest = &rest[i..];
+            let end = rest.find('>').map_or(rest.len(), |e| e + 1);
+            let tag = &rest[..end];
+            if tag.contains("-yticks") {
+                in_y = true;
+            } else if in_y && tag.starts_with("</g") {
+                in_y = false;
+            }
+            bad.push_str(tag);
+            rest = &rest[end..];
+            if in_y && tag.starts_with("<text") {
+                let close = rest.find("</text>").unwrap_or(0);
+                bad.push('1');
+                rest = &rest[close..];
+            }
+        }
+        bad.push_str(rest);
+        let found = super::super::check::check_svg(&bad).expect("parses");
+        assert!(found.problems.iter().any(|p| p.contains("tick label '1' repeats")), "{:#?}", found.problems);
     }
 
     #[test]

@@ -91,6 +91,8 @@ pub struct SimulateJob<'a> {
     pub nonlinear: Option<NonlinearRun>,
     /// Where to write the CSV and SVG files (`None`: nothing written).
     pub out_dir: Option<&'a Path>,
+    /// Also write each SVG plot as PNG beside it (embedded font, `report::png`).
+    pub png: bool,
     /// The stepping path's name for the report (`fixed` or `dynamic`).
     pub path_name: &'static str,
 }
@@ -259,7 +261,7 @@ where
         history,
     };
     if let Some(dir) = job.out_dir {
-        report.files = write_files(&report, dir)?;
+        report.files = write_files(&report, dir, job.png)?;
     }
     Ok(report)
 }
@@ -379,7 +381,7 @@ fn envelope(t_step: f64, y: &[f64], bins: usize) -> Vec<(f64, f64)> {
     pts
 }
 
-fn write_files(r: &SimulateReport, dir: &Path) -> Result<Vec<PathBuf>, SimulationError> {
+fn write_files(r: &SimulateReport, dir: &Path, png: bool) -> Result<Vec<PathBuf>, SimulationError> {
     std::fs::create_dir_all(dir).map_err(|e| io_err(dir, e))?;
     let h = &r.history;
     let mut files = Vec::new();
@@ -421,7 +423,7 @@ fn write_files(r: &SimulateReport, dir: &Path) -> Result<Vec<PathBuf>, Simulatio
                 format!("{} [{unit}]", q.name()),
             )
             .with(Series::line(*o, envelope(h.step_s, d, 2000)))
-            .write_svg(&path)?;
+            .write(&path, png)?;
             files.push(path);
         }
     }
@@ -430,7 +432,7 @@ fn write_files(r: &SimulateReport, dir: &Path) -> Result<Vec<PathBuf>, Simulatio
     for (n, u) in h.inputs.names.iter().zip(&h.inputs.u).take(2) {
         plot = plot.with(Series::line(n.as_str(), envelope(h.step_s, &u[..h.len().min(u.len())], 2000)));
     }
-    plot.write_svg(&path)?;
+    plot.write(&path, png)?;
     files.push(path);
     Ok(files)
 }
@@ -449,6 +451,8 @@ pub struct HuntingJob<'a> {
     pub linear_step_m_s: f64,
     /// Where to write `bifurcation.csv` and `bifurcation.svg`.
     pub out_dir: Option<&'a Path>,
+    /// Also write each SVG plot as PNG beside it (embedded font, `report::png`).
+    pub png: bool,
 }
 
 /// The result of [`hunting`].
@@ -529,7 +533,7 @@ pub fn hunting(job: &HuntingJob) -> Result<HuntingReport, SimulationError> {
                 vec![(vn * 3.6, 0.0), (vn * 3.6, top)],
             ));
         }
-        plot.write_svg(&svg)?;
+        plot.write(&svg, job.png)?;
         report.files = vec![csv, svg];
     }
     Ok(report)
