@@ -172,17 +172,9 @@ fn analyze_writes_the_figures() {
         assert!(svg.contains(unit), "{f} lacks {unit}");
     }
     // Every figure passes the layout checks (text inside the canvas, labels
-    // at both ends of log axes, legend off the data).
-    let mut svgs = 0;
-    for entry in std::fs::read_dir(&d).expect("dir") {
-        let path = entry.expect("entry").path();
-        if path.extension().is_some_and(|x| x == "svg") {
-            svgs += 1;
-            let found =
-                rail_core::report::check::check_svg(&std::fs::read_to_string(&path).expect("svg")).expect("parses");
-            assert!(found.problems.is_empty(), "{}: {:#?}", path.display(), found.problems);
-        }
-    }
+    // at both ends of log axes, legend off the data); mode shapes have no
+    // plot area.
+    let svgs = assert_layout_ok_with(&[&d], false);
     // 9 above, 3 stability figures, 6 natural mode shapes.
     assert!(svgs >= 18, "{svgs} SVG files");
     // PNGs with text: the embedded font was used.

@@ -285,13 +285,7 @@ pub struct StudyResult {
 /// The SI unit of each column of [`quantities`] (same order): the
 /// parameters' units from their declared dimensions, the RMS units from the
 /// output's kind (m or rad), a gradient in result unit per parameter unit.
-fn quantity_units(
-    asm: &Assembler,
-    of: &Of,
-    varies: &[Vary],
-    gradient: bool,
-    parameter_units: &[String],
-) -> Vec<String> {
+fn quantity_units(asm: &Assembler, of: &Of, gradient: bool, parameter_units: &[String]) -> Vec<String> {
     let mut u: Vec<String> = match of {
         Of::CriticalSpeed { .. } => vec!["m/s".into(), "Hz".into()],
         Of::Modes => vec!["Hz".into(); asm.model.ndof()],
@@ -307,7 +301,7 @@ fn quantity_units(
     };
     if gradient {
         let first = u[0].clone();
-        u.extend(varies.iter().zip(parameter_units).map(|(_, pu)| {
+        u.extend(parameter_units.iter().map(|pu| {
             if pu.is_empty() {
                 format!("{first} per unit")
             } else {
@@ -444,7 +438,7 @@ pub fn run(asm: &Assembler, study: &Study, plan: &[Vec<f64>], progress: &(dyn Fn
                 .map_or(String::new(), |d| d.to_string())
         })
         .collect();
-    let quantity_units = quantity_units(asm, &study.of, &study.varies, study.gradient, &parameter_units);
+    let quantity_units = quantity_units(asm, &study.of, study.gradient, &parameter_units);
     StudyResult {
         parameters: study.varies.iter().map(|v| v.name.clone()).collect(),
         quantities,

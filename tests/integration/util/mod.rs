@@ -75,9 +75,10 @@ pub fn tmp(name: &str) -> PathBuf {
 /// Asserts that every SVG file in `paths` (a file, or a folder whose `.svg`
 /// files are all checked) passes the layout checks of
 /// `rail_core::report::check` (text inside the canvas, labelled ends of
-/// log axes, legend disjoint from the data) and holds at least one plot;
-/// returns the number of SVG files checked, which must be at least one.
-pub fn assert_layout_ok(paths: &[&std::path::Path]) -> usize {
+/// log axes, legend disjoint from the data) and, when `each_has_a_plot`,
+/// holds at least one plot area (mode-shape drawings have none); returns
+/// the number of SVG files checked, which must be at least one.
+pub fn assert_layout_ok_with(paths: &[&std::path::Path], each_has_a_plot: bool) -> usize {
     let mut files = Vec::new();
     for p in paths {
         if p.is_dir() {
@@ -96,7 +97,12 @@ pub fn assert_layout_ok(paths: &[&std::path::Path]) -> usize {
         let svg = std::fs::read_to_string(f).unwrap_or_else(|e| panic!("{}: {e}", f.display()));
         let found = rail_core::report::check::check_svg(&svg).unwrap_or_else(|e| panic!("{}: {e}", f.display()));
         assert!(found.problems.is_empty(), "{}: {:#?}", f.display(), found.problems);
-        assert!(found.plots >= 1, "{}: no plot area found", f.display());
+        assert!(!each_has_a_plot || found.plots >= 1, "{}: no plot area found", f.display());
     }
     files.len()
+}
+
+/// [`assert_layout_ok_with`] for plots: every file holds a plot area.
+pub fn assert_layout_ok(paths: &[&std::path::Path]) -> usize {
+    assert_layout_ok_with(paths, true)
 }
