@@ -66,10 +66,12 @@
 
 use crate::assemble::{Assembler, Matrices};
 use crate::damped::{self, DampedError, Decomposition};
+use crate::linalg::eigen::{newton_eigenpair, EigenOptions, Eigenpair, NEWTON_STEPS};
 use crate::modal;
 use crate::model::ModelError;
 use nalgebra::{DMatrix, DVector};
 use num_complex::Complex64;
+use rayon::prelude::*;
 
 /// Relative tolerance of the neutrality test (module documentation): an
 /// eigenvalue is neutral when `|Re(lambda)| <= 1e-9 |lambda|` (|zeta| <= 1e-9)
@@ -353,6 +355,9 @@ pub struct Crossing {
     pub mode: Mode,
     /// The unstable end of the bracket [m/s], where `mode` was computed.
     pub mode_speed: f64,
+    /// How the bracket was narrowed: by following the crossing mode, or by
+    /// the fallback (and why).
+    pub narrowing: Narrowing,
 }
 
 /// A speed range in which the model is unstable.
@@ -405,6 +410,15 @@ impl StabilityResult {
     pub fn speed_tolerance(&self) -> f64 {
         self.criterion.speed_tolerance
     }
+    /// Every crossing (onsets and offsets), in ascending speed.
+    pub fn crossings(&self) -> impl Iterator<Item = &Crossing> {
+        self.intervals.iter().flat_map(|i| i.from.iter().chain(i.to.iter()))
+    }
+    /// Crossings whose bracket was narrowed by the fallback
+    /// ([`Narrowing::Fallback`]) rather than by following the crossing mode.
+    pub fn fallbacks(&self) -> usize {
+        self.crossings().filter(|c| matches!(c.narrowing, Narrowing::Fallback { .. })).count()
+    }
 }
 
 /// Refuses a model without creep where a critical speed is required (its
@@ -438,10 +452,295 @@ pub fn nearest_eigenvalue(values: &[Complex64], target: Complex64) -> Option<usi
     values.iter().enumerate().min_by(|a, b| (a.1 - target).norm().total_cmp(&(b.1 - target).norm())).map(|(i, _)| i)
 }
 
+/// Index of the eigenvalue a crossing follows: the non-neutral one with
+/// `Im >= 0` of largest real part (the first in `values` on ties).
+fn crossing_mode(crit: &StabilityCriterion, values: &[Complex64]) -> Option<usize> {
+    let scale = spectral_scale(values);
+    let mut best: Option<usize> = None;
+    for (i, l) in values.iter().enumerate() {
+        if l.im < 0.0 || crit.is_neutral(*l, scale) {
+            continue;
+        }
+        if best.is_none_or(|b| l.re > values[b].re) {
+            best = Some(i);
+        }
+    }
+    best
+}
+
+/// How one crossing was narrowed (module documentation).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Narrowing {
+    /// The crossing mode was followed by Newton's method on its eigenpair
+    /// ([`crate::linalg::eigen::newton_eigenpair`]) and the final bracket
+    /// checked by eigenvalue computations at its ends.
+    Tracked {
+        /// Newton steps taken (LU factorisations of the shifted state matrix).
+        newton_steps: usize,
+        /// Eigenvalue computations of the check (0-2: an end that is still
+        /// a grid speed is already known).
+        decompositions: usize,
+    },
+    /// Following the mode failed or was ambiguous, so the bracket was
+    /// narrowed with all eigenvalues at every step (the bisection by
+    /// decompositions).
+    Fallback {
+        /// Why the mode could not be followed.
+        reason: String,
+        /// Eigenvalue computations spent by the fallback.
+        decompositions: usize,
+    },
+}
+
+/// A narrowed bracket: its ends, the crossing mode's eigenvalue (from the
+/// eigenvalue computation) at the unstable end, and how it was narrowed.
+struct Narrowed {
+    stable: f64,
+    unstable: f64,
+    track: Complex64,
+    narrowing: Narrowing,
+}
+
 /// Narrows a bracket between a stable and an unstable speed to the
-/// crossing, following the mode `track` that is unstable at `unstable`
-/// (module documentation); `stable_values` are the eigenvalues already
-/// computed at `stable` (may be empty).
+/// crossing (module documentation): the crossing mode of the eigenvalues
+/// `unstable_values` at `unstable` is followed by Newton's method on its
+/// eigenpair ([`follow`]); when that fails or is ambiguous, by eigenvalue
+/// computations at every step ([`bisect`]). `stable_values` are the
+/// eigenvalues at `stable`. Both the root locus and [`critical_speed`] call
+/// this with the same values, so they give the same crossing to the bit.
+fn narrow(
+    asm: &Assembler,
+    params: &[f64],
+    crit: &StabilityCriterion,
+    (stable, unstable): (f64, f64),
+    stable_values: &[Complex64],
+    unstable_values: &[Complex64],
+) -> Result<Narrowed, StabilityError> {
+    let track = match crossing_mode(crit, unstable_values) {
+        Some(i) => unstable_values[i],
+        None => crit.least_stable(unstable_values).map(|i| unstable_values[i]).unwrap_or_default(),
+    };
+    match follow(asm, params, crit, (stable, unstable), track, stable_values, unstable_values)? {
+        Ok(n) => Ok(n),
+        Err(reason) => bisect(asm, params, crit, stable, unstable, track, stable_values, reason),
+    }
+}
+
+/// The next speed of a bracket `[stable, unstable]` (either order): regula
+/// falsi on g with the Anderson-Björck safeguards of [`bisect`], or the
+/// midpoint; `None` when the midpoint is no longer representable between
+/// the ends.
+fn next_speed(
+    crit: &StabilityCriterion,
+    stable: f64,
+    unstable: f64,
+    g: Option<(f64, f64)>,
+    slow: usize,
+) -> Option<f64> {
+    let width = (unstable - stable).abs();
+    let mid = 0.5 * (stable + unstable);
+    if mid == stable || mid == unstable {
+        return None;
+    }
+    let mut x = mid;
+    if let (Some((gs, gu)), true) = (g, slow < 4) {
+        let rf = stable + (unstable - stable) * (gs / (gs - gu));
+        let target = crit.speed_tolerance.max(crit.ulps_floor * f64::EPSILON * stable.abs().max(unstable.abs()));
+        let inset = (0.499 * target).min(0.25 * width);
+        let (lo, hi) = (stable.min(unstable) + inset, stable.max(unstable) - inset);
+        if rf.is_finite() && lo < hi {
+            x = rf.clamp(lo, hi);
+        }
+    }
+    if x == stable || x == unstable {
+        x = mid;
+    }
+    Some(x)
+}
+
+/// The distance from `values[k]` to the nearest other eigenvalue of `values`.
+fn gap(values: &[Complex64], k: usize) -> f64 {
+    values
+        .iter()
+        .enumerate()
+        .filter(|(j, _)| *j != k)
+        .map(|(_, l)| (l - values[k]).norm())
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// How far a Newton eigenvalue may lie from the decomposition's: 1e-6 of
+/// `|lambda| + 1e-3 max|lambda|`. Both are backward stable to about 1e-12
+/// `||A||_F` (the residual tolerance), which moves an eigenvalue of
+/// condition number kappa by kappa times that; 1e-6 leaves room for kappa
+/// up to 1e4-1e6 and still tells one eigenvalue from its neighbours.
+fn matches(newton: Complex64, qr: Complex64, values: &[Complex64]) -> bool {
+    (newton - qr).norm() <= 1e-6 * (newton.norm() + 1e-3 * spectral_scale(values))
+}
+
+/// The eigenvalues of A(v) (no vectors).
+fn eigenvalues_at(asm: &Assembler, params: &[f64], v: f64) -> Result<Vec<Complex64>, StabilityError> {
+    let (a, _) = state_at(asm, params, v)?;
+    damped::eigenvalues(&a).map_err(|e| StabilityError::Damped { speed: v, source: e })
+}
+
+/// Newton's method on the crossing mode's eigenpair at speed `v` from the
+/// eigenvalue `shift` and the vector `start` ([`newton_eigenpair`]); the
+/// steps are added to `steps`. `Ok(Err(reason))` when it did not converge.
+fn pair_at(
+    asm: &Assembler,
+    params: &[f64],
+    v: f64,
+    shift: Complex64,
+    start: Option<&[Complex64]>,
+    steps: &mut usize,
+) -> Result<Result<Eigenpair, String>, StabilityError> {
+    let (a, _) = state_at(asm, params, v)?;
+    let tol = EigenOptions::default().residual_tolerance;
+    Ok(match newton_eigenpair(&a, asm.model.ndof(), shift, start, tol) {
+        Ok(p) => {
+            *steps += p.steps;
+            Ok(p)
+        }
+        Err(e) => {
+            *steps += NEWTON_STEPS;
+            Err(format!("at {:.4} km/h: {e}", v * 3.6))
+        }
+    })
+}
+
+/// The bracket narrowed by following the crossing mode with Newton's
+/// method (module documentation): the eigenvector at the unstable end by
+/// inverse iteration from `track`, then at each new speed one Newton solve
+/// from the eigenvalue interpolated between the ends and the eigenvector
+/// of the nearer end, the next speed by [`next_speed`]. The mode is
+/// ambiguous when Newton lands farther from the prediction than half the
+/// gap between the crossing mode and its nearest neighbour at the grid
+/// ends. The final bracket is checked by eigenvalue computations: stable at
+/// its stable end, the followed eigenvalue present with `Re > 0` at its
+/// unstable end. `Ok(Err(reason))` asks for the fallback.
+fn follow(
+    asm: &Assembler,
+    params: &[f64],
+    crit: &StabilityCriterion,
+    (stable, unstable): (f64, f64),
+    track: Complex64,
+    stable_values: &[Complex64],
+    unstable_values: &[Complex64],
+) -> Result<Result<Narrowed, String>, StabilityError> {
+    let mut steps = 0;
+    let kmh = |v: f64| v * 3.6;
+    let pu = match pair_at(asm, params, unstable, track, None, &mut steps)? {
+        Ok(p) => p,
+        Err(r) => return Ok(Err(format!("the crossing mode's eigenvector {r}"))),
+    };
+    if !matches(pu.value, track, unstable_values) {
+        return Ok(Err(format!(
+            "inverse iteration from {track} at {:.4} km/h reached another eigenvalue, {}",
+            kmh(unstable),
+            pu.value
+        )));
+    }
+    let ti = nearest_eigenvalue(unstable_values, track).unwrap_or(0);
+    let si = nearest_eigenvalue(stable_values, track);
+    let gap = gap(unstable_values, ti).min(si.map_or(f64::INFINITY, |i| gap(stable_values, i)));
+    let (mut s, mut u) = (stable, unstable);
+    let mut lam_s: Option<Complex64> = si.map(|i| stable_values[i]);
+    let mut g_stable: Option<f64> = lam_s.map(|l| l.re).filter(|g| *g <= 0.0);
+    let (mut lam_u, mut x_u) = (pu.value, pu.vector);
+    let mut x_s: Option<Vec<Complex64>> = None;
+    let mut g_unstable = lam_u.re;
+    let mut last_unstable: Option<bool> = None;
+    let (mut halvings, mut slow) = (0, 0);
+    while !crit.narrow(s, u) && halvings < crit.max_bisections {
+        halvings += 1;
+        let width = (u - s).abs();
+        let Some(x) = next_speed(crit, s, u, g_stable.map(|gs| (gs, g_unstable)), slow) else { break };
+        let pred = match lam_s {
+            Some(ls) => ls + (lam_u - ls) * ((x - s) / (u - s)),
+            None => lam_u,
+        };
+        let start = match &x_s {
+            Some(xs) if (x - s).abs() < (x - u).abs() => xs.as_slice(),
+            _ => x_u.as_slice(),
+        };
+        let p = match pair_at(asm, params, x, pred, Some(start), &mut steps)? {
+            Ok(p) => p,
+            Err(r) => return Ok(Err(format!("the crossing mode {r}"))),
+        };
+        if (p.value - pred).norm() > 0.5 * gap {
+            return Ok(Err(format!(
+                "the crossing mode is ambiguous at {:.4} km/h: Newton reached {}, {:.2e} 1/s from the predicted {pred}, \
+                 more than half the gap to its nearest neighbour ({:.2e} 1/s)",
+                kmh(x),
+                p.value,
+                (p.value - pred).norm(),
+                gap
+            )));
+        }
+        let f = p.value;
+        if f.re > 0.0 {
+            if last_unstable == Some(true) {
+                g_stable = g_stable.map(|g| g * anderson_bjorck(f.re, g_unstable));
+            }
+            u = x;
+            lam_u = f;
+            x_u = p.vector;
+            g_unstable = f.re;
+            last_unstable = Some(true);
+        } else {
+            if last_unstable == Some(false) {
+                g_unstable *= match g_stable {
+                    Some(old) => anderson_bjorck(f.re, old),
+                    None => 0.5,
+                };
+            }
+            s = x;
+            lam_s = Some(f);
+            x_s = Some(p.vector);
+            g_stable = Some(f.re);
+            last_unstable = Some(false);
+        }
+        slow = if (u - s).abs() <= 0.5 * width { 0 } else { slow + 1 };
+    }
+    let mut decompositions = 0;
+    if s != stable {
+        let vs = eigenvalues_at(asm, params, s)?;
+        decompositions += 1;
+        if crit.unstable(&vs) {
+            return Ok(Err(format!(
+                "another mode is unstable at the stable end of the final bracket, {:.4} km/h",
+                kmh(s)
+            )));
+        }
+    }
+    let track = if u != unstable {
+        let vu = eigenvalues_at(asm, params, u)?;
+        decompositions += 1;
+        match nearest_eigenvalue(&vu, lam_u).map(|j| vu[j]) {
+            Some(l) if matches(lam_u, l, &vu) && l.re > 0.0 => l,
+            other => {
+                return Ok(Err(format!(
+                    "the eigenvalues at the unstable end of the final bracket, {:.4} km/h, do not confirm the followed \
+                     one {lam_u} (nearest: {other:?})",
+                    kmh(u)
+                )))
+            }
+        }
+    } else {
+        track
+    };
+    Ok(Ok(Narrowed {
+        stable: s,
+        unstable: u,
+        track,
+        narrowing: Narrowing::Tracked { newton_steps: steps, decompositions },
+    }))
+}
+
+/// The fallback of [`narrow`]: the bracket narrowed by eigenvalue
+/// computations at every step, following the mode that is unstable at
+/// `unstable` (starting with `track`) by the nearest eigenvalue;
+/// `stable_values` are the eigenvalues at `stable`.
 ///
 /// The followed mode's real part `g(v)` is smooth in v and changes sign in
 /// the bracket, so the next speed is regula falsi with the Anderson-Björck
@@ -457,7 +756,9 @@ pub fn nearest_eigenvalue(values: &[Complex64], target: Complex64) -> Option<usi
 /// the bracket (so the step that lands next to the crossing also closes
 /// the bracket), and a plain halving is taken after four steps in a row
 /// that did not halve the bracket, while g is unknown at the stable end,
-/// or when the instability moved to another mode.
+/// or when the instability moved to another mode. [`follow`] takes its
+/// speeds by the same rule ([`next_speed`]).
+#[allow(clippy::too_many_arguments)]
 fn bisect(
     asm: &Assembler,
     params: &[f64],
@@ -466,8 +767,10 @@ fn bisect(
     mut unstable: f64,
     mut track: Complex64,
     stable_values: &[Complex64],
-) -> Result<Crossing, StabilityError> {
+    reason: String,
+) -> Result<Narrowed, StabilityError> {
     let mut halvings = 0;
+    let mut decompositions = 0;
     // g at the two ends (Illinois-scaled); at the stable end from the
     // eigenvalues computed there, `None` until known.
     let mut g_unstable = track.re;
@@ -480,25 +783,9 @@ fn bisect(
     while !crit.narrow(stable, unstable) && halvings < crit.max_bisections {
         halvings += 1;
         let width = (unstable - stable).abs();
-        let mid = 0.5 * (stable + unstable);
-        let mut x = mid;
-        if let (Some(gs), true) = (g_stable, slow < 4) {
-            let rf = stable + (unstable - stable) * (gs / (gs - g_unstable));
-            let target = crit.speed_tolerance.max(crit.ulps_floor * f64::EPSILON * stable.abs().max(unstable.abs()));
-            let inset = (0.499 * target).min(0.25 * width);
-            let (lo, hi) = (stable.min(unstable) + inset, stable.max(unstable) - inset);
-            if rf.is_finite() && lo < hi {
-                x = rf.clamp(lo, hi);
-            }
-        }
-        if x == stable || x == unstable {
-            x = mid;
-        }
-        if mid == stable || mid == unstable {
-            break;
-        }
-        let (a, _) = state_at(asm, params, x)?;
-        let values = damped::eigenvalues(&a).map_err(|e| StabilityError::Damped { speed: x, source: e })?;
+        let Some(x) = next_speed(crit, stable, unstable, g_stable.map(|gs| (gs, g_unstable)), slow) else { break };
+        let values = eigenvalues_at(asm, params, x)?;
+        decompositions += 1;
         let followed = nearest_eigenvalue(&values, track).map(|i| values[i]);
         match followed {
             Some(f) if f.re > 0.0 => {
@@ -536,7 +823,22 @@ fn bisect(
         }
         slow = if (unstable - stable).abs() <= 0.5 * width { 0 } else { slow + 1 };
     }
-    let (p, _, _) = modes_at(asm, params, unstable, crit)?;
+    Ok(Narrowed { stable, unstable, track, narrowing: Narrowing::Fallback { reason, decompositions } })
+}
+
+/// The crossing of a bracket with its hunting mode (the full decomposition
+/// with vectors and labels at the unstable end of the final bracket).
+fn crossing(
+    asm: &Assembler,
+    params: &[f64],
+    crit: &StabilityCriterion,
+    ends: (f64, f64),
+    stable_values: &[Complex64],
+    unstable_values: &[Complex64],
+) -> Result<Crossing, StabilityError> {
+    let nr = narrow(asm, params, crit, ends, stable_values, unstable_values)?;
+    let (p, _, _) = modes_at(asm, params, nr.unstable, crit)?;
+    let track = nr.track;
     let mode = p
         .modes
         .iter()
@@ -546,8 +848,14 @@ fn bisect(
         })
         .cloned()
         .ok_or(StabilityError::EmptyGrid)?;
-    let bracket = (stable.min(unstable), stable.max(unstable));
-    Ok(Crossing { speed: 0.5 * (bracket.0 + bracket.1), bracket, mode, mode_speed: unstable })
+    let bracket = (nr.stable.min(nr.unstable), nr.stable.max(nr.unstable));
+    Ok(Crossing {
+        speed: 0.5 * (bracket.0 + bracket.1),
+        bracket,
+        mode,
+        mode_speed: nr.unstable,
+        narrowing: nr.narrowing,
+    })
 }
 
 /// The Anderson-Björck factor for the value kept at a bracket end when the
@@ -560,11 +868,6 @@ fn anderson_bjorck(g_new: f64, g_old: f64) -> f64 {
     } else {
         0.5
     }
-}
-
-/// The eigenvalues of a point's modes (`Im >= 0`).
-fn eigenvalues(p: &SpeedPoint) -> Vec<Complex64> {
-    p.modes.iter().map(|m| m.eigenvalue).collect()
 }
 
 /// `MAC(a, b) = |a^H b|^2 / (|a|^2 |b|^2)` of two displacement shapes.
@@ -646,10 +949,38 @@ fn shapes(vectors: &DMatrix<Complex64>, n: usize) -> Vec<Vec<Complex64>> {
     vectors.column_iter().map(|c| c.rows(0, n).iter().copied().collect()).collect()
 }
 
+/// One grid speed of the root locus, decomposed: the labelled point, all
+/// eigenvalues in Schur order, the displacement shapes and, at the first
+/// speed, the label of every eigenvalue.
+struct GridPoint {
+    point: SpeedPoint,
+    values: Vec<Complex64>,
+    shapes: Vec<Vec<Complex64>>,
+    labels: Option<Vec<String>>,
+}
+
+fn grid_point(
+    asm: &Assembler,
+    params: &[f64],
+    v: f64,
+    crit: &StabilityCriterion,
+    first: bool,
+) -> Result<GridPoint, StabilityError> {
+    let (point, e, mats) = modes_at(asm, params, v, crit)?;
+    let shapes = shapes(&e.vectors, asm.model.ndof());
+    let labels = first.then(|| {
+        shapes.iter().map(|sh| modal::label_complex_mode(&asm.model, &mats.m, &DVector::from_vec(sh.clone()))).collect()
+    });
+    Ok(GridPoint { point, values: e.values, shapes, labels })
+}
+
 /// Damped modes on a speed grid [m/s], every unstable interval and the
 /// critical speed, by the criterion `crit` (module documentation). Any
-/// model, with or without creep (without, A does not depend on v). `progress`
-/// is called after each grid speed with (done, total).
+/// model, with or without creep (without, A does not depend on v). The
+/// grid speeds are decomposed in parallel on rayon's current pool, in
+/// chunks of a few speeds per thread; the tracking then runs through them
+/// in order, and the crossings are narrowed in parallel. `progress` is
+/// called after each chunk with (done, total).
 pub fn root_locus(
     asm: &Assembler,
     params: &[f64],
@@ -659,63 +990,67 @@ pub fn root_locus(
 ) -> Result<StabilityResult, StabilityError> {
     crit.check()?;
     let grid = check_grid(speeds)?;
-    let n = asm.model.ndof();
     let mut points = Vec::with_capacity(grid.len());
-    let mut unstable = Vec::with_capacity(grid.len());
+    let mut values: Vec<Vec<Complex64>> = Vec::with_capacity(grid.len());
     let mut tracks = Tracks::default();
     let mut prev_shapes: Vec<Vec<Complex64>> = Vec::new();
-    for (s, &v) in grid.iter().enumerate() {
-        let (pt, e, mats) = modes_at(asm, params, v, crit)?;
-        unstable.push(crit.unstable(&e.values));
-        let sh = shapes(&e.vectors, n);
-        if s == 0 {
-            // Branch order: by |lambda|, then +Im before -Im.
-            let mut order: Vec<usize> = (0..e.values.len()).collect();
-            order.sort_by(|&i, &j| {
-                let (a, b) = (e.values[i], e.values[j]);
-                a.norm().total_cmp(&b.norm()).then(b.im.total_cmp(&a.im)).then(i.cmp(&j))
-            });
-            tracks.labels = order
-                .iter()
-                .map(|&i| modal::label_complex_mode(&asm.model, &mats.m, &DVector::from_vec(sh[i].clone())))
-                .collect();
-            tracks.values.push(order.iter().map(|&i| e.values[i]).collect());
-            prev_shapes = order.iter().map(|&i| sh[i].clone()).collect();
-        } else {
-            let last = &tracks.values[s - 1];
-            let pred: Vec<Complex64> = if s >= 2 {
-                let before = &tracks.values[s - 2];
-                let r = (v - grid[s - 1]) / (grid[s - 1] - grid[s - 2]);
-                last.iter().zip(before).map(|(l, b)| l + (l - b) * r).collect()
+    let chunk = (4 * rayon::current_num_threads()).max(8);
+    for (c, block) in grid.chunks(chunk).enumerate() {
+        let done: Vec<Result<GridPoint, StabilityError>> =
+            block.par_iter().enumerate().map(|(k, &v)| grid_point(asm, params, v, crit, c == 0 && k == 0)).collect();
+        for (k, gp) in done.into_iter().enumerate() {
+            let s = c * chunk + k;
+            let v = grid[s];
+            let GridPoint { point, values: w, shapes: sh, labels } = gp?;
+            if s == 0 {
+                // Branch order: by |lambda|, then +Im before -Im.
+                let mut order: Vec<usize> = (0..w.len()).collect();
+                order.sort_by(|&i, &j| {
+                    let (a, b) = (w[i], w[j]);
+                    a.norm().total_cmp(&b.norm()).then(b.im.total_cmp(&a.im)).then(i.cmp(&j))
+                });
+                let labels = labels.unwrap_or_default();
+                tracks.labels = order.iter().map(|&i| labels.get(i).cloned().unwrap_or_default()).collect();
+                tracks.values.push(order.iter().map(|&i| w[i]).collect());
+                prev_shapes = order.iter().map(|&i| sh[i].clone()).collect();
             } else {
-                last.clone()
-            };
-            let idx = assign_branches(&pred, &prev_shapes, &e.values, &sh);
-            tracks.values.push(idx.iter().map(|&j| e.values[j]).collect());
-            prev_shapes = idx.iter().map(|&j| sh[j].clone()).collect();
+                let last = &tracks.values[s - 1];
+                let pred: Vec<Complex64> = if s >= 2 {
+                    let before = &tracks.values[s - 2];
+                    let r = (v - grid[s - 1]) / (grid[s - 1] - grid[s - 2]);
+                    last.iter().zip(before).map(|(l, b)| l + (l - b) * r).collect()
+                } else {
+                    last.clone()
+                };
+                let idx = assign_branches(&pred, &prev_shapes, &w, &sh);
+                tracks.values.push(idx.iter().map(|&j| w[j]).collect());
+                prev_shapes = idx.iter().map(|&j| sh[j].clone()).collect();
+            }
+            points.push(point);
+            values.push(w);
         }
-        points.push(pt);
-        progress(s + 1, grid.len());
+        progress(points.len(), grid.len());
     }
     // Every change of the verdict between neighbouring grid speeds.
+    let unstable: Vec<bool> = values.iter().map(|w| crit.unstable(w)).collect();
+    let changes: Vec<usize> = (1..grid.len()).filter(|&s| unstable[s] != unstable[s - 1]).collect();
+    let crossings: Vec<Result<Crossing, StabilityError>> = changes
+        .par_iter()
+        .map(|&s| {
+            let (st, un) = if unstable[s] { (s - 1, s) } else { (s, s - 1) };
+            crossing(asm, params, crit, (grid[st], grid[un]), &values[st], &values[un])
+        })
+        .collect();
     let mut intervals: Vec<UnstableInterval> = Vec::new();
     if unstable[0] {
         intervals.push(UnstableInterval { from: None, to: None });
     }
-    for s in 1..grid.len() {
-        if unstable[s] == unstable[s - 1] {
-            continue;
-        }
+    for (&s, c) in changes.iter().zip(crossings) {
+        let c = c?;
         if unstable[s] {
-            let track = points[s].least_stable().map(|m| m.eigenvalue).unwrap_or_default();
-            let c = bisect(asm, params, crit, grid[s - 1], grid[s], track, &eigenvalues(&points[s - 1]))?;
             intervals.push(UnstableInterval { from: Some(c), to: None });
-        } else {
-            let track = points[s - 1].least_stable().map(|m| m.eigenvalue).unwrap_or_default();
-            let c = bisect(asm, params, crit, grid[s], grid[s - 1], track, &eigenvalues(&points[s]))?;
-            if let Some(last) = intervals.last_mut() {
-                last.to = Some(c);
-            }
+        } else if let Some(last) = intervals.last_mut() {
+            last.to = Some(c);
         }
     }
     let (verdict, hunting, hunting_speed) = match intervals.first() {
@@ -728,6 +1063,94 @@ pub fn root_locus(
         }
     };
     Ok(StabilityResult { points, intervals, verdict, hunting, hunting_speed, tracks, criterion: crit.clone() })
+}
+
+/// The first onset of instability on a grid ([`critical_speed`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct CriticalSpeed {
+    /// The verdict, as [`StabilityResult::verdict`] of the same grid.
+    pub verdict: Verdict,
+    /// The crossing mode's eigenvalue (`Im >= 0`) at the unstable end of
+    /// the final bracket for `Critical`; the least stable one at the lowest
+    /// speed for `UnstableFrom` [1/s].
+    pub hunting_eigenvalue: Option<Complex64>,
+    /// The speed of `hunting_eigenvalue` [m/s].
+    pub hunting_speed: Option<f64>,
+    /// How the onset's bracket was narrowed (`Critical` only).
+    pub narrowing: Option<Narrowing>,
+    /// Grid speeds whose eigenvalues were computed (the lowest up to the
+    /// first unstable one).
+    pub grid_speeds: usize,
+}
+
+impl CriticalSpeed {
+    /// The critical speed [m/s], if the grid has an onset.
+    pub fn speed(&self) -> Option<f64> {
+        match self.verdict {
+            Verdict::Critical { speed, .. } => Some(speed),
+            _ => None,
+        }
+    }
+    /// Damped frequency of the hunting mode, `Im(lambda) / 2 pi` [Hz].
+    pub fn hunting_frequency_hz(&self) -> Option<f64> {
+        self.hunting_eigenvalue.map(|l| l.im.abs() / (2.0 * std::f64::consts::PI))
+    }
+}
+
+/// The critical speed alone, at the cost of the crossing (module
+/// documentation): the grid speeds in ascending order with eigenvalues only,
+/// up to the first unstable one, then that bracket narrowed as
+/// [`root_locus`] narrows it. No eigenvectors on the grid, no labels, no
+/// tracking, and nothing above the onset. The verdict, the critical speed
+/// and the hunting frequency are those of [`root_locus`] on the same grid,
+/// to the bit (the eigenvalue-only QR gives the same eigenvalues as the
+/// decomposition with vectors: the same arithmetic on the active block;
+/// tested), except where the root locus fails at a speed this never
+/// computes.
+pub fn critical_speed(
+    asm: &Assembler,
+    params: &[f64],
+    speeds: &[f64],
+    crit: &StabilityCriterion,
+) -> Result<CriticalSpeed, StabilityError> {
+    crit.check()?;
+    let grid = check_grid(speeds)?;
+    let mut prev: Option<(f64, Vec<Complex64>)> = None;
+    for (s, &v) in grid.iter().enumerate() {
+        let values = eigenvalues_at(asm, params, v)?;
+        if !crit.unstable(&values) {
+            prev = Some((v, values));
+            continue;
+        }
+        let grid_speeds = s + 1;
+        let Some((vs, stable_values)) = prev else {
+            let hunting = crossing_mode(crit, &values).map(|i| values[i]);
+            return Ok(CriticalSpeed {
+                verdict: Verdict::UnstableFrom(v),
+                hunting_eigenvalue: hunting,
+                hunting_speed: Some(v),
+                narrowing: None,
+                grid_speeds,
+            });
+        };
+        let nr = narrow(asm, params, crit, (vs, v), &stable_values, &values)?;
+        let bracket = (nr.stable.min(nr.unstable), nr.stable.max(nr.unstable));
+        let h = nr.track;
+        return Ok(CriticalSpeed {
+            verdict: Verdict::Critical { speed: 0.5 * (bracket.0 + bracket.1), bracket },
+            hunting_eigenvalue: Some(if h.im < 0.0 { h.conj() } else { h }),
+            hunting_speed: Some(nr.unstable),
+            narrowing: Some(nr.narrowing),
+            grid_speeds,
+        });
+    }
+    Ok(CriticalSpeed {
+        verdict: Verdict::StableUpTo(grid[grid.len() - 1]),
+        hunting_eigenvalue: None,
+        hunting_speed: None,
+        narrowing: None,
+        grid_speeds: grid.len(),
+    })
 }
 
 /// `A(v)` of a set of matrices (helper for callers that build their own).

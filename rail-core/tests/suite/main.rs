@@ -4,6 +4,7 @@
 //! One test binary with a shared `util`.
 
 mod bad_input;
+mod crossings;
 mod eigen_models;
 mod eigen_properties;
 mod export;

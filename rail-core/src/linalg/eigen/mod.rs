@@ -23,6 +23,10 @@
 //!    of `A - lambda I`, at most [`EigenOptions::refinement_steps`] steps)
 //!    and is an error if it still fails. Then `V^-1`.
 //!
+//! Beside the decomposition, [`newton`] follows one eigenpair by Newton's
+//! method (a few LU factorisations of `A - lambda I` instead of a Schur
+//! form): what the critical-speed search needs between two speeds.
+//!
 //! **`V^-1` rather than left eigenvectors.** The modal receptance and the
 //! eigenvalue sensitivities need the left eigenvectors scaled so that
 //! `W V = I`, i.e. exactly the rows of `V^-1`. Computing left vectors
@@ -70,12 +74,14 @@
 
 mod balance;
 mod hessenberg;
+mod newton;
 mod schur;
 mod vectors;
 
 use nalgebra::DMatrix;
 use num_complex::Complex64;
 
+pub use newton::{newton_eigenpair, Eigenpair, NewtonError, NEWTON_STEPS};
 pub use schur::DEFAULT_ITERATIONS_PER_EIGENVALUE;
 
 /// Tolerances and limits of [`eigen`] (defaults: [`EigenOptions::default`]).
