@@ -465,7 +465,12 @@ impl Model {
         speeds: Option<Vec<f64>>,
         tolerance: Option<f64>,
     ) -> PyResult<Option<f64>> {
-        Ok(py.detach(|| self.stability_result(speeds, tolerance))?.critical_speed())
+        // The critical speed alone (stability::critical_speed): the same
+        // number as `stability()`, without the modes above the onset.
+        let speeds = speeds.unwrap_or_else(default_speeds);
+        let crit = stability::StabilityCriterion::with_speed_tolerance(tolerance.unwrap_or(stability::DEFAULT_SPEED_TOLERANCE));
+        let r = py.detach(|| stability::critical_speed(&self.asm, &self.params, &speeds, &crit)).map_err(Fail::from)?;
+        Ok(r.speed())
     }
 
     /// Receptance of `output` (`c.y`, or a point `c.y@X,Y,Z`) to the track

@@ -53,18 +53,18 @@ pub(crate) fn progress_bar(n: usize, msg: &str, unit: &str) -> indicatif::Progre
 }
 
 pub(crate) fn sweep_rows(pr: &Prepared, speeds: &[f64], pb: &indicatif::ProgressBar) -> anyhow::Result<Vec<Row>> {
+    if let Some(v) = speeds.iter().find(|v| !(**v > 0.0)) {
+        anyhow::bail!("speed {v} m/s: speeds must be > 0");
+    }
     let mut rows = Vec::new();
-    for &v in speeds {
-        if !(v > 0.0) {
-            anyhow::bail!("speed {v} m/s: speeds must be > 0");
-        }
-        let r = match pr.run(v) {
+    // The speeds in parallel (response::analyze_speeds), in order.
+    for (&v, r) in speeds.iter().zip(response::analyze_speeds(&pr.setup(), speeds, &|| pb.inc(1))) {
+        let r = match r {
             Ok(r) => Ok((r.rms, ride(&pr.output, &r)?)),
             Err(x @ ResponseError::Unstable { .. }) => Err(x.to_string()),
             Err(x) => return Err(x.into()),
         };
         rows.push(Row { v, r });
-        pb.inc(1);
     }
     Ok(rows)
 }

@@ -830,6 +830,27 @@ pub fn analyze_model(s: &ModelSetup, v: f64) -> Result<SpeedResponse, ResponseEr
     analyze_speed(&setup, v)
 }
 
+/// [`analyze_model`] at every speed of `speeds` [m/s], the speeds in
+/// parallel on rayon's current pool (each is independent: its own matrices,
+/// decomposition and receptances), the results in the order of `speeds`,
+/// each the same as a call of [`analyze_model`]. `progress` is called once
+/// per finished speed, from the worker threads.
+pub fn analyze_speeds(
+    s: &ModelSetup,
+    speeds: &[f64],
+    progress: &(dyn Fn() + Sync),
+) -> Vec<Result<SpeedResponse, ResponseError>> {
+    use rayon::prelude::*;
+    speeds
+        .par_iter()
+        .map(|&v| {
+            let r = analyze_model(s, v);
+            progress();
+            r
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -350,10 +350,23 @@ fn evaluate(asm: &Assembler, study: &Study, values: &[f64]) -> Result<Vec<f64>, 
     let mut grad = vec![f64::NAN; varies.len()];
     let index = |v: &Vary| asm.model.parameter_index(&v.name).unwrap_or(usize::MAX);
     match of {
+        Of::CriticalSpeed { speeds, tolerance } if !gradient => {
+            // Only the critical speed and its mode's frequency: eigenvalues
+            // on the grid up to the onset, the crossing mode in the bracket
+            // (the same numbers as the root locus, stability::critical_speed).
+            let crit = stability::StabilityCriterion::with_speed_tolerance(*tolerance);
+            let c = stability::critical_speed(asm, &p, speeds, &crit).map_err(|e| e.to_string())?;
+            let (vc, fh) = match c.speed() {
+                Some(v) => (v, c.hunting_frequency_hz().unwrap_or(f64::NAN)),
+                None => (f64::NAN, f64::NAN),
+            };
+            out.extend([vc, fh]);
+        }
         Of::CriticalSpeed { speeds, tolerance } => {
             // With gradients the bracket is narrowed 1000 times, as `rail
-            // sensitivity` does, so that the derivative is taken at Re = 0.
-            let tol = if gradient { tolerance * 1e-3 } else { *tolerance };
+            // sensitivity` does, so that the derivative is taken at Re = 0;
+            // the sensitivities need the hunting mode's shape (root locus).
+            let tol = tolerance * 1e-3;
             let r = stability::root_locus(
                 asm,
                 &p,
@@ -367,7 +380,7 @@ fn evaluate(asm: &Assembler, study: &Study, values: &[f64]) -> Result<Vec<f64>, 
                 _ => (f64::NAN, None),
             };
             out.extend([vc, fh.unwrap_or(f64::NAN)]);
-            if gradient && vc.is_finite() {
+            if vc.is_finite() {
                 let s = sensitivity::critical_speed_sensitivities(asm, &p, &r).map_err(|e| e.to_string())?;
                 grad = varies.iter().map(|v| s.derivative.get(index(v)).copied().unwrap_or(f64::NAN)).collect();
             }
@@ -409,23 +422,9 @@ fn evaluate(asm: &Assembler, study: &Study, values: &[f64]) -> Result<Vec<f64>, 
     Ok(out)
 }
 
-/// Runs every variant of `plan` in parallel on rayon's current pool (all
-/// cores unless the caller installs a smaller pool); `progress` is called
-/// once per finished variant, from the worker threads.
-pub fn run(asm: &Assembler, study: &Study, plan: &[Vec<f64>], progress: &(dyn Fn() + Sync)) -> StudyResult {
+/// The table's columns without rows: what [`run_streaming`] fills.
+pub fn header(asm: &Assembler, study: &Study) -> StudyResult {
     let quantities = quantities(asm, &study.of, &study.varies, study.gradient);
-    let width = quantities.len();
-    let rows = plan
-        .par_iter()
-        .map(|values| {
-            let r = evaluate(asm, study, values);
-            progress();
-            match r {
-                Ok(results) => Row { values: values.clone(), results, note: None },
-                Err(e) => Row { values: values.clone(), results: vec![f64::NAN; width], note: Some(e) },
-            }
-        })
-        .collect();
     let parameter_units: Vec<String> = study
         .varies
         .iter()
@@ -444,8 +443,55 @@ pub fn run(asm: &Assembler, study: &Study, plan: &[Vec<f64>], progress: &(dyn Fn
         quantities,
         parameter_units,
         quantity_units,
-        rows,
+        rows: Vec::new(),
     }
+}
+
+/// Variants per thread evaluated between two hand-overs of rows in
+/// [`run_streaming`]: large enough that the threads rarely wait for the
+/// slowest variant of a chunk, small enough that a chunk's rows are a few
+/// hundred kB.
+pub const ROWS_PER_THREAD: usize = 256;
+
+/// Evaluates every variant of `plan` in parallel on rayon's current pool
+/// (all cores unless the caller installs a smaller pool), in chunks of
+/// [`ROWS_PER_THREAD`] variants per thread, and hands each row to `sink` in
+/// plan order once its chunk is done: only one chunk of rows is held, so a
+/// study of 10^6 variants can write its table as it goes. `progress` is
+/// called once per finished variant, from the worker threads. The rows do
+/// not depend on the thread count or the chunking.
+pub fn run_streaming(
+    asm: &Assembler,
+    study: &Study,
+    plan: &[Vec<f64>],
+    progress: &(dyn Fn() + Sync),
+    sink: &mut dyn FnMut(Row),
+) {
+    let width = quantities(asm, &study.of, &study.varies, study.gradient).len();
+    let chunk = ROWS_PER_THREAD * rayon::current_num_threads().max(1);
+    for block in plan.chunks(chunk) {
+        let rows: Vec<Row> = block
+            .par_iter()
+            .map(|values| {
+                let r = evaluate(asm, study, values);
+                progress();
+                match r {
+                    Ok(results) => Row { values: values.clone(), results, note: None },
+                    Err(e) => Row { values: values.clone(), results: vec![f64::NAN; width], note: Some(e) },
+                }
+            })
+            .collect();
+        rows.into_iter().for_each(&mut *sink);
+    }
+}
+
+/// Runs every variant of `plan` ([`run_streaming`]) and keeps the table.
+pub fn run(asm: &Assembler, study: &Study, plan: &[Vec<f64>], progress: &(dyn Fn() + Sync)) -> StudyResult {
+    let mut result = header(asm, study);
+    let mut rows = Vec::with_capacity(plan.len());
+    run_streaming(asm, study, plan, progress, &mut |r| rows.push(r));
+    result.rows = rows;
+    result
 }
 
 impl StudyResult {
@@ -653,6 +699,37 @@ mod tests {
         assert!(r.rows[4].results.iter().all(|x| x.is_nan()));
         assert!(r.rows[4].note.as_deref().unwrap_or("").contains("not finite"), "{:?}", r.rows[4].note);
         assert!(r.to_csv().lines().next().unwrap_or("").ends_with(",note"));
+    }
+
+    /// A critical-speed study (eigenvalues on the grid, the crossing mode
+    /// in the bracket: stability::critical_speed) gives, row by row, the
+    /// root locus's critical speed and hunting frequency to the bit, and the
+    /// streamed rows on one thread equal the collected ones on the pool.
+    #[test]
+    fn critical_speed_rows_equal_the_root_locus() {
+        let asm = Assembler::new(Model::from_str(crate::models::EMU17, "emu17.toml").expect("model")).expect("asm");
+        let vs = vec![vary("k_px", 2e5, 2e6, 3)];
+        let rows = plan(&vs, Sampling::Grid).expect("plan");
+        let speeds: Vec<f64> = (1..=20).map(|i| 20.0 * i as f64 / 3.6).collect();
+        let tolerance = stability::DEFAULT_SPEED_TOLERANCE;
+        let study = Study {
+            of: Of::CriticalSpeed { speeds: speeds.clone(), tolerance },
+            varies: vs,
+            base: vec![],
+            gradient: false,
+        };
+        let r = run(&asm, &study, &rows, &|| {});
+        let crit = stability::StabilityCriterion::with_speed_tolerance(tolerance);
+        for (row, values) in r.rows.iter().zip(&rows) {
+            let p = asm.parameters(&[("k_px".to_string(), values[0])]).expect("p");
+            let full = stability::root_locus(&asm, &p, &speeds, &crit, &mut |_, _| {}).expect("locus");
+            let want = [full.critical_speed().expect("onset"), full.hunting.as_ref().expect("mode").frequency_hz];
+            assert_eq!(row.results, want);
+        }
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("pool");
+        let mut streamed = Vec::new();
+        pool.install(|| run_streaming(&asm, &study, &rows, &|| {}, &mut |row| streamed.push(row)));
+        assert_eq!(streamed, r.rows);
     }
 
     /// The study plot of shipped emu17 (free laterally on its suspension:
