@@ -19,6 +19,7 @@
 const MAX_SWEEPS: usize = 100;
 
 /// Balances the n x n column-major `a` in place and returns `d` (powers of two).
+#[inline(always)]
 pub(crate) fn balance(a: &mut [f64], n: usize) -> Vec<f64> {
     let mut d = vec![1.0f64; n];
     for _ in 0..MAX_SWEEPS {

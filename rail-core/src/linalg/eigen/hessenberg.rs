@@ -88,16 +88,45 @@ pub(crate) fn norm2(x: &[f64]) -> f64 {
     big * s.sqrt()
 }
 
+/// Columns per panel of the blocked reduction ([`reduce`]).
+const PANEL: usize = 32;
+
+/// Order from which [`reduce`] works in panels: below it the matrix stays
+/// in the cache and one reflector at a time is as fast (measured: at 68 x 68
+/// the blocked reduction is no faster, at 136 and 272 it is 2-3 times).
+pub(crate) const BLOCKED_FROM: usize = 100;
+
+/// A Householder reflector `I - tau u u^T` acting on rows `k+1..n`.
+type Reflector = (Vec<f64>, f64);
+
 /// Reduces the n x n column-major matrix `a` in place to upper Hessenberg
 /// form `H = Q^T A Q` (entries below the subdiagonal set to zero). With
 /// `want_q`, returns the orthogonal `Q` (column-major); otherwise `None`.
+///
+/// From [`BLOCKED_FROM`] on, the columns are reduced in panels of
+/// [`PANEL`] ([`panel`], the blocked algorithm of LAPACK's dgehrd/dlahr2 as
+/// G. Quintana-Ortí and R. van de Geijn describe it, "Improving the
+/// performance of reduction to Hessenberg form", ACM TOMS 32, 2006): the
+/// panel's reflectors are applied to the rest of the matrix at once as
+/// `Q_p = I - V T V^T`, by matrix products (nalgebra's `gemm`, i.e.
+/// matrixmultiply), and Q is accumulated by the same blocks. The
+/// reflectors are the same as one at a time in exact arithmetic; the
+/// rounding differs (tested: `Q H Q^T = A` to the same backward error).
+#[inline(always)]
 pub(crate) fn reduce(a: &mut [f64], n: usize, want_q: bool) -> Option<Vec<f64>> {
     debug_assert_eq!(a.len(), n * n);
     // Reflector k acts on rows/columns k+1..n; keep u_k (length n-k-1) and tau_k.
-    let mut reflectors: Vec<(Vec<f64>, f64)> = Vec::with_capacity(n.saturating_sub(2));
+    let mut reflectors: Vec<Reflector> = Vec::with_capacity(n.saturating_sub(2));
+    let mut k0 = 0;
+    if n >= BLOCKED_FROM {
+        while k0 + 2 * PANEL < n {
+            panel(a, n, k0, PANEL, &mut reflectors);
+            k0 += PANEL;
+        }
+    }
     let mut w = vec![0.0; n];
     let mut y = vec![0.0; n];
-    for k in 0..n.saturating_sub(2) {
+    for k in k0..n.saturating_sub(2) {
         let m = n - k - 1;
         let col = &mut a[k * n + k + 1..(k + 1) * n];
         let tau = reflector(col);
@@ -119,6 +148,10 @@ pub(crate) fn reduce(a: &mut [f64], n: usize, want_q: bool) -> Option<Vec<f64>> 
     for i in 0..n {
         q[i * n + i] = 1.0;
     }
+    if n >= BLOCKED_FROM {
+        accumulate_blocked(&mut q, n, &reflectors);
+        return Some(q);
+    }
     for (k, (u, tau)) in reflectors.iter().enumerate().rev() {
         if *tau == 0.0 {
             continue;
@@ -131,6 +164,164 @@ pub(crate) fn reduce(a: &mut [f64], n: usize, want_q: bool) -> Option<Vec<f64>> 
         }
     }
     Some(q)
+}
+
+/// The triangular factor T of a block of reflectors, `H_0 H_1 ... H_{nb-1}
+/// = I - V T V^T` (LAPACK's dlarft, forward and columnwise): `T_jj =
+/// tau_j`, `T[..j, j] = -tau_j T[..j, ..j] (V[:, ..j]^T v_j)`. `v` is m x nb
+/// column-major; `t` (nb x nb, column-major) is overwritten.
+fn triangular_factor(v: &[f64], m: usize, nb: usize, taus: &[f64], t: &mut [f64]) {
+    t.iter_mut().for_each(|x| *x = 0.0);
+    let mut s = vec![0.0; nb];
+    for j in 0..nb {
+        let vj = &v[j * m..(j + 1) * m];
+        for (l, sl) in s.iter_mut().enumerate().take(j) {
+            *sl = dot(&v[l * m..(l + 1) * m], vj);
+        }
+        for r in 0..j {
+            let mut acc = 0.0;
+            for l in r..j {
+                acc += t[r + l * nb] * s[l];
+            }
+            t[r + j * nb] = -taus[j] * acc;
+        }
+        t[j + j * nb] = taus[j];
+    }
+}
+
+/// One panel of the blocked reduction: columns `k..k+nb` reduced with their
+/// reflectors applied to the whole matrix (see [`reduce`]).
+///
+/// Column i = k + j is first brought up to date with the panel's earlier
+/// reflectors, from the right `b -= Y V[i, ..j]^T` (with `Y = A V T`, A the
+/// matrix at the start of the panel) and from the left `b -= V T^T V^T b`;
+/// then its reflector is formed and `Y[:, j] = tau (A v_j - Y[:, ..j]
+/// (V^T v_j))` (a product with the columns right of i, still those of the
+/// panel's start). After the panel, the columns right of it are updated by
+/// `A <- (I - V T^T V^T) (A - Y V^T)` as matrix products.
+#[inline(always)]
+fn panel(a: &mut [f64], n: usize, k: usize, nb: usize, reflectors: &mut Vec<Reflector>) {
+    use nalgebra::{DMatrixView, DMatrixViewMut};
+    let mut v = vec![0.0; n * nb];
+    let mut t = vec![0.0; nb * nb];
+    let mut y = vec![0.0; n * nb];
+    let mut b = vec![0.0; n];
+    let mut w = vec![0.0; nb];
+    for j in 0..nb {
+        let i = k + j;
+        b.copy_from_slice(&a[i * n..(i + 1) * n]);
+        for l in 0..j {
+            let vil = v[i + l * n];
+            if vil != 0.0 {
+                axpy(-vil, &y[l * n..(l + 1) * n], &mut b);
+            }
+        }
+        if j > 0 {
+            for (l, wl) in w.iter_mut().enumerate().take(j) {
+                *wl = dot(&v[l * n + k + 1..(l + 1) * n], &b[k + 1..]);
+            }
+            // w <- T^T w (T upper triangular), from the last entry down.
+            for l in (0..j).rev() {
+                let mut acc = 0.0;
+                for m in 0..=l {
+                    acc += t[m + l * nb] * w[m];
+                }
+                w[l] = acc;
+            }
+            for (l, &wl) in w.iter().enumerate().take(j) {
+                axpy(-wl, &v[l * n + k + 1..(l + 1) * n], &mut b[k + 1..]);
+            }
+        }
+        let tau = reflector(&mut b[i + 1..]);
+        {
+            let vj = &mut v[j * n..(j + 1) * n];
+            vj[i + 1] = 1.0;
+            vj[i + 2..].copy_from_slice(&b[i + 2..]);
+        }
+        b[i + 2..].iter_mut().for_each(|x| *x = 0.0);
+        a[i * n..(i + 1) * n].copy_from_slice(&b);
+        let (before, rest) = v.split_at(j * n);
+        let vj = &rest[..n];
+        reflectors.push((vj[i + 1..].to_vec(), tau));
+        // s = V[:, ..j]^T v_j; y_j = tau (A v_j - Y[:, ..j] s).
+        for (l, wl) in w.iter_mut().enumerate().take(j) {
+            *wl = dot(&before[l * n + i + 1..(l + 1) * n], &vj[i + 1..]);
+        }
+        let (ydone, yrest) = y.split_at_mut(j * n);
+        let yj = &mut yrest[..n];
+        yj.iter_mut().for_each(|x| *x = 0.0);
+        for c in i + 1..n {
+            if vj[c] != 0.0 {
+                axpy(vj[c], &a[c * n..(c + 1) * n], yj);
+            }
+        }
+        for (l, &wl) in w.iter().enumerate().take(j) {
+            axpy(-wl, &ydone[l * n..(l + 1) * n], yj);
+        }
+        yj.iter_mut().for_each(|x| *x *= tau);
+        for r in 0..j {
+            let mut acc = 0.0;
+            for l in r..j {
+                acc += t[r + l * nb] * w[l];
+            }
+            t[r + j * nb] = -tau * acc;
+        }
+        t[j + j * nb] = tau;
+    }
+    let c0 = k + nb;
+    let m2 = n - c0;
+    if m2 == 0 {
+        return;
+    }
+    let yv = DMatrixView::from_slice(&y, n, nb);
+    // Transposed operands are copied (nb rows each): nalgebra's small-size
+    // gemm path does not take every stride.
+    let v2t = DMatrixView::from_slice_with_strides(&v[c0..], m2, nb, 1, n).transpose();
+    let mut am = DMatrixViewMut::from_slice(a, n, n);
+    am.view_mut((0, c0), (n, m2)).gemm(-1.0, &yv, &v2t, 1.0);
+    // Left: rows k+1.. of columns c0..: W = V1^T A_sub, W <- T^T W, A_sub -= V1 W.
+    let m1 = n - k - 1;
+    let v1 = DMatrixView::from_slice_with_strides(&v[k + 1..], m1, nb, 1, n);
+    let v1t = v1.transpose();
+    let mut wm = nalgebra::DMatrix::<f64>::zeros(nb, m2);
+    wm.gemm(1.0, &v1t, &am.view((k + 1, c0), (m1, m2)), 0.0);
+    let tt = DMatrixView::from_slice(&t, nb, nb).transpose();
+    let mut w2 = nalgebra::DMatrix::<f64>::zeros(nb, m2);
+    w2.gemm(1.0, &tt, &wm, 0.0);
+    am.view_mut((k + 1, c0), (m1, m2)).gemm(-1.0, &v1, &w2, 1.0);
+}
+
+/// `Q = P_0 P_1 ... P_{n-3}` accumulated backwards by blocks of [`PANEL`]
+/// reflectors, each applied as `I - V T V^T` to the trailing block of Q by
+/// matrix products (LAPACK's dorghr/dorgqr order).
+fn accumulate_blocked(q: &mut [f64], n: usize, reflectors: &[Reflector]) {
+    use nalgebra::{DMatrixView, DMatrixViewMut};
+    let total = reflectors.len();
+    let mut starts: Vec<usize> = (0..total).step_by(PANEL).collect();
+    starts.reverse();
+    for k in starts {
+        let nb = PANEL.min(total - k);
+        let m = n - k - 1;
+        let mut v = vec![0.0; m * nb];
+        let mut taus = vec![0.0; nb];
+        for j in 0..nb {
+            let (u, tau) = &reflectors[k + j];
+            v[j * m + j..(j + 1) * m].copy_from_slice(u);
+            taus[j] = *tau;
+        }
+        let mut t = vec![0.0; nb * nb];
+        triangular_factor(&v, m, nb, &taus, &mut t);
+        let vv = DMatrixView::from_slice(&v, m, nb);
+        let vt = vv.transpose();
+        let tv = DMatrixView::from_slice(&t, nb, nb);
+        let mut qm = DMatrixViewMut::from_slice(q, n, n);
+        let mut sub = qm.view_mut((k + 1, k + 1), (m, m));
+        let mut w = nalgebra::DMatrix::<f64>::zeros(nb, m);
+        w.gemm(1.0, &vt, &sub, 0.0);
+        let mut tw = nalgebra::DMatrix::<f64>::zeros(nb, m);
+        tw.gemm(1.0, &tv, &w, 0.0);
+        sub.gemm(-1.0, &vv, &tw, 1.0);
+    }
 }
 
 /// `A <- P A P` for the reflector `P = I - tau u u^T` acting on rows and
@@ -148,6 +339,7 @@ pub(crate) fn reduce(a: &mut [f64], n: usize, want_q: bool) -> Option<Vec<f64>> 
 /// product). Column k is left alone: the caller has already set it to
 /// `beta e_1`, which P maps to itself on rows `k+1..`, and P does not
 /// touch it from the right. `w` and `y` are scratch vectors of length n.
+#[inline(always)]
 fn two_sided(a: &mut [f64], n: usize, k: usize, u: &[f64], tau: f64, w: &mut [f64], y: &mut [f64]) {
     let lo = k + 1;
     let w = &mut w[..n];
@@ -222,6 +414,36 @@ mod tests {
                 assert!((qtq - if i == j { 1.0 } else { 0.0 }).abs() < 50.0 * n as f64 * f64::EPSILON);
             }
         }
+    }
+
+    /// The blocked reduction (orders from [`BLOCKED_FROM`]) on a 150 x 150
+    /// pseudo-random matrix: H Hessenberg and the same with and without Q,
+    /// `Q^T Q = I`, `Q H Q^T = A` and the trace kept, to a backward-stable
+    /// reduction's error (50 n eps relative, as above, in the Frobenius norm).
+    #[test]
+    fn blocked_reduction_reconstructs() {
+        let n = 150;
+        assert!(n >= BLOCKED_FROM);
+        let a: Vec<f64> = (0..n * n).map(|i| ((i as f64 * 0.754_877_666).fract() - 0.5) * 10.0).collect();
+        let mut h = a.clone();
+        let q = reduce(&mut h, n, true).expect("q");
+        let mut h2 = a.clone();
+        assert!(reduce(&mut h2, n, false).is_none());
+        assert_eq!(h, h2, "the same H with and without Q");
+        for j in 0..n {
+            for i in j + 2..n {
+                assert_eq!(at(&h, n, i, j), 0.0);
+            }
+        }
+        let qm = nalgebra::DMatrix::from_column_slice(n, n, &q);
+        let hm = nalgebra::DMatrix::from_column_slice(n, n, &h);
+        let am = nalgebra::DMatrix::from_column_slice(n, n, &a);
+        let tol = 50.0 * n as f64 * f64::EPSILON;
+        let eye = nalgebra::DMatrix::<f64>::identity(n, n);
+        assert!((qm.transpose() * &qm - eye).norm() < tol * (n as f64).sqrt());
+        assert!((&qm * &hm * qm.transpose() - &am).norm() < tol * am.norm());
+        let trace = |m: &[f64]| (0..n).map(|i| m[i + i * n]).sum::<f64>();
+        assert!((trace(&h) - trace(&a)).abs() < tol * am.norm());
     }
 
     /// The reflector maps x to beta e_1 with |beta| = ||x||, sign opposite

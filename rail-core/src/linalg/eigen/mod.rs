@@ -71,6 +71,16 @@
 //!
 //! Storage is column-major throughout (nalgebra's layout), so that every
 //! inner loop runs down a contiguous column.
+//!
+//! **SIMD.** [`eigen`] and [`eigenvalues`] run their whole pipeline
+//! (balancing, reduction, QR, back-substitution, residuals) from one
+//! function compiled twice, for the baseline x86-64 and for AVX2, chosen at
+//! run time, as `response::block` does: 4-wide instead of 2-wide vectors in
+//! the column loops, no FMA, so both copies round alike (tested bit for
+//! bit). The matrix products of the large orders (blocked Hessenberg
+//! reduction, `V = Z X`, `A V_r` from `hessenberg::BLOCKED_FROM` on) are
+//! matrixmultiply's through nalgebra, with its own run-time kernel choice
+//! (FMA where the CPU has it, as every nalgebra product in rail).
 
 mod balance;
 mod hessenberg;
@@ -240,26 +250,47 @@ fn no_convergence(e: schur::NotConverged, n: usize, opts: &EigenOptions) -> Eige
 /// Eigenvalues only (Hessenberg reduction and QR without the Schur vectors
 /// or the full T: about 10 n^3 flops instead of 25 n^3), in Schur order.
 pub fn eigenvalues(a: &DMatrix<f64>, opts: &EigenOptions) -> Result<Vec<Complex64>, EigenError> {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU supports AVX2 (checked just above).
+        return unsafe { eigenvalues_avx2(a, opts) };
+    }
+    eigenvalues_baseline(a, opts)
+}
+
+/// [`eigenvalues_baseline`] compiled for AVX2 (module documentation, "SIMD").
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn eigenvalues_avx2(a: &DMatrix<f64>, opts: &EigenOptions) -> Result<Vec<Complex64>, EigenError> {
+    eigenvalues_baseline(a, opts)
+}
+
+#[inline(always)]
+pub(crate) fn eigenvalues_baseline(a: &DMatrix<f64>, opts: &EigenOptions) -> Result<Vec<Complex64>, EigenError> {
     check(a)?;
     let n = a.nrows();
-    let run = |mut h: Vec<f64>| {
-        hessenberg::reduce(&mut h, n, false);
-        schur::francis_qr(&mut h, n, None, false, opts.iterations_per_eigenvalue)
-    };
     let mut b = a.as_slice().to_vec();
     if opts.balance {
         balance::balance(&mut b, n);
-        if let Ok(w) = run(b) {
+        if let Ok(w) = reduced_eigenvalues(b, n, opts) {
             return Ok(w);
         }
     }
-    run(a.as_slice().to_vec()).map_err(|e| no_convergence(e, n, opts))
+    reduced_eigenvalues(a.as_slice().to_vec(), n, opts).map_err(|e| no_convergence(e, n, opts))
+}
+
+/// Steps 1-2 without Q, Z or the full T.
+#[inline(always)]
+fn reduced_eigenvalues(mut h: Vec<f64>, n: usize, opts: &EigenOptions) -> Result<Vec<Complex64>, schur::NotConverged> {
+    hessenberg::reduce(&mut h, n, false);
+    schur::francis_qr(&mut h, n, None, false, opts.iterations_per_eigenvalue)
 }
 
 /// Steps 1-3 on `b`: eigenvalues in Schur order, the real representation of
 /// the (unnormalised) eigenvectors, and which columns start a complex pair.
 type RealVectors = (Vec<Complex64>, Vec<f64>, Vec<bool>);
 
+#[inline(always)]
 fn real_vectors(mut t: Vec<f64>, n: usize, opts: &EigenOptions) -> Result<RealVectors, schur::NotConverged> {
     let mut z = hessenberg::reduce(&mut t, n, true).unwrap_or_default();
     let values = schur::francis_qr(&mut t, n, Some(&mut z), true, opts.iterations_per_eigenvalue)?;
@@ -269,8 +300,25 @@ fn real_vectors(mut t: Vec<f64>, n: usize, opts: &EigenOptions) -> Result<RealVe
     Ok((values, vr, pair_first))
 }
 
-/// Eigenvalues, right eigenvectors and `V^-1` of `a` (module documentation).
+/// Eigenvalues and right eigenvectors of `a` (module documentation).
 pub fn eigen(a: &DMatrix<f64>, opts: &EigenOptions) -> Result<Eigen, EigenError> {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU supports AVX2 (checked just above).
+        return unsafe { eigen_avx2(a, opts) };
+    }
+    eigen_baseline(a, opts)
+}
+
+/// [`eigen_baseline`] compiled for AVX2 (module documentation, "SIMD").
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn eigen_avx2(a: &DMatrix<f64>, opts: &EigenOptions) -> Result<Eigen, EigenError> {
+    eigen_baseline(a, opts)
+}
+
+#[inline(always)]
+pub(crate) fn eigen_baseline(a: &DMatrix<f64>, opts: &EigenOptions) -> Result<Eigen, EigenError> {
     check(a)?;
     let n = a.nrows();
     let balanced = if opts.balance {
@@ -390,6 +438,7 @@ fn set_column(vr: &mut [f64], n: usize, k: usize, pair: bool, v: &[Complex64]) {
 
 /// Scales column k (a pair's vector when `pair`) to unit 2-norm with its
 /// largest entry real and positive.
+#[inline(always)]
 fn normalize(vr: &mut [f64], n: usize, k: usize, pair: bool) {
     let mut v = column(vr, n, k, pair);
     unit_phase(&mut v);
@@ -403,6 +452,7 @@ pub(crate) fn cabs(z: Complex64) -> f64 {
 }
 
 /// Unit 2-norm, largest entry (first on ties) real and positive.
+#[inline(always)]
 fn unit_phase(v: &mut [Complex64]) {
     let (imax, big) =
         v.iter().enumerate().fold((0, 0.0), |acc, (i, z)| if cabs(*z) > acc.1 { (i, cabs(*z)) } else { acc });
@@ -420,6 +470,9 @@ fn unit_phase(v: &mut [Complex64]) {
 
 /// Relative residual of every column: one real product `A V_r`, then per
 /// pair `A (x + i y) - (a + i b)(x + i y) = (A x - a x + b y) + i (A y - b x - a y)`.
+/// From `hessenberg::BLOCKED_FROM` on, `A V_r` is one matrix product
+/// (matrixmultiply through nalgebra).
+#[inline(always)]
 fn column_residuals(
     a: &[f64],
     vr: &[f64],
@@ -429,11 +482,16 @@ fn column_residuals(
     anorm: f64,
 ) -> Vec<f64> {
     let mut av = vec![0.0; n * n];
-    for c in 0..n {
-        let out = &mut av[c * n..(c + 1) * n];
-        for (j, &x) in vr[c * n..(c + 1) * n].iter().enumerate() {
-            if x != 0.0 {
-                hessenberg::axpy(x, &a[j * n..(j + 1) * n], out);
+    if n >= hessenberg::BLOCKED_FROM {
+        let mut out = nalgebra::DMatrixViewMut::from_slice(&mut av, n, n);
+        out.gemm(1.0, &nalgebra::DMatrixView::from_slice(a, n, n), &nalgebra::DMatrixView::from_slice(vr, n, n), 0.0);
+    } else {
+        for c in 0..n {
+            let out = &mut av[c * n..(c + 1) * n];
+            for (j, &x) in vr[c * n..(c + 1) * n].iter().enumerate() {
+                if x != 0.0 {
+                    hessenberg::axpy(x, &a[j * n..(j + 1) * n], out);
+                }
             }
         }
     }
@@ -532,6 +590,7 @@ fn refine(
 }
 
 /// The complex V of the real representation.
+#[inline(always)]
 fn complex_vectors(vr: &[f64], n: usize, pair_first: &[bool]) -> DMatrix<Complex64> {
     let mut v = DMatrix::<Complex64>::zeros(n, n);
     let mut k = 0;

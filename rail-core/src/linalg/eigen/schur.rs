@@ -189,6 +189,7 @@ pub(crate) fn standardize(mut a: f64, mut b: f64, mut c: f64, mut d: f64) -> Sta
 /// eigenvalues in Schur order, a complex pair as `(+Im, -Im)` in
 /// consecutive positions.
 #[allow(clippy::manual_is_multiple_of)]
+#[inline(always)]
 pub(crate) fn francis_qr(
     h: &mut [f64],
     n: usize,
@@ -436,7 +437,7 @@ pub(crate) fn francis_qr(
 /// Columns k, k+1, k+2 (rows r0..r1) times the reflector `I - t1 u u^T`,
 /// `u = [1, v2, v3]`, `t = [t1, t1 v2, t1 v3]`.
 #[allow(clippy::too_many_arguments)]
-#[inline]
+#[inline(always)]
 fn apply3(a: &mut [f64], n: usize, k: usize, r0: usize, r1: usize, t: [f64; 3], v2: f64, v3: f64) {
     let (left, right) = a.split_at_mut((k + 1) * n);
     let c0 = &mut left[k * n + r0..k * n + r1];
@@ -452,7 +453,7 @@ fn apply3(a: &mut [f64], n: usize, k: usize, r0: usize, r1: usize, t: [f64; 3], 
 
 /// Columns k, k+1 (rows r0..r1) times the reflector `I - t1 u u^T`, `u = [1, v2]`.
 #[allow(clippy::too_many_arguments)]
-#[inline]
+#[inline(always)]
 fn apply2(a: &mut [f64], n: usize, k: usize, r0: usize, r1: usize, t1: f64, t2: f64, v2: f64) {
     let (left, right) = a.split_at_mut((k + 1) * n);
     let c0 = &mut left[k * n + r0..k * n + r1];
@@ -466,6 +467,7 @@ fn apply2(a: &mut [f64], n: usize, k: usize, r0: usize, r1: usize, t1: f64, t2: 
 
 /// Columns k, k+1 (rows r0..r1): `[x y] <- [x y] [cs -sn; sn cs]`, i.e.
 /// `x' = cs x + sn y`, `y' = cs y - sn x`.
+#[inline(always)]
 fn rotate_columns(a: &mut [f64], n: usize, k: usize, r0: usize, r1: usize, cs: f64, sn: f64) {
     let (left, right) = a.split_at_mut((k + 1) * n);
     let c0 = &mut left[k * n + r0..k * n + r1];

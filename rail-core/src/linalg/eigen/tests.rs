@@ -122,6 +122,50 @@ fn random_matrices() {
     }
 }
 
+/// Random dense matrices of orders where the Hessenberg reduction works
+/// in panels (from `hessenberg::BLOCKED_FROM`), one of them a damped
+/// mechanical state matrix `[0 I; -K -C]`: every check of the decomposition
+/// at the residual tolerance, and the eigenvalue-only path equal to the
+/// decomposition's eigenvalues to the bit (the same reduction and the same
+/// arithmetic on the active block of the QR iteration).
+#[test]
+fn blocked_orders_decompose() {
+    let mut rng = Rng::new(23);
+    for n in [hessenberg::BLOCKED_FROM, 131, 160] {
+        let a = rng.matrix(n);
+        let d = decompose(&a, &opts()).unwrap_or_else(|err| panic!("n = {n}: {err}"));
+        assert_decomposition(&a, &d, 1e-12);
+        assert_eq!(eigenvalues(&a, &opts()).expect("values"), d.values, "n = {n}");
+    }
+    let m = 70;
+    let mut a = DMatrix::zeros(2 * m, 2 * m);
+    for i in 0..m {
+        a[(i, m + i)] = 1.0;
+    }
+    let k = rng.matrix(m) * 50.0;
+    let c = rng.matrix(m);
+    a.view_mut((m, 0), (m, m)).copy_from(&(-(&k + k.transpose()) - DMatrix::identity(m, m) * 200.0));
+    a.view_mut((m, m), (m, m)).copy_from(&(-(&c * c.transpose())));
+    let d = decompose(&a, &opts()).expect("state matrix");
+    assert_decomposition(&a, &d, 1e-12);
+}
+
+/// The AVX2 copy of the pipeline rounds exactly as the baseline one (no
+/// FMA; module documentation, "SIMD"): the same eigenvalues and vectors to
+/// the bit, at orders below and above the blocked reduction.
+#[test]
+fn simd_copy_equals_the_baseline() {
+    let mut rng = Rng::new(29);
+    for n in [1, 2, 7, 17, 34, 40, 120] {
+        let a = rng.matrix(n) * 1e3;
+        let e = eigen(&a, &opts()).expect("eigen");
+        let b = eigen_baseline(&a, &opts()).expect("baseline");
+        assert_eq!(e.values, b.values, "n = {n}");
+        assert_eq!(e.vectors, b.vectors, "n = {n}");
+        assert_eq!(eigenvalues(&a, &opts()).expect("values"), eigenvalues_baseline(&a, &opts()).expect("values"));
+    }
+}
+
 /// The trace and determinant invariants hold: sum of eigenvalues = trace,
 /// on an upper Hessenberg-unfriendly matrix with a known spectrum (a
 /// companion matrix of (x-1)(x-2)...(x-6)).

@@ -92,6 +92,7 @@ fn guard(big: f64, re: &mut [f64], im: &mut [f64]) {
 /// Eigenvectors of the standardised quasi-triangular T (n x n,
 /// column-major; the output of [`super::schur::francis_qr`]) in the real
 /// representation X (column-major, upper block triangular).
+#[inline(always)]
 pub(crate) fn schur_vectors(t: &[f64], n: usize, values: &[Complex64]) -> Vec<f64> {
     let at = |i: usize, j: usize| i + j * n;
     let smlnum = f64::MIN_POSITIVE * (n as f64 / f64::EPSILON);
@@ -191,9 +192,17 @@ pub(crate) fn schur_vectors(t: &[f64], n: usize, values: &[Complex64]) -> Vec<f6
 }
 
 /// `V = Z X` for the upper block triangular X of [`schur_vectors`]
-/// (column c of X has entries in rows `0..=top(c)` only): `n^3` flops.
+/// (column c of X has entries in rows `0..=top(c)` only): `n^3` flops; from
+/// `hessenberg::BLOCKED_FROM` on one matrix product of `2 n^3` flops,
+/// faster there than the triangular loop.
+#[inline(always)]
 pub(crate) fn back_transform(z: &[f64], x: &[f64], t: &[f64], n: usize) -> Vec<f64> {
     let mut v = vec![0.0; n * n];
+    if n >= super::hessenberg::BLOCKED_FROM {
+        let mut out = nalgebra::DMatrixViewMut::from_slice(&mut v, n, n);
+        out.gemm(1.0, &nalgebra::DMatrixView::from_slice(z, n, n), &nalgebra::DMatrixView::from_slice(x, n, n), 0.0);
+        return v;
+    }
     for c in 0..n {
         let top = if c + 1 < n && second_of_pair(t, n, c + 1) { c + 1 } else { c };
         let (out, xc) = (&mut v[c * n..(c + 1) * n], &x[c * n..c * n + top + 1]);
