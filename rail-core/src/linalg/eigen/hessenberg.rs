@@ -20,6 +20,7 @@
 /// and `x[1..]` holds `u[1..]`. Returns `tau` (0 when `x[1..]` is already
 /// zero, i.e. `P = I`). GVL §5.1.2-5.1.3; the sign of `beta` is opposite to
 /// `x[0]`'s so that `x[0] - beta` does not cancel.
+#[inline(always)]
 pub(crate) fn reflector(x: &mut [f64]) -> f64 {
     let (alpha, tail) = match x.split_first_mut() {
         Some((a, t)) => (a, t),
@@ -75,6 +76,7 @@ pub(crate) fn hypot(a: f64, b: f64) -> f64 {
 
 /// Euclidean norm without overflow or underflow for any finite entries
 /// (the plain sum of squares when it is safely in range).
+#[inline(always)]
 pub(crate) fn norm2(x: &[f64]) -> f64 {
     let s: f64 = x.iter().map(|v| v * v).sum();
     if s > SMALL_SQUARE && s < 1.0 / SMALL_SQUARE {

@@ -612,6 +612,76 @@ fn complex_vectors(vr: &[f64], n: usize, pair_first: &[bool]) -> DMatrix<Complex
     v
 }
 
+/// The inverse of the n x n column-major `a` by LU with partial pivoting
+/// (GVL §3.4) and one forward and back substitution per column of the
+/// identity, all by column operations; `None` at an exactly zero pivot or
+/// a non-finite result. Compiled for AVX2 where the CPU has it, as
+/// [`eigen`] (module documentation, "SIMD").
+fn invert(a: &[f64], n: usize) -> Option<Vec<f64>> {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU supports AVX2 (checked just above).
+        return unsafe { invert_avx2(a, n) };
+    }
+    invert_baseline(a, n)
+}
+
+/// [`invert_baseline`] compiled for AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn invert_avx2(a: &[f64], n: usize) -> Option<Vec<f64>> {
+    invert_baseline(a, n)
+}
+
+#[inline(always)]
+fn invert_baseline(a: &[f64], n: usize) -> Option<Vec<f64>> {
+    let mut lu = a.to_vec();
+    let mut perm: Vec<usize> = (0..n).collect();
+    for k in 0..n {
+        let (p, big) =
+            (k..n).map(|i| (i, lu[i + k * n].abs())).fold((k, -1.0), |acc, x| if x.1 > acc.1 { x } else { acc });
+        if !(big > 0.0) {
+            return None;
+        }
+        if p != k {
+            for j in 0..n {
+                lu.swap(k + j * n, p + j * n);
+            }
+            perm.swap(k, p);
+        }
+        let (left, right) = lu.split_at_mut((k + 1) * n);
+        let col = &mut left[k * n..];
+        let inv = 1.0 / col[k];
+        col[k + 1..n].iter_mut().for_each(|x| *x *= inv);
+        for c in right.chunks_mut(n) {
+            let f = c[k];
+            if f != 0.0 {
+                hessenberg::axpy(-f, &col[k + 1..n], &mut c[k + 1..n]);
+            }
+        }
+    }
+    // Column j of the inverse solves L U x = e_{perm^-1(j)}: P A = L U.
+    let mut out = vec![0.0; n * n];
+    for (r, &pr) in perm.iter().enumerate() {
+        let x = &mut out[pr * n..(pr + 1) * n];
+        x[r] = 1.0;
+        for c in r..n {
+            let xc = x[c];
+            if xc != 0.0 {
+                hessenberg::axpy(-xc, &lu[c * n + c + 1..(c + 1) * n], &mut x[c + 1..]);
+            }
+        }
+        for c in (0..n).rev() {
+            x[c] /= lu[c + c * n];
+            let xc = x[c];
+            if xc != 0.0 {
+                hessenberg::axpy(-xc, &lu[c * n..c * n + c], &mut x[..c]);
+            }
+        }
+    }
+    out.iter().all(|x| x.is_finite()).then_some(out)
+}
+
 /// `V^-1 = P^-1 V_r^-1` and `cond_1(V)`.
 fn inverse_basis(
     v: &DMatrix<Complex64>,
@@ -621,7 +691,7 @@ fn inverse_basis(
     opts: &EigenOptions,
 ) -> Result<(DMatrix<Complex64>, f64), EigenError> {
     let defective = |condition: f64| EigenError::Defective { condition, limit: opts.max_condition };
-    let wr = DMatrix::from_column_slice(n, n, vr).lu().try_inverse().ok_or(defective(f64::INFINITY))?;
+    let wr = DMatrix::from_column_slice(n, n, &invert(vr, n).ok_or(defective(f64::INFINITY))?);
     let mut w = DMatrix::<Complex64>::zeros(n, n);
     let mut k = 0;
     while k < n {
