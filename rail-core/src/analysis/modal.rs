@@ -240,8 +240,32 @@ pub fn complex_energy_fractions(m: &DMatrix<f64>, phi: &DVector<Complex64>) -> V
             }
         }
     }
-    let total: f64 = phi.iter().zip(&mphi).map(|(a, b)| (a.conj() * b).re).sum();
-    (0..n).map(|i| if total > 0.0 { ((phi[i].conj() * mphi[i]).re / total).max(0.0) } else { 0.0 }).collect()
+    shares(phi.as_slice(), &mphi)
+}
+
+/// The kinetic-energy shares `Re(conj(phi_i) (M phi)_i) / phi^H M phi` of
+/// a shape and its product with M ([`complex_energy_fractions`]).
+fn shares(phi: &[Complex64], mphi: &[Complex64]) -> Vec<f64> {
+    let total: f64 = phi.iter().zip(mphi).map(|(a, b)| (a.conj() * b).re).sum();
+    phi.iter().zip(mphi).map(|(p, mp)| if total > 0.0 { ((p.conj() * mp).re / total).max(0.0) } else { 0.0 }).collect()
+}
+
+/// [`label_complex_mode`] of every shape of `shapes` at once: the products
+/// `M phi` of all of them as two real matrix products (real and imaginary
+/// parts; nalgebra's gemm), instead of one sparse loop per shape, which
+/// was a tenth of a root locus of the eight-coach train. For a diagonal M
+/// the products are the same to the bit.
+pub fn label_complex_modes(model: &Model, m: &DMatrix<f64>, shapes: &[DVector<Complex64>]) -> Vec<String> {
+    let (n, k) = (m.nrows(), shapes.len());
+    let re = DMatrix::from_fn(n, k, |i, j| shapes[j][i].re);
+    let im = DMatrix::from_fn(n, k, |i, j| shapes[j][i].im);
+    let (mre, mim) = (m * &re, m * &im);
+    (0..k)
+        .map(|j| {
+            let mphi: Vec<Complex64> = (0..n).map(|i| Complex64::new(mre[(i, j)], mim[(i, j)])).collect();
+            label_from_fractions(model, &shares(shapes[j].as_slice(), &mphi))
+        })
+        .collect()
 }
 
 /// A label for a complex (damped) mode shape from its kinetic-energy

@@ -284,13 +284,17 @@ fn point(
     vectors: &DMatrix<Complex64>,
 ) -> SpeedPoint {
     let scale = spectral_scale(values);
-    let mut modes: Vec<Mode> = damped::modes_of(values, vectors, mats.m.nrows())
+    let damped = damped::modes_of(values, vectors, mats.m.nrows());
+    let shapes: Vec<DVector<Complex64>> = damped.iter().map(|(_, dm)| dm.shape.clone()).collect();
+    let labels = modal::label_complex_modes(&asm.model, &mats.m, &shapes);
+    let mut modes: Vec<Mode> = damped
         .into_iter()
-        .map(|(i, dm)| Mode {
+        .zip(labels)
+        .map(|((i, dm), label)| Mode {
             eigenvalue: dm.eigenvalue,
             frequency_hz: dm.frequency_hz,
             damping_ratio: dm.damping_ratio,
-            label: modal::label_complex_mode(&asm.model, &mats.m, &dm.shape),
+            label,
             neutral: crit.is_neutral(dm.eigenvalue, scale),
             shape: dm.shape,
             index: i,
@@ -969,7 +973,8 @@ fn grid_point(
     let (point, e, mats) = modes_at(asm, params, v, crit)?;
     let shapes = shapes(&e.vectors, asm.model.ndof());
     let labels = first.then(|| {
-        shapes.iter().map(|sh| modal::label_complex_mode(&asm.model, &mats.m, &DVector::from_vec(sh.clone()))).collect()
+        let sh: Vec<DVector<Complex64>> = shapes.iter().map(|s| DVector::from_vec(s.clone())).collect();
+        modal::label_complex_modes(&asm.model, &mats.m, &sh)
     });
     Ok(GridPoint { point, values: e.values, shapes, labels })
 }

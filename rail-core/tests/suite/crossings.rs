@@ -162,3 +162,23 @@ fn eigenvalues_alone_equal_those_of_the_decomposition() {
         }
     }
 }
+
+/// The labels of a whole spectrum at once (`modal::label_complex_modes`,
+/// M times all shapes as one product) equal the labels mode by mode, on
+/// every shipped model but the eight-coach train at 105 km/h.
+#[test]
+fn labels_of_a_spectrum_equal_the_per_mode_ones() {
+    use rail_core::modal;
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../models");
+    for name in ["bogie", "emu17", "emu17_paper", "emu17_x2", "wagon2", "wheelset_restrained"] {
+        let model = Model::from_path(&dir.join(format!("{name}.toml"))).expect("model");
+        let asm = Assembler::new(model).expect("asm");
+        let p = asm.parameters(&[]).expect("p");
+        let (_, e, mats) = modes_at(&asm, &p, 105.0 / 3.6, &StabilityCriterion::default()).expect("modes");
+        let shapes: Vec<nalgebra::DVector<Complex64>> =
+            damped::modes_of(&e.values, &e.vectors, asm.model.ndof()).into_iter().map(|(_, m)| m.shape).collect();
+        let one_by_one: Vec<String> =
+            shapes.iter().map(|s| modal::label_complex_mode(&asm.model, &mats.m, s)).collect();
+        assert_eq!(modal::label_complex_modes(&asm.model, &mats.m, &shapes), one_by_one, "{name}");
+    }
+}
