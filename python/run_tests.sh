@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The Python package's test job (called by .ci/run): a virtual environment
-# with maturin, numpy, scipy, dask and pytest from PyPI, the `rail` binary
+# with maturin, numpy, scipy, dask (with dask.distributed, for the cluster
+# test) and pytest from PyPI, the `rail` binary
 # (the tests compare with its output; the one `cargo test` built, else a
 # fresh build in the same test profile), `pip install` of the package from
 # this folder (maturin builds the extension in the `ci` profile of
@@ -25,7 +26,7 @@ fi
 if [ ! -x "$venv/bin/python" ]; then
     "${PYTHON:-python3}" -m venv "$venv"
 fi
-"$venv/bin/python" -m pip install --quiet --disable-pip-version-check "maturin>=1.7,<2" "numpy>=1.21" pytest scipy dask
+"$venv/bin/python" -m pip install --quiet --disable-pip-version-check "maturin>=1.7,<2" "numpy>=1.21" pytest scipy "dask[distributed]"
 
 # The binary `cargo test --workspace` builds (target/debug/rail, test
 # profile): the same command, so a no-op after .ci/run's test step. (`cargo
