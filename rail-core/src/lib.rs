@@ -35,11 +35,12 @@ pub mod report;
 pub mod system;
 
 pub use analysis::{
-    damped, frf, modal, output, response, sensitivity, simulate, stability, statespace, study, wheelrail,
+    comfort, comfort_time, damped, frf, modal, output, response, sensitivity, simulate, stability, statespace, study,
+    wheelrail,
 };
 pub use inputs::{synthesis, track};
 pub use rail_model::{codegen, contact, files, model, models, symbolic, units};
-pub use report::{comfort, comfort_time, compare, export, plot};
+pub use report::{compare, export, plot};
 
 /// The example of docs/derive.md (the crate docs of `rail-derive`), run as
 /// a doctest here, where the runtime crate exists.

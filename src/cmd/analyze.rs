@@ -1,30 +1,25 @@
-//! `rail analyze`: the whole analysis of a model (natural frequencies and
-//! mode shapes, random response PSDs, RMS and ride indices versus speed,
-//! stability, sensitivities) into CSV and SVG files and an HTML report.
-//! The seed paper's parts (Table 1 beside the published frequencies, the
-//! figure numbers, the paper's eq (9) beside the exact formula) appear only
-//! for a model that carries reference values (`[model.reference]`).
+//! `rail analyze`: the whole analysis of a model (`rail_core::jobs::analyze`:
+//! natural frequencies and mode shapes, random response PSDs, RMS and
+//! ride indices versus speed, stability, sensitivities) rendered into CSV
+//! and SVG files and an HTML report. The seed paper's parts (Table 1 beside
+//! the published frequencies, the figure numbers, the paper's eq (9) beside
+//! the exact formula) appear only for a model that carries reference values
+//! (`[model.reference]`).
 
-use super::common::{prepare, ModelArgs};
-use super::modes::print_modes;
-use super::response::{
-    prepare_response, psd_csv, ride, ride_text, unit_words, BandArgs, ResponseArgs, DEFAULT_ALIGNMENT_PSD,
-    DEFAULT_GAUGE_PSD,
-};
-use super::sweep::{progress, sweep_rows};
-use super::track::verified_note;
+use super::common::{prepare, print_json, progress_bar, ExportArgs, ModelArgs};
+use super::response::{ride_text, unit_words, BandArgs};
 use anyhow::Context as _;
 use clap::Args;
-use rail_core::modal;
+use rail_core::jobs::analyze::{self, Analysis, Request};
+use rail_core::jobs::response::{Request as ResponseRequest, Response, DEFAULT_ALIGNMENT_PSD, DEFAULT_GAUGE_PSD};
+use rail_core::jobs::sweep::Sweep;
 use rail_core::plot::{write_image, Dash, Marker, Plot, Series, PALETTE};
 use rail_core::report::csv;
 use rail_core::report::figures::{stability_figures, with_en12299, with_sperling, with_stability};
 use rail_core::report::html::Report;
 use rail_core::report::modeshape::{damped_mode_svg, natural_mode_svg, VehicleGeometry};
-use rail_core::response::{InputGeometry, ResponseError, SpeedResponse, G};
-use rail_core::stability::StabilityCriterion;
+use rail_core::response::G;
 use rail_core::units::{parse_speed, parse_speed_range};
-use rail_core::{sensitivity, stability};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -60,16 +55,17 @@ pub struct AnalyzeCmd {
     /// always written).
     #[arg(long, num_args = 0..=1, default_missing_value = "")]
     html: Option<PathBuf>,
+    /// Also print the whole result as JSON (after the summary on stderr).
+    #[arg(long)]
+    json: bool,
+    #[command(flatten)]
+    export: ExportArgs,
 }
 
 /// Writes `svg` as `dir/name` (and its PNG when asked) and returns it.
 fn save(dir: &Path, name: &str, svg: String, png: bool) -> anyhow::Result<String> {
     write_image(&svg, &dir.join(name), png).map_err(|(p, m)| anyhow::anyhow!("cannot write '{p}': {m}"))?;
     Ok(svg)
-}
-
-fn plot_svg(plot: &Plot) -> anyhow::Result<String> {
-    Ok(plot.to_svg()?)
 }
 
 fn link(name: &str) -> (String, String) {
@@ -83,63 +79,88 @@ fn write(path: &Path, text: &str) -> anyhow::Result<()> {
 /// Runs `rail analyze`.
 pub fn run(c: &AnalyzeCmd) -> anyhow::Result<()> {
     let v30 = parse_speed(&c.speed).map_err(anyhow::Error::msg)?;
-    if !(v30 > 0.0) {
-        anyhow::bail!("--speed {}: the speed must be > 0", c.speed);
-    }
     let speeds = parse_speed_range(&c.speeds).map_err(anyhow::Error::msg)?;
-    if let Some(bad) = speeds.iter().find(|v| !(**v > 0.0)) {
-        anyhow::bail!("--speeds {}: speed {bad} m/s is not > 0", c.speeds);
-    }
-    std::fs::create_dir_all(&c.out).with_context(|| format!("cannot create '{}'", c.out.display()))?;
-    let out = |name: &str| c.out.join(name);
-
-    // Natural frequencies: the same function and formatting as `rail
-    // modes`; "Table 1" and its reference column only where the model
-    // quotes published frequencies.
     let (asm, p) = prepare(&c.m)?;
+    let req = Request {
+        speed_m_s: v30,
+        speeds_m_s: speeds,
+        alignment_psd: c.alignment_psd.clone(),
+        gauge_psd: c.gauge_psd.clone(),
+        band: ResponseRequest {
+            output: c.output.clone(),
+            f_min_hz: c.band.f_min,
+            f_max_hz: c.band.f_max,
+            points: c.band.points,
+            ..ResponseRequest::default()
+        },
+    };
     let seed = asm.model.reference.is_some();
+    let pb = progress_bar(req.speeds_m_s.len() * if seed { 4 } else { 2 }, "sweeps", "speeds");
+    let r = analyze::run(&asm, &p, &req, &|| pb.inc(1))?;
+    pb.finish_and_clear();
+    std::fs::create_dir_all(&c.out).with_context(|| format!("cannot create '{}'", c.out.display()))?;
+    let geom = VehicleGeometry::from_model(&asm.model, &p).map_err(anyhow::Error::msg)?;
+    let html_path = render(&r, c, &asm.model, &geom)?;
+    c.export.write(&r)?;
+    if c.json {
+        print_json(&r)?;
+    }
+    match r.stability.critical_speed_m_s {
+        Some(v) => println!("\ncritical speed: {:.1} km/h (least damping ratio = 0, as `rail stability`); above it the model hunts and has no stationary random response", v * 3.6),
+        None => println!("\nall speeds {:.0}-{:.0} km/h are stable", first(&r.stability.speeds_m_s) * 3.6, last(&r.stability.speeds_m_s) * 3.6),
+    }
+    println!("PSDs are one-sided per Hz. Default spectra are FRA class 5 (the paper's Indian track data, Iyengar & Jaiswal, are not available); gauge enters through the same lateral input as alignment (the paper's assumption, docs/response.md).");
+    println!("wrote CSV and SVG files to {}; report: {}", c.out.display(), html_path.display());
+    Ok(())
+}
+
+fn first(v: &[f64]) -> f64 {
+    v.iter().copied().fold(f64::INFINITY, f64::min)
+}
+
+fn last(v: &[f64]) -> f64 {
+    v.iter().copied().fold(0.0, f64::max)
+}
+
+/// Everything `rail analyze` writes and prints, from the result.
+fn render(
+    r: &Analysis,
+    c: &AnalyzeCmd,
+    model: &rail_core::model::Model,
+    geom: &VehicleGeometry,
+) -> anyhow::Result<PathBuf> {
+    let out = |name: &str| c.out.join(name);
+    let seed = r.seed;
     let fig = |n: u32| if seed { format!("Fig. {n}: ") } else { String::new() };
     // File names carry the paper's figure numbers for the seed model only.
     let fname = |n: u32, rest: &str| if seed { format!("fig{n}_{rest}") } else { rest.to_string() };
-    let mats = asm.evaluate(&p, None)?;
-    let lm = modal::labelled_modes(&asm.model, &p, &mats.m, &mats.k_susp)?;
     println!("== {}natural frequencies of (M, K_suspension) ==", if seed { "Table 1: " } else { "" });
-    print_modes(&asm.model, &lm, &mats);
+    print!("{}", super::modes::text(&r.modes, r.modes.dofs.len()));
     let mut t1 = if seed {
         csv::header(&[("mode", ""), ("frequency", "Hz"), ("rigid", ""), ("reference", "Hz"), ("label", "")])
     } else {
         csv::header(&[("mode", ""), ("frequency", "Hz"), ("rigid", ""), ("label", "")])
     };
     t1.push('\n');
-    let freqs = lm.modes.frequencies_hz();
-    let partners =
-        asm.model.reference.as_ref().map(|r| {
-            rail_core::compare::reference_partners(&freqs, &lm.modes.without_frequency(), &r.frequencies_hz).0
-        });
-    for i in 0..lm.modes.len() {
-        let refv = partners.as_ref().and_then(|p| p[i]);
-        let reference =
-            if seed { format!("{},", refv.map(|x| x.to_string()).unwrap_or_default()) } else { String::new() };
-        let _ = writeln!(
-            t1,
-            "{},{},{},{reference}\"{}\"",
-            i + 1,
-            lm.modes.frequency_hz(i),
-            lm.modes.rigid[i],
-            lm.labels[i]
-        );
+    for (i, m) in r.modes.modes.iter().enumerate() {
+        let reference = if seed {
+            format!("{},", m.reference_hz.map(|x| x.to_string()).unwrap_or_default())
+        } else {
+            String::new()
+        };
+        let f = m.frequency_hz.unwrap_or(f64::NAN);
+        let _ = writeln!(t1, "{},{},{},{reference}\"{}\"", i + 1, f, m.rigid, m.label);
     }
     let modes_csv = if seed { "table1_modes.csv" } else { "modes.csv" };
     write(&out(modes_csv), &t1)?;
-    let model = &asm.model;
     let mut rep = Report::new(
-        format!("rail analyze: {}", model.name),
+        format!("rail analyze: {}", r.about.model),
         format!(
             "{} ({}); {} DOFs, {} bodies; written by rail {}",
-            model.description.clone().unwrap_or_default(),
-            model.file,
-            model.ndof(),
-            model.bodies.len(),
+            r.description.clone().unwrap_or_default(),
+            r.about.model_file,
+            r.modes.dofs.len(),
+            r.bodies,
             env!("CARGO_PKG_VERSION")
         ),
     );
@@ -147,23 +168,22 @@ pub fn run(c: &AnalyzeCmd) -> anyhow::Result<()> {
         let sec = rep.section("model", "Model and parameter sources");
         sec.para(format!(
             "Model '{}' from {}. Source: {}.",
-            model.name,
-            model.file,
+            r.about.model,
+            r.about.model_file,
             model.source.clone().unwrap_or_else(|| "not given".into())
         ));
-        if let Some(n) = &model.notes {
+        if let Some(n) = &r.model_notes {
             sec.para(n.clone());
         }
-        let rows: Vec<Vec<String>> = model
+        let rows: Vec<Vec<String>> = r
             .parameters
             .iter()
-            .enumerate()
-            .map(|(j, q)| {
+            .map(|q| {
                 vec![
                     q.name.clone(),
-                    format!("{:.6e}", p[j]),
-                    q.si_unit().unwrap_or_default(),
-                    q.text.clone(),
+                    format!("{:.6e}", q.value),
+                    q.unit.clone(),
+                    q.definition.clone(),
                     q.source.clone().unwrap_or_else(|| "(no source given)".into()),
                 ]
             })
@@ -180,15 +200,18 @@ pub fn run(c: &AnalyzeCmd) -> anyhow::Result<()> {
     }
     {
         let sec = rep.section("table1", if seed { "Natural frequencies (Table 1)" } else { "Natural frequencies" });
-        let rows: Vec<Vec<String>> = (0..lm.modes.len())
-            .map(|i| {
-                let refv = partners.as_ref().and_then(|p| p[i]);
-                let mut row = vec![(i + 1).to_string(), format!("{:.4}", lm.modes.frequency_hz(i))];
+        let rows: Vec<Vec<String>> = r
+            .modes
+            .modes
+            .iter()
+            .enumerate()
+            .map(|(i, m)| {
+                let mut row = vec![(i + 1).to_string(), format!("{:.4}", m.frequency_hz.unwrap_or(f64::NAN))];
                 if seed {
-                    row.push(refv.map(|x| format!("{x:.4}")).unwrap_or_else(|| "-".into()));
+                    row.push(m.reference_hz.map(|x| format!("{x:.4}")).unwrap_or_else(|| "-".into()));
                 }
-                row.push(if lm.modes.rigid[i] { "rigid".into() } else { String::new() });
-                row.push(lm.labels[i].clone());
+                row.push(if m.rigid { "rigid".into() } else { String::new() });
+                row.push(m.label.clone());
                 row
             })
             .collect();
@@ -206,21 +229,23 @@ pub fn run(c: &AnalyzeCmd) -> anyhow::Result<()> {
             );
         }
         sec.links(vec![link(modes_csv)]);
-        let geom = VehicleGeometry::from_model(model, &p).map_err(anyhow::Error::msg)?;
-        // The first six flexible modes (the rest are in table1_modes.csv).
-        for i in (0..lm.modes.len()).filter(|&i| !lm.modes.rigid[i]).take(6) {
-            let phi: Vec<f64> = lm.modes.shapes.column(i).iter().copied().collect();
-            let title = format!("natural mode {}: {:.3} Hz, {}", i + 1, lm.modes.frequency_hz(i), lm.labels[i]);
-            let svg =
-                save(&c.out, &format!("mode_{:02}.svg", i + 1), natural_mode_svg(&geom, model, &phi, &title), c.png)?;
+        // The first six flexible modes (the rest are in the CSV).
+        for (i, m) in r.modes.modes.iter().enumerate().filter(|(_, m)| !m.rigid).take(6) {
+            let title = format!("natural mode {}: {:.3} Hz, {}", i + 1, m.frequency_hz.unwrap_or(f64::NAN), m.label);
+            let svg = save(
+                &c.out,
+                &format!("mode_{:02}.svg", i + 1),
+                natural_mode_svg(geom, model, &m.shape, &title),
+                c.png,
+            )?;
             sec.figure(svg, format!("Mode {} seen from above and from behind.", i + 1));
         }
         let mut prov = vec![(
             "frequencies".into(),
             "generalized eigenproblem K_susp phi = omega^2 M phi (rail_core::modal::labelled_modes)".into(),
         )];
-        if let Some(r) = &model.reference {
-            prov.push(("reference".into(), r.source.clone()));
+        if let Some(rf) = &r.modes.reference {
+            prov.push(("reference".into(), rf.source.clone()));
         }
         if !geom.defaults.is_empty() {
             prov.push(("outline dimensions".into(), format!("defaults: {}", geom.defaults.join("; "))));
@@ -229,89 +254,43 @@ pub fn run(c: &AnalyzeCmd) -> anyhow::Result<()> {
         sec.provenance(prov);
     }
 
-    let base = |input: &str, psd: &str, formula: &str| ResponseArgs {
-        m: c.m.clone(),
-        psd: Some(psd.to_string()),
-        input: input.to_string(),
-        output: c.output.clone(),
-        formula: formula.into(),
-        band: c.band,
-        spacing: "log".into(),
-        refine: 1.0,
-        dense: false,
-    };
-    let inputs = [("alignment", c.alignment_psd.as_str()), ("gauge", c.gauge_psd.as_str())];
-    let mut summary = Vec::new();
-    let figs = [("alignment", 5, 6, 2), ("gauge", 7, 8, 3)];
-    // The output every response figure shows (the model's default unless --output).
-    let shown = prepare_response(&base("alignment", &c.alignment_psd, "exact"))?.output;
-    let what = format!("{} ({})", shown.description, shown.name);
-    let (du, df, au) = unit_words(&shown);
+    // The output every response figure shows.
+    let shown = &r.inputs[0].sweep;
+    let what = format!(
+        "{} ({})",
+        r.inputs[0].at_speed.as_ref().map(|x| x.output_description.clone()).unwrap_or_else(|| shown.output.clone()),
+        shown.output
+    );
+    let (du, df, au) = unit_words(shown.rotation);
     let (ag, a_scale) = if shown.rotation { (au, 1.0) } else { ("g", 1.0 / G) };
+    let kmh_text = csv::display(r.speed_m_s * 3.6);
     println!("\n== Random response of {what}, one-sided PSDs, band {}-{} Hz ==", c.band.f_min, c.band.f_max);
-    for ((input, psd), (_, fd, fa, ft)) in inputs.iter().zip(figs) {
-        let ex = prepare_response(&base(input, psd, "exact"))?;
-        // The paper's eq (9) beside the exact form: for the seed model only.
-        let pa = if seed { Some(prepare_response(&base(input, psd, "paper"))?) } else { None };
-        if summary.is_empty() {
-            println!(
-                "{}",
-                ex.header()
-                    .lines()
-                    .filter(|l| l.starts_with("leading") || l.starts_with("distances"))
-                    .collect::<Vec<_>>()
-                    .join("\n")
-            );
-        }
-        println!(
-            "{input}: PSD '{}' ({}), {}",
-            ex.spectrum.name(),
-            ex.spectrum.description(),
-            verified_note(&ex.spectrum)
-        );
-        let kmh_text = csv::display(v30 * 3.6);
-        let re = match ex.run(v30) {
-            Ok(a) => a,
-            // No stationary response at this speed (the vehicle hunts):
-            // say so and go on with the rest of the analysis.
-            Err(x @ ResponseError::Unstable { .. }) => {
-                println!("{input}: no PSD figures at {kmh_text} km/h: {x}");
-                rep.section(&format!("psd_{input}"), format!("Track {input}: response PSDs at {kmh_text} km/h"))
-                    .para(format!("No stationary random response at {kmh_text} km/h: {x}"));
-                let pb = progress(speeds.len(), &format!("{input} sweep"));
-                let rows_e = sweep_rows(&ex, &speeds, &pb)?;
-                let rows_p = match &pa {
-                    Some(pa) => Some(sweep_rows(pa, &speeds, &pb)?),
-                    None => None,
-                };
-                pb.finish_and_clear();
-                summary.push((input.to_string(), rows_e, rows_p));
-                continue;
-            }
-            Err(x) => return Err(anyhow::Error::new(x).context(format!("{input} at {kmh_text} km/h"))),
+    let figs = [(5, 6, 2), (7, 8, 3)];
+    for (part, (fd, fa, ft)) in r.inputs.iter().zip(figs) {
+        let input = part.input.as_str();
+        println!("{input}: PSD '{}', {}", part.sweep.psd, verified(part.sweep.psd_constants_verified));
+        let Some(re) = &part.at_speed else {
+            let msg = part.at_speed_message.clone().unwrap_or_default();
+            println!("{input}: no PSD figures at {kmh_text} km/h: {msg}");
+            rep.section(&format!("psd_{input}"), format!("Track {input}: response PSDs at {kmh_text} km/h"))
+                .para(format!("No stationary random response at {kmh_text} km/h: {msg}"));
+            continue;
         };
-        let rp = match &pa {
-            Some(pa) => {
-                Some(pa.run(v30).map_err(|x| anyhow::Error::new(x).context(format!("{input} at {kmh_text} km/h")))?)
-            }
-            None => None,
-        };
+        let rp = part.at_speed_paper.as_ref();
         let psd_name = format!("psd_{input}_{}kmh.csv", kmh_text.replace('.', "p"));
-        write(&out(&psd_name), &psd_csv(&re, &ex.output))?;
-        let f = &re.psd.f_hz;
-        let pts = |x: &[f64], s: f64| -> Vec<(f64, f64)> { f.iter().copied().zip(x.iter().map(|y| y * s)).collect() };
-        let ptsp = |r: &SpeedResponse, x: &[f64], s: f64| -> Vec<(f64, f64)> {
-            r.psd.f_hz.iter().copied().zip(x.iter().map(|y| y * s)).collect()
+        write(&out(&psd_name), &csv::psd(re))?;
+        let pts = |r: &Response, x: &[f64], s: f64| -> Vec<(f64, f64)> {
+            r.f_hz.iter().copied().zip(x.iter().map(|y| y * s)).collect()
         };
         let track_plot = Plot::new(
-            format!("{}track {input} PSD at {kmh_text} km/h ({})", fig(ft), ex.spectrum.name()),
+            format!("{}track {input} PSD at {kmh_text} km/h ({})", fig(ft), re.psd),
             "frequency f [Hz]",
             "S_u [m^2/Hz]",
         )
         .log_x()
         .log_y()
-        .with(Series::line(ex.spectrum.name(), pts(&re.psd.input, 1.0)));
-        let u = shown.unit();
+        .with(Series::line(re.psd.as_str(), pts(re, &re.input_psd, 1.0)));
+        let u = &re.output_unit;
         let mut disp_plot = Plot::new(
             format!("{}displacement PSD of {what}, {input}, {kmh_text} km/h", fig(fd)),
             "frequency f [Hz]",
@@ -319,7 +298,7 @@ pub fn run(c: &AnalyzeCmd) -> anyhow::Result<()> {
         )
         .log_x()
         .log_y()
-        .with(Series::line("exact", pts(&re.psd.displacement, 1.0)).width(2.8));
+        .with(Series::line("exact", pts(re, &re.displacement_psd, 1.0)).width(2.8));
         let mut acc_plot = Plot::new(
             format!("{}acceleration PSD of {what}, {input}, {kmh_text} km/h", fig(fa)),
             "frequency f [Hz]",
@@ -327,81 +306,73 @@ pub fn run(c: &AnalyzeCmd) -> anyhow::Result<()> {
         )
         .log_x()
         .log_y()
-        .with(Series::line("exact", pts(&re.psd.acceleration(), a_scale * a_scale)).width(2.8));
-        if let Some(rp) = &rp {
+        .with(Series::line("exact", pts(re, &re.acceleration_psd, a_scale * a_scale)).width(2.8));
+        if let Some(rp) = rp {
             disp_plot =
-                disp_plot.with(Series::line("paper eq (9)", ptsp(rp, &rp.psd.displacement, 1.0)).dashed().width(1.6));
+                disp_plot.with(Series::line("paper eq (9)", pts(rp, &rp.displacement_psd, 1.0)).dashed().width(1.6));
             acc_plot = acc_plot.with(
-                Series::line("paper eq (9)", ptsp(rp, &rp.psd.acceleration(), a_scale * a_scale)).dashed().width(1.6),
+                Series::line("paper eq (9)", pts(rp, &rp.acceleration_psd, a_scale * a_scale)).dashed().width(1.6),
             );
         }
-        let csv_name = psd_name.clone();
         let sec = rep
             .section(&format!("psd_{input}"), format!("Track {input} spectrum and response PSDs at {kmh_text} km/h"));
-        sec.para(format!(
-            "Spectrum '{}': {}. {}.",
-            ex.spectrum.name(),
-            ex.spectrum.description(),
-            verified_note(&ex.spectrum)
-        ));
+        sec.para(format!("Spectrum '{}': {}. {}.", re.psd, re.psd_description, verified(re.psd_constants_verified)));
         for (plot, name, what) in [
             (&track_plot, fname(ft, &format!("track_{input}.svg")), "input PSD seen at the wheelset at this speed"),
             (&disp_plot, fname(fd, &format!("displacement_{input}.svg")), "displacement PSD of the output"),
             (&acc_plot, fname(fa, &format!("acceleration_{input}.svg")), "acceleration PSD of the output"),
         ] {
-            let svg = save(&c.out, &name, plot_svg(plot)?, c.png)?;
+            let svg = save(&c.out, &name, plot.to_svg()?, c.png)?;
             sec.figure(svg, format!("{what} ({name})"));
         }
-        sec.links(vec![link(&csv_name)]);
-        let ri = ride(&ex.output, &re)?;
+        sec.links(vec![link(&psd_name)]);
         let paper_note = rp
-            .as_ref()
             .map(|rp| {
                 format!(
                     " (paper formula {:.3} {du}, {:.4} {ag})",
-                    rp.rms.displacement * df,
-                    rp.rms.acceleration * a_scale
+                    rp.rms_displacement * df,
+                    rp.rms_acceleration * a_scale
                 )
             })
             .unwrap_or_default();
         println!(
             "  {kmh_text} km/h: RMS displacement {:.3} {du}, acceleration {:.4} {ag}{paper_note}; {}",
-            re.rms.displacement * df,
-            re.rms.acceleration * a_scale,
-            ride_text(&ex.output, &ri)
+            re.rms_displacement * df,
+            re.rms_acceleration * a_scale,
+            ride_text(&re.ride)
         );
         let col = |x: Option<String>| x.unwrap_or_else(|| "-".into());
         let mut rows = vec![
             vec![
                 "RMS displacement".into(),
-                format!("{:.4}", re.rms.displacement * df),
-                col(rp.as_ref().map(|rp| format!("{:.4}", rp.rms.displacement * df))),
+                format!("{:.4}", re.rms_displacement * df),
+                col(rp.map(|rp| format!("{:.4}", rp.rms_displacement * df))),
                 du.into(),
             ],
             vec![
                 "RMS acceleration".into(),
-                format!("{:.5}", re.rms.acceleration * a_scale),
-                col(rp.as_ref().map(|rp| format!("{:.5}", rp.rms.acceleration * a_scale))),
+                format!("{:.5}", re.rms_acceleration * a_scale),
+                col(rp.map(|rp| format!("{:.5}", rp.rms_acceleration * a_scale))),
                 ag.into(),
             ],
         ];
-        if let Some(ri) = &ri {
+        if let (Some(aw), Some(axis)) = (re.ride.a_w_m_s2, &re.ride.ride_axis) {
             rows.push(vec![
-                format!("a_w (EN 12299 {}, {})", ri.weighting, ri.axis.word()),
-                format!("{:.5}", ri.a_w),
+                format!("a_w (EN 12299 {}, {axis})", re.ride.weighting.as_deref().unwrap_or("")),
+                format!("{aw:.5}"),
                 "-".into(),
                 "m/s^2".into(),
             ]);
             rows.push(vec![
-                format!("Sperling Wz ({})", ri.axis.word()),
-                col(ri.wz.map(|w| format!("{w:.3}"))),
+                format!("Sperling Wz ({axis})"),
+                col(re.ride.sperling_wz.map(|w| format!("{w:.3}"))),
                 "-".into(),
                 "-".into(),
             ]);
         }
         if !seed {
-            for r in &mut rows {
-                r.remove(2);
+            for row in &mut rows {
+                row.remove(2);
             }
         }
         let head: &[&str] =
@@ -412,67 +383,86 @@ pub fn run(c: &AnalyzeCmd) -> anyhow::Result<()> {
             ("RMS".into(), "integral of the one-sided PSD over the band (rail_core::response::integrate)".into()),
             ("ride indices".into(), "EN 12299 weighting by the output's axis (Wd lateral/longitudinal, Wb vertical; ISO 8041 parameters) and Sperling's lateral or vertical weighting; none for an angle (rail_core::comfort::RideAxis)".into()),
         ]);
-        let pb = progress(speeds.len() * if seed { 2 } else { 1 }, &format!("{input} sweep"));
-        let rows_e = sweep_rows(&ex, &speeds, &pb)?;
-        let rows_p = match &pa {
-            Some(pa) => Some(sweep_rows(pa, &speeds, &pb)?),
-            None => None,
+    }
+
+    if let Some(fc) = &r.formula_comparison {
+        let (re, rp) = (&fc.exact, &fc.paper);
+        let kmh = r.speed_m_s * 3.6;
+        let series = |x: &Response| -> Vec<(f64, f64)> {
+            x.f_hz.iter().copied().zip(x.acceleration_psd.iter().map(|y| y / (G * G))).collect()
         };
-        pb.finish_and_clear();
-        summary.push((input.to_string(), rows_e, rows_p));
+        let spec = &fc.output;
+        let plot = Plot::new(format!("exact vs paper eq (9): car lateral acceleration PSD above the leading wheelset ({spec}), alignment, {kmh:.0} km/h"), "frequency f [Hz]", "S_a [g^2/Hz]")
+            .log_x()
+            .log_y()
+            .with(Series::line("exact", series(re)).width(2.8))
+            .with(Series::line("paper eq (9)", series(rp)).dashed().width(1.6));
+        let svg = save(&c.out, "formula_exact_vs_paper.svg", plot.to_svg()?, c.png)?;
+        rep.section("formula", "Exact formula versus the paper's eq (9)")
+            .para(format!("At a car point above the leading wheelset ({spec}) car yaw enters, and the phases that eq (9) drops matter: RMS acceleration {:.4e} (exact) vs {:.4e} m/s^2 (eq 9), {:+.1} %.", re.rms_acceleration, rp.rms_acceleration, (rp.rms_acceleration / re.rms_acceleration - 1.0) * 100.0))
+            .figure(svg, "formula_exact_vs_paper.svg");
+        println!(
+            "exact vs paper eq (9) at {spec} (car above the leading wheelset), alignment, {kmh:.0} km/h: RMS acceleration {:.4e} vs {:.4e} m/s^2 ({:+.1} %), displacement {:.3} vs {:.3} mm",
+            re.rms_acceleration,
+            rp.rms_acceleration,
+            (rp.rms_acceleration / re.rms_acceleration - 1.0) * 100.0,
+            re.rms_displacement * 1e3,
+            rp.rms_displacement * 1e3
+        );
     }
 
-    // Where eq (9) and the exact form differ: at the car cg of this model
-    // the four receptances coincide (see docs/response.md), so show a car
-    // point above the leading wheelset, at cg height, where car yaw enters.
-    if let Some(ci) = asm.model.body_index("c").filter(|_| seed) {
-        let geo = InputGeometry::from_model(&asm.model, &p)?;
-        let lookup = |n: &str| asm.model.parameter_index(n).map(|j| p[j]);
-        let zc = asm.model.bodies[ci].cg[2].eval(&lookup).map_err(anyhow::Error::msg)?;
-        let spec = format!("c.y@{},0,{}", geo.x[geo.lead], zc);
-        let mut a = base("alignment", &c.alignment_psd, "exact");
-        a.output = Some(spec.clone());
-        let ex = prepare_response(&a)?;
-        a.formula = "paper".into();
-        let pa = prepare_response(&a)?;
-        if let (Ok(re), Ok(rp)) = (ex.run(v30), pa.run(v30)) {
-            let kmh = v30 * 3.6;
-            let series = |r: &SpeedResponse| -> Vec<(f64, f64)> {
-                r.psd.f_hz.iter().copied().zip(r.psd.acceleration().into_iter().map(|x| x / (G * G))).collect()
-            };
-            let plot = Plot::new(format!("exact vs paper eq (9): car lateral acceleration PSD above the leading wheelset ({spec}), alignment, {kmh:.0} km/h"), "frequency f [Hz]", "S_a [g^2/Hz]")
-                .log_x()
-                .log_y()
-                .with(Series::line("exact", series(&re)).width(2.8))
-                .with(Series::line("paper eq (9)", series(&rp)).dashed().width(1.6));
-            let svg = save(&c.out, "formula_exact_vs_paper.svg", plot_svg(&plot)?, c.png)?;
-            rep.section("formula", "Exact formula versus the paper's eq (9)")
-                .para(format!("At a car point above the leading wheelset ({spec}) car yaw enters, and the phases that eq (9) drops matter: RMS acceleration {:.4e} (exact) vs {:.4e} m/s^2 (eq 9), {:+.1} %.", re.rms.acceleration, rp.rms.acceleration, (rp.rms.acceleration / re.rms.acceleration - 1.0) * 100.0))
-                .figure(svg, "formula_exact_vs_paper.svg");
-            println!(
-                "exact vs paper eq (9) at {spec} (car above the leading wheelset), alignment, {kmh:.0} km/h: RMS acceleration {:.4e} vs {:.4e} m/s^2 ({:+.1} %), displacement {:.3} vs {:.3} mm",
-                re.rms.acceleration,
-                rp.rms.acceleration,
-                (rp.rms.acceleration / re.rms.acceleration - 1.0) * 100.0,
-                re.rms.displacement * 1e3,
-                rp.rms.displacement * 1e3
-            );
-        }
-    }
+    speed_section(r, c, &mut rep, &what, (du, df, au), (ag, a_scale))?;
+    stability_section(r, c, &mut rep, model, geom)?;
 
-    // Critical speed: the RMS figures stop there. The one critical-speed
-    // routine, the same criterion and tolerance as `rail stability`.
-    let lo = speeds.iter().copied().fold(f64::INFINITY, f64::min);
-    let hi = speeds.iter().copied().fold(0.0, f64::max);
-    let crit = StabilityCriterion::default();
-    let stab = stability::root_locus(&asm, &p, &speeds, &crit, &mut |_, _| {});
-    let vc = match &stab {
-        Ok(r) => r.critical_speed(),
-        Err(e) => anyhow::bail!("the stability sweep over --speeds failed: {e}"),
+    if let Some(sens) = &r.sensitivity {
+        let rows: Vec<Vec<String>> = sens
+            .modes
+            .iter()
+            .map(|m| {
+                let top: Vec<String> = m
+                    .ranking
+                    .iter()
+                    .filter(|&&j| m.normalized[j].is_some())
+                    .take(3)
+                    .map(|&j| format!("{} {:+.3}", sens.parameters.parameters[j], m.normalized[j].unwrap_or(0.0)))
+                    .collect();
+                vec![m.mode.to_string(), format!("{:.4}", m.frequency_hz), m.label.clone(), top.join(", ")]
+            })
+            .collect();
+        rep.section("sensitivity", "Sensitivities of the natural frequencies")
+            .table("Largest normalized sensitivities (p/f) df/dp per mode", &["mode", "f [Hz]", "label", "top parameters"], rows)
+            .provenance(vec![("derivatives".into(), "exact symbolic derivatives of M and K_susp, first-order eigenvalue perturbation (rail_core::sensitivity::frequency_sensitivities)".into())]);
+    }
+    let html_path = match &c.html {
+        Some(p) if !p.as_os_str().is_empty() => p.clone(),
+        _ => out("report.html"),
     };
+    rep.write(&html_path).map_err(anyhow::Error::msg)?;
+    Ok(html_path)
+}
 
-    // The sweep table: the JSON-free twin of the figures, units in the headers.
-    let vu = format!("{}/s", shown.unit());
+fn verified(v: bool) -> &'static str {
+    if v {
+        "constants verified against a cited source"
+    } else {
+        "constants UNVERIFIED (see docs/track-spectra.md)"
+    }
+}
+
+/// The RMS and ride indices versus speed: table, CSV, figures.
+fn speed_section(
+    r: &Analysis,
+    c: &AnalyzeCmd,
+    rep: &mut Report,
+    what: &str,
+    (du, df, au): (&str, f64, &str),
+    (ag, a_scale): (&str, f64),
+) -> anyhow::Result<()> {
+    let seed = r.seed;
+    let fig = |n: u32| if seed { format!("Fig. {n}: ") } else { String::new() };
+    let fname = |n: u32, rest: &str| if seed { format!("fig{n}_{rest}") } else { rest.to_string() };
+    let shown = &r.inputs[0].sweep;
+    let vu = format!("{}/s", shown.output_unit);
     let mut cells: Vec<(&str, &str)> = vec![
         ("speed", "km/h"),
         ("input", ""),
@@ -515,8 +505,14 @@ pub fn run(c: &AnalyzeCmd) -> anyhow::Result<()> {
         "speed v [km/h]",
         format!("RMS displacement [{du}]"),
     );
-    let axis_word = rail_core::comfort::RideAxis::of(shown.direction).map(|a| a.word()).unwrap_or("");
-    let weighting = rail_core::comfort::RideAxis::of(shown.direction).map(|a| a.weighting().name).unwrap_or("");
+    let axis_word = r.inputs[0].at_speed.as_ref().and_then(|x| x.ride.ride_axis.clone()).unwrap_or_else(|| {
+        if shown.rotation {
+            String::new()
+        } else {
+            shown.output_direction.clone()
+        }
+    });
+    let weighting = shown.weighting.clone().unwrap_or_default();
     let mut figwz =
         Plot::new(format!("Sperling ride index Wz ({axis_word}) of {what} versus speed"), "speed v [km/h]", "Wz [-]");
     let mut figwd = Plot::new(
@@ -526,51 +522,54 @@ pub fn run(c: &AnalyzeCmd) -> anyhow::Result<()> {
     );
     let opt = |x: Option<f64>| x.map(|x| x.to_string()).unwrap_or_default();
     let dash_opt = |x: Option<f64>, p: usize| x.map(|x| format!("{x:.p$}")).unwrap_or_else(|| "-".into());
-    for (k, (input, re, rp)) in summary.iter().enumerate() {
-        // One colour per input: the exact result as a line, eq (9) as markers.
+    for (k, part) in r.inputs.iter().enumerate() {
+        let (re, rp): (&Sweep, Option<&Sweep>) = (&part.sweep, part.sweep_paper.as_ref());
+        let input = part.input.as_str();
         let color = PALETTE[k % PALETTE.len()];
         let marker = if k == 0 { Marker::Circle } else { Marker::Square };
         let (mut s9, mut s10, mut swz, mut swd, mut s9p, mut s10p) = (vec![], vec![], vec![], vec![], vec![], vec![]);
-        for (j, a) in re.iter().enumerate() {
-            let kmh = a.v * 3.6;
+        for j in 0..re.speeds_m_s.len() {
+            let kmh = re.speeds_m_s[j] * 3.6;
             let kmh_text = csv::display(kmh);
-            let q = rp.as_ref().and_then(|rp| rp.get(j)).and_then(|b| b.r.as_ref().ok()).map(|(q, _)| q);
-            match &a.r {
-                Ok((r, ri)) => {
+            let q = rp
+                .filter(|rp| rp.stable.get(j) == Some(&true))
+                .map(|rp| (rp.rms_displacement[j], rp.rms_acceleration[j]));
+            match (re.rms_displacement[j], re.rms_acceleration[j]) {
+                (Some(d), Some(a)) => {
                     let paper = if seed {
-                        format!("{},{},", opt(q.map(|q| q.displacement * df)), opt(q.map(|q| q.acceleration)))
+                        format!("{},{},", opt(q.and_then(|q| q.0).map(|x| x * df)), opt(q.and_then(|q| q.1)))
                     } else {
                         String::new()
                     };
                     let _ = writeln!(
                         table,
                         "{kmh_text},{input},true,{},{},{},{paper}{},{}",
-                        r.displacement * df,
-                        r.velocity,
-                        r.acceleration,
-                        opt(ri.map(|x| x.a_w)),
-                        opt(ri.and_then(|x| x.wz))
+                        d * df,
+                        re.rms_velocity[j].unwrap_or(f64::NAN),
+                        a,
+                        opt(re.a_w_m_s2[j]),
+                        opt(re.sperling_wz[j])
                     );
                     println!(
                         "{kmh:>7.1}  {input:<9}  {:>10.3}  {:>10.4}  {:>10}  {:>10}  {:>10}  {:>6}",
-                        r.displacement * df,
-                        r.acceleration * a_scale,
-                        dash_opt(q.map(|q| q.displacement * df), 3),
-                        dash_opt(q.map(|q| q.acceleration * a_scale), 4),
-                        dash_opt(ri.map(|x| x.a_w), 4),
-                        dash_opt(ri.and_then(|x| x.wz), 2)
+                        d * df,
+                        a * a_scale,
+                        dash_opt(q.and_then(|q| q.0).map(|x| x * df), 3),
+                        dash_opt(q.and_then(|q| q.1).map(|x| x * a_scale), 4),
+                        dash_opt(re.a_w_m_s2[j], 4),
+                        dash_opt(re.sperling_wz[j], 2)
                     );
-                    s9.push((kmh, r.acceleration * a_scale));
-                    s10.push((kmh, r.displacement * df));
-                    if let Some(q) = q {
-                        s9p.push((kmh, q.acceleration * a_scale));
-                        s10p.push((kmh, q.displacement * df));
+                    s9.push((kmh, a * a_scale));
+                    s10.push((kmh, d * df));
+                    if let Some((Some(qd), Some(qa))) = q {
+                        s9p.push((kmh, qa * a_scale));
+                        s10p.push((kmh, qd * df));
                     }
-                    if let Some(w) = ri.and_then(|x| x.wz) {
+                    if let Some(w) = re.sperling_wz[j] {
                         swz.push((kmh, w));
                     }
-                    if let Some(x) = ri {
-                        swd.push((kmh, x.a_w));
+                    if let Some(x) = re.a_w_m_s2[j] {
+                        swd.push((kmh, x));
                     }
                 }
                 _ => {
@@ -586,12 +585,13 @@ pub fn run(c: &AnalyzeCmd) -> anyhow::Result<()> {
             fig10 = fig10.with(Series::scatter(format!("{input}, paper eq (9)"), s10p).color(color).marker(marker));
         }
         let dash = if k == 0 { Dash::Solid } else { Dash::Dashed };
-        figwz = figwz.with(Series::line(input.clone(), swz).color(color).dash(dash).marker(marker));
-        figwd = figwd.with(Series::line(input.clone(), swd).color(color).dash(dash).marker(marker));
+        figwz = figwz.with(Series::line(input, swz).color(color).dash(dash).marker(marker));
+        figwd = figwd.with(Series::line(input, swd).color(color).dash(dash).marker(marker));
     }
-    write(&out("rms_vs_speed.csv"), &table)?;
-    let vck = vc.map(|v| v * 3.6);
-    let range = (lo * 3.6, hi * 3.6);
+    write(&c.out.join("rms_vs_speed.csv"), &table)?;
+    let speeds = &r.stability.speeds_m_s;
+    let vck = r.stability.critical_speed_m_s.map(|v| v * 3.6);
+    let range = (first(speeds) * 3.6, last(speeds) * 3.6);
     let fig9 = with_stability(fig9, vck, range);
     let fig10 = with_stability(fig10, vck, range);
     let figwz = with_sperling(with_stability(figwz, vck, range));
@@ -606,10 +606,10 @@ pub fn run(c: &AnalyzeCmd) -> anyhow::Result<()> {
     );
     sec.para(match vck {
         Some(v) => format!("Linear critical speed {v:.1} km/h (first onset of instability, rail_core::stability::root_locus, the routine of rail stability, bisection to 0.001 km/h): above it the model hunts and has no stationary random response; the shaded range marks it."),
-        None => format!("All speeds {:.0}-{:.0} km/h are stable.", lo * 3.6, hi * 3.6),
+        None => format!("All speeds {:.0}-{:.0} km/h are stable.", range.0, range.1),
     });
     // Ride figures only for a translational output (an angle has no ride index).
-    let ride_figs = !axis_word.is_empty();
+    let ride_figs = !shown.rotation;
     for (plot, name) in [
         (&fig9, fname(9, "acceleration_rms.svg")),
         (&fig10, fname(10, "displacement_rms.svg")),
@@ -633,108 +633,68 @@ pub fn run(c: &AnalyzeCmd) -> anyhow::Result<()> {
         ("Sperling thresholds".into(), "Wz 2.5 / 3 / 3.5 (scale in rail_core::comfort, Urban Rail Transit 2015 Table 4)".into()),
         ("EN 12299 bands".into(), "EN 12299:2009 comfort scale of N_MV (<1 very comfortable, 1-2 comfortable, 2-4 medium, 4-5 uncomfortable, >5 very uncomfortable) drawn at a_wd = N/6: the lateral term of N_MV = 6 sqrt(sum a_P95^2) with the 95th percentile replaced by the stationary RMS, a lower bound; indicative only".into()),
     ]);
-
-    // Damped modes and stability over the same speeds.
-    let sec = rep.section("stability", "Damped modes and stability");
-    // The same sweep as the critical speed above (one routine, one result).
-    match &stab {
-        Err(x) => {
-            sec.para(format!("No stability sweep: {x}"));
-        }
-        Ok(sr) => {
-            let verdict = match sr.verdict {
-                stability::Verdict::Critical { speed, bracket } => format!(
-                    "critical speed {:.2} km/h, bracket [{:.2}, {:.2}] km/h",
-                    speed * 3.6,
-                    bracket.0 * 3.6,
-                    bracket.1 * 3.6
-                ),
-                stability::Verdict::StableUpTo(v) => format!("no critical speed up to {:.1} km/h", v * 3.6),
-                stability::Verdict::UnstableFrom(v) => format!("unstable already at {:.1} km/h", v * 3.6),
-            };
-            sec.para(format!("Eigenvalues of the state matrix A(v) over {} speeds: {verdict}.", sr.points.len()));
-            for (stem, plot) in stability_figures(&model.name, sr) {
-                let name = format!("stability_{stem}.svg");
-                if let Ok(svg) = plot.to_svg() {
-                    sec.figure(save(&c.out, &name, svg, c.png)?, name);
-                }
-            }
-            if let (Some(h), Some(hv)) = (&sr.hunting, sr.hunting_speed) {
-                let shape: Vec<_> = h.shape.iter().copied().collect();
-                let title = format!(
-                    "hunting mode at {:.1} km/h: {:.3} Hz, zeta {:+.2e}, {}",
-                    hv * 3.6,
-                    h.frequency_hz,
-                    h.damping_ratio,
-                    h.label
-                );
-                sec.figure(
-                    save(
-                        &c.out,
-                        "mode_hunting.svg",
-                        damped_mode_svg(&geom_of(model, &p)?, model, &shape, &title),
-                        c.png,
-                    )?,
-                    "The hunting mode at four phases, a quarter period apart.",
-                );
-                let rows: Vec<Vec<String>> = stability::analyse(&asm, &p, hv)
-                    .map(|(pt, _, _)| {
-                        pt.modes
-                            .iter()
-                            .filter(|m| !m.neutral)
-                            .map(|m| {
-                                vec![
-                                    format!("{:.3}", m.frequency_hz),
-                                    format!("{:+.4}", m.damping_ratio),
-                                    format!("{:.4e} {:+.4e}i", m.eigenvalue.re, m.eigenvalue.im),
-                                    m.label.clone(),
-                                ]
-                            })
-                            .collect()
-                    })
-                    .unwrap_or_default();
-                sec.table(
-                    format!("Damped modes at {:.1} km/h (non-neutral, least damped first)", hv * 3.6),
-                    &["f [Hz]", "zeta", "lambda [1/s]", "mode"],
-                    rows,
-                );
-            }
-            sec.provenance(vec![("eigenvalues".into(), "balanced Hessenberg-QR of A(v) = [0 I; -M^-1 K(v) -M^-1 C(v)] (rail_core::damped), critical speed by bisection on max Re(lambda) (rail_core::stability::root_locus)".into())]);
-        }
-    }
-
-    // Sensitivities of the natural frequencies.
-    if let Ok(sens) = sensitivity::frequency_sensitivities(&asm, &p) {
-        let rows: Vec<Vec<String>> = sens
-            .iter()
-            .map(|m| {
-                let top: Vec<String> = sensitivity::ranking(&m.normalized)
-                    .into_iter()
-                    .filter(|&j| m.normalized[j].is_finite())
-                    .take(3)
-                    .map(|j| format!("{} {:+.3}", model.parameters[j].name, m.normalized[j]))
-                    .collect();
-                vec![(m.mode + 1).to_string(), format!("{:.4}", m.frequency_hz), m.label.clone(), top.join(", ")]
-            })
-            .collect();
-        rep.section("sensitivity", "Sensitivities of the natural frequencies")
-            .table("Largest normalized sensitivities (p/f) df/dp per mode", &["mode", "f [Hz]", "label", "top parameters"], rows)
-            .provenance(vec![("derivatives".into(), "exact symbolic derivatives of M and K_susp, first-order eigenvalue perturbation (rail_core::sensitivity::frequency_sensitivities)".into())]);
-    }
-    let html_path = match &c.html {
-        Some(p) if !p.as_os_str().is_empty() => p.clone(),
-        _ => out("report.html"),
-    };
-    rep.write(&html_path).map_err(anyhow::Error::msg)?;
-    match vc {
-        Some(v) => println!("\ncritical speed: {:.1} km/h (least damping ratio = 0, as `rail stability`); above it the model hunts and has no stationary random response", v * 3.6),
-        None => println!("\nall speeds {:.0}-{:.0} km/h are stable", lo * 3.6, hi * 3.6),
-    }
-    println!("PSDs are one-sided per Hz. Default spectra are FRA class 5 (the paper's Indian track data, Iyengar & Jaiswal, are not available); gauge enters through the same lateral input as alignment (the paper's assumption, docs/response.md).");
-    println!("wrote CSV and SVG files to {}; report: {}", c.out.display(), html_path.display());
     Ok(())
 }
 
-fn geom_of(model: &rail_core::model::Model, p: &[f64]) -> anyhow::Result<VehicleGeometry> {
-    VehicleGeometry::from_model(model, p).map_err(anyhow::Error::msg)
+/// Damped modes and stability over the sweep's speeds.
+fn stability_section(
+    r: &Analysis,
+    c: &AnalyzeCmd,
+    rep: &mut Report,
+    model: &rail_core::model::Model,
+    geom: &VehicleGeometry,
+) -> anyhow::Result<()> {
+    let sr = &r.stability;
+    let sec = rep.section("stability", "Damped modes and stability");
+    let verdict = match (sr.critical_speed_m_s, sr.critical_speed_bracket_m_s) {
+        (Some(v), Some(b)) => {
+            format!("critical speed {:.2} km/h, bracket [{:.2}, {:.2}] km/h", v * 3.6, b[0] * 3.6, b[1] * 3.6)
+        }
+        _ if sr.status == "unstable from the lowest speed" => {
+            format!("unstable already at {:.1} km/h", first(&sr.speeds_m_s) * 3.6)
+        }
+        _ => format!("no critical speed up to {:.1} km/h", last(&sr.speeds_m_s) * 3.6),
+    };
+    sec.para(format!("Eigenvalues of the state matrix A(v) over {} speeds: {verdict}.", sr.speeds_m_s.len()));
+    for (stem, plot) in stability_figures(sr) {
+        let name = format!("stability_{stem}.svg");
+        if let Ok(svg) = plot.to_svg() {
+            sec.figure(save(&c.out, &name, svg, c.png)?, name);
+        }
+    }
+    if let (Some(h), Some(hv)) = (&sr.hunting_mode, sr.hunting_speed_m_s) {
+        let shape: Vec<_> = h.shape.iter().map(|z| z.0).collect();
+        let title = format!(
+            "hunting mode at {:.1} km/h: {:.3} Hz, zeta {:+.2e}, {}",
+            hv * 3.6,
+            h.frequency_hz,
+            h.damping_ratio,
+            h.label
+        );
+        sec.figure(
+            save(&c.out, "mode_hunting.svg", damped_mode_svg(geom, model, &shape, &title), c.png)?,
+            "The hunting mode at four phases, a quarter period apart.",
+        );
+        let rows: Vec<Vec<String>> = sr
+            .modes_at_hunting_speed
+            .iter()
+            .flat_map(|at| at.modes.iter())
+            .filter(|m| !m.neutral)
+            .map(|m| {
+                vec![
+                    format!("{:.3}", m.frequency_hz),
+                    format!("{:+.4}", m.damping_ratio),
+                    format!("{:.4e} {:+.4e}i", m.eigenvalue.0.re, m.eigenvalue.0.im),
+                    m.label.clone(),
+                ]
+            })
+            .collect();
+        sec.table(
+            format!("Damped modes at {:.1} km/h (non-neutral, least damped first)", hv * 3.6),
+            &["f [Hz]", "zeta", "lambda [1/s]", "mode"],
+            rows,
+        );
+    }
+    sec.provenance(vec![("eigenvalues".into(), "balanced Hessenberg-QR of A(v) = [0 I; -M^-1 K(v) -M^-1 C(v)] (rail_core::damped), critical speed by bisection on max Re(lambda) (rail_core::stability::root_locus)".into())]);
+    Ok(())
 }

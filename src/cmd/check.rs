@@ -1,7 +1,7 @@
-//! `rail check`: validate model files, print their DOFs and matrix sizes.
+//! `rail check`: validate model files, print their DOFs and matrix sizes
+//! (`rail_core::jobs::check`).
 
-use super::common::load;
-use rail_core::assemble::Assembler;
+use super::common::print_json;
 
 /// Arguments of `rail check`.
 #[derive(clap::Args, Clone)]
@@ -9,50 +9,51 @@ pub struct CheckArgs {
     /// Model files (or built-in names).
     #[arg(required = true)]
     models: Vec<String>,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    json: bool,
 }
 
 /// Runs `rail check`.
 pub fn run(a: &CheckArgs) -> anyhow::Result<()> {
-    let models = &a.models;
-    let mut failed = 0;
-    for spec in models {
-        match load(Some(spec)).and_then(|m| Ok(Assembler::new(m)?)) {
-            Ok(asm) => {
-                let m = &asm.model;
-                let sys = &asm.system;
-                println!(
-                    "{}: ok: model '{}', {} DOFs, {} input(s), {} parameters",
-                    m.file,
-                    m.name,
-                    m.ndof(),
-                    m.ninput(),
-                    m.parameters.len()
-                );
-                println!("  DOFs:   {}", m.dof_names().join(" "));
-                if m.ninput() > 0 {
-                    println!("  inputs: {}", m.inputs.iter().map(|i| i.name.as_str()).collect::<Vec<_>>().join(" "));
+    let r = rail_core::jobs::check::run(&a.models)?;
+    if a.json {
+        print_json(&r)?;
+    } else {
+        for c in &r.models {
+            match (&c.ok, &c.error) {
+                (Some(m), _) => {
+                    println!(
+                        "{}: ok: model '{}', {} DOFs, {} input(s), {} parameters",
+                        m.file,
+                        m.model,
+                        m.dofs.len(),
+                        m.inputs.len(),
+                        m.parameters
+                    );
+                    println!("  DOFs:   {}", m.dofs.join(" "));
+                    if !m.inputs.is_empty() {
+                        println!("  inputs: {}", m.inputs.join(" "));
+                    }
+                    println!(
+                        "  M, K_suspension, C_suspension, K_contact, C_contact: {n}x{n}; B, B_rate: {n}x{ni}",
+                        n = m.dofs.len(),
+                        ni = m.inputs.len()
+                    );
+                    for (name, count) in &m.matrix_entries {
+                        println!("  {name:<13} {count} structurally non-zero entries");
+                    }
+                    println!("  creep terms: {}", if m.creep { "yes (speed-dependent)" } else { "none" });
+                    for w in &m.warnings {
+                        println!("  warning: {w}");
+                    }
                 }
-                println!(
-                    "  M, K_suspension, C_suspension, K_contact, C_contact: {n}x{n}; B, B_rate: {n}x{ni}",
-                    n = m.ndof(),
-                    ni = m.ninput()
-                );
-                for (name, mat) in sys.matrices() {
-                    println!("  {name:<13} {} structurally non-zero entries", mat.entries.len());
-                }
-                println!("  creep terms: {}", if m.has_creep() { "yes (speed-dependent)" } else { "none" });
-                for w in &m.warnings {
-                    println!("  warning: {w}");
-                }
-            }
-            Err(e) => {
-                eprintln!("error: {e:#}");
-                failed += 1;
+                (None, e) => eprintln!("error: {}", e.as_deref().unwrap_or("unknown")),
             }
         }
     }
-    if failed > 0 {
-        anyhow::bail!("{failed} of {} model(s) failed", models.len());
+    if r.failed > 0 {
+        anyhow::bail!("{} of {} model(s) failed", r.failed, r.models.len());
     }
     Ok(())
 }

@@ -1,4 +1,5 @@
-//! `rail codegen`: the Rust that `#[derive(RailModel)]` generates.
+//! `rail codegen`: the Rust that `#[derive(RailModel)]` generates
+//! (`rail_core::jobs::codegen`).
 
 use super::common::load;
 
@@ -14,13 +15,8 @@ pub struct CodegenArgs {
 
 /// Runs `rail codegen`.
 pub fn run(a: &CodegenArgs) -> anyhow::Result<()> {
-    let (spec, name) = (a.model.as_deref(), a.name.as_deref());
-    let model = load(spec)?;
-    let name = name.map(str::to_string).unwrap_or_else(|| rail_core::codegen::type_name_for(&model.name));
-    if a.name.is_some() {
-        rail_core::codegen::check_type_name(&name).map_err(|m| anyhow::anyhow!("--name: {m}"))?;
-    }
-    let code = rail_core::codegen::generate(&model, &name)?;
-    println!("pub struct {name};\n\n{code}");
+    let model = load(a.model.as_deref())?;
+    let r = rail_core::jobs::codegen::run(&model, a.name.as_deref())?;
+    println!("pub struct {};\n\n{}", r.type_name, r.code);
     Ok(())
 }

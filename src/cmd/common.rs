@@ -1,10 +1,9 @@
 //! What every command shares: loading a model (a file or a built-in),
-//! `--set` overrides, JSON of a matrix.
+//! `--set` overrides, the `--npz`/`--mat` files and `--json` of a result.
 
 use clap::Args;
 use rail_core::assemble::Assembler;
 use rail_core::model::Model;
-use serde_json::{json, Value};
 
 #[derive(Args, Clone)]
 pub(crate) struct ModelArgs {
@@ -51,10 +50,6 @@ pub(crate) fn prepare(m: &ModelArgs) -> anyhow::Result<(Assembler, Vec<f64>)> {
     Ok((asm, p))
 }
 
-pub(crate) fn matrix_json(m: &nalgebra::DMatrix<f64>) -> Value {
-    Value::Array((0..m.nrows()).map(|i| Value::Array((0..m.ncols()).map(|j| json!(m[(i, j)])).collect())).collect())
-}
-
 /// `--npz FILE` and `--mat FILE`: the command's arrays written to NumPy
 /// and MATLAB files (variable names in docs/export.md).
 #[derive(Args, Clone, Default)]
@@ -73,9 +68,14 @@ impl ExportArgs {
         self.npz.is_some() || self.mat.is_some()
     }
 
-    /// Writes `arrays` to every file asked for, and says so on stderr.
-    pub(crate) fn write(&self, arrays: &rail_core::export::Arrays) -> anyhow::Result<()> {
+    /// Writes the arrays of `result` (`rail_core::export::to_arrays`) to
+    /// every file asked for, and says so on stderr.
+    pub(crate) fn write<T: serde::Serialize>(&self, result: &T) -> anyhow::Result<()> {
         use rail_core::export::Format;
+        if !self.any() {
+            return Ok(());
+        }
+        let arrays = rail_core::export::to_arrays(result)?;
         for (path, format) in [(&self.npz, Format::Npz), (&self.mat, Format::Mat)] {
             if let Some(p) = path {
                 arrays.write(p, format)?;
@@ -84,4 +84,31 @@ impl ExportArgs {
         }
         Ok(())
     }
+}
+
+/// Prints `result` as JSON (`rail_core::report::json`: the same value the
+/// other views render).
+pub(crate) fn print_json<T: serde::Serialize>(result: &T) -> anyhow::Result<()> {
+    Ok(rail_core::report::json::print(result)?)
+}
+
+/// Parses a speed option with its name in the error.
+pub(crate) fn speed(option: &str, s: &str) -> anyhow::Result<f64> {
+    rail_core::units::parse_speed(s).map_err(|e| anyhow::anyhow!("{option}: {e}"))
+}
+
+/// A progress bar on stderr counting `unit`, hidden when stderr is not a terminal.
+pub(crate) fn progress_bar(n: usize, msg: &str, unit: &str) -> indicatif::ProgressBar {
+    use std::io::IsTerminal;
+    if !std::io::stderr().is_terminal() {
+        return indicatif::ProgressBar::hidden();
+    }
+    let pb = indicatif::ProgressBar::new(n as u64);
+    if let Ok(st) =
+        indicatif::ProgressStyle::with_template(&format!("{{msg}} [{{bar:30}}] {{pos}}/{{len}} {unit} {{eta}}"))
+    {
+        pb.set_style(st.progress_chars("=> "));
+    }
+    pb.set_message(msg.to_string());
+    pb
 }

@@ -1,11 +1,12 @@
 //! `rail contact`: wheel-rail contact geometry from profiles (Delta r(y),
 //! contact angles, roll, contact-point jumps, EN 15302 conicity) with
-//! plots, JSON, CSV and model-parameter lines.
+//! plots, JSON (SI), arrays, CSV (mm) and model-parameter lines
+//! (`rail_core::jobs::contact`).
 
 use anyhow::Context as _;
 use clap::Args;
-use rail_core::inputs::profile::report::{contact_report, ContactRequest};
-use rail_core::inputs::profile::{builtin_names, ProfileOptions, TrackGeometry, WheelsetGeometry};
+use rail_core::inputs::profile::report::ContactRequest;
+use rail_core::inputs::profile::{ProfileOptions, TrackGeometry, WheelsetGeometry};
 use rail_core::units::{parse_length, parse_ratio};
 use std::path::PathBuf;
 
@@ -61,7 +62,7 @@ pub struct ContactArgs {
     /// carry their own).
     #[arg(long)]
     unit: Option<String>,
-    /// Print JSON (all shifts, jumps, conicity, parameters).
+    /// Print JSON (all shifts, jumps, conicity, parameters; SI units).
     #[arg(long, conflicts_with_all = ["csv", "toml"])]
     json: bool,
     /// Print one CSV row per shift.
@@ -76,6 +77,8 @@ pub struct ContactArgs {
     /// Also write the plots as PNG beside the SVG (embedded font).
     #[arg(long)]
     png: bool,
+    #[command(flatten)]
+    export: super::common::ExportArgs,
 }
 
 fn mm(s: &str) -> anyhow::Result<f64> {
@@ -112,14 +115,15 @@ pub fn run(a: &ContactArgs) -> anyhow::Result<()> {
         amplitude: mm(&a.amplitude)?,
         ..ContactRequest::default()
     };
-    let report =
-        contact_report(&req).map_err(|e| anyhow::anyhow!("{e} (built-in profiles: {})", builtin_names().join(", ")))?;
+    let c = rail_core::jobs::contact::run(&req)?;
+    let report = &c.report;
     let plots = report.write_plots(&a.out, a.png)?;
     let csv = report.csv();
     let csv_path = a.out.join("contact.csv");
     std::fs::write(&csv_path, &csv).with_context(|| format!("cannot write '{}'", csv_path.display()))?;
+    a.export.write(&c)?;
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&report.json(&plots))?);
+        super::common::print_json(&c)?;
     } else if a.csv {
         print!("{csv}");
     } else if a.toml {

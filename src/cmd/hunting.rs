@@ -1,11 +1,11 @@
 //! `rail hunting`: the nonlinear critical speed by the ramp method and its
 //! bifurcation diagram, beside the linear critical speed
-//! (`rail_core::simulate::job::hunting`).
+//! (`rail_core::jobs::hunting`).
 
-use super::common::{prepare, ModelArgs};
+use super::common::{prepare, print_json, ExportArgs, ModelArgs};
 use super::simulate::ContactArgs;
 use clap::Args;
-use rail_core::simulate::job::{self, HuntingJob};
+use rail_core::jobs::hunting::{self, Request};
 use rail_core::simulate::nonlinear::RampSpec;
 use rail_core::units::parse_speed;
 use std::path::PathBuf;
@@ -38,8 +38,13 @@ pub struct HuntingArgs {
     /// Also write the plots as PNG beside the SVG (embedded font).
     #[arg(long)]
     png: bool,
+    /// Print JSON.
+    #[arg(long)]
+    json: bool,
     #[command(flatten)]
     contact: ContactArgs,
+    #[command(flatten)]
+    export: ExportArgs,
 }
 
 /// Runs `rail hunting`.
@@ -48,7 +53,6 @@ pub fn run(a: &HuntingArgs) -> anyhow::Result<()> {
     let v0 = parse_speed(&a.from).map_err(|e| anyhow::anyhow!("--from: {e}"))?;
     let v1 = parse_speed(&a.to).map_err(|e| anyhow::anyhow!("--to: {e}"))?;
     let rate = parse_speed(&a.ramp_rate).map_err(|e| anyhow::anyhow!("--ramp-rate: {e}"))?;
-    let run = a.contact.run(&asm, &p, 5e-3)?;
     let ramp = RampSpec {
         v_start: v0,
         v_end: v1,
@@ -58,48 +62,53 @@ pub fn run(a: &HuntingArgs) -> anyhow::Result<()> {
         update_s: 0.05,
         threshold_fraction: a.threshold,
     };
-    let r = job::hunting(&HuntingJob {
-        asm: &asm,
-        params: &p,
-        run,
-        ramp,
-        linear_step_m_s: 5.0 / 3.6,
-        out_dir: Some(&a.out),
-        png: a.png,
-    })?;
+    let r = hunting::run(&asm, &p, &Request { ramp, contact: a.contact.contact(), linear_step_m_s: 5.0 / 3.6 })?;
+    a.export.write(&r)?;
+    std::fs::create_dir_all(&a.out).map_err(|e| anyhow::anyhow!("cannot create '{}': {e}", a.out.display()))?;
+    let csv = a.out.join("bifurcation.csv");
+    std::fs::write(&csv, rail_core::report::csv::bifurcation(&r))
+        .map_err(|e| anyhow::anyhow!("cannot write '{}': {e}", csv.display()))?;
+    let mut files = vec![csv];
+    files.extend(rail_core::report::figures::write_all(
+        &a.out,
+        vec![("bifurcation.svg".into(), rail_core::report::figures::bifurcation(&r))],
+        a.png,
+    )?);
+    if a.json {
+        return print_json(&r);
+    }
     println!(
         "model {}: ramp {:.1} -> {:.1} km/h at {:.2} km/h per s, mu = {}, contact half-distance {} m, normal load {} N{}",
-        asm.model.name,
+        r.about.model,
         v0 * 3.6,
         v1 * 3.6,
         rate * 3.6,
-        run.options.mu,
-        run.options.contact_half_distance_m,
-        run.options.normal_load_n,
-        match run.options.flange {
-            Some(f) => format!(", flange: clearance {} m, stiffness {} N/m", f.clearance_m, f.stiffness_n_per_m),
-            None => ", no flange contact".into(),
+        r.mu,
+        r.contact_half_distance_m,
+        r.normal_load_n,
+        match (r.flange_clearance_m, r.flange_stiffness_n_m) {
+            (Some(c), Some(k)) => format!(", flange: clearance {c} m, stiffness {k} N/m"),
+            _ => ", no flange contact".into(),
         }
     );
-    match r.linear_critical_m_s {
+    match r.linear_critical_speed_m_s {
         Some(v) => println!("linear critical speed: {:.1} km/h", v * 3.6),
         None => println!("linear critical speed: none between {:.1} and {:.1} km/h", v1 * 3.6, v0 * 3.6),
     }
-    match r.ramp.critical_speed_m_s {
+    match r.nonlinear_critical_speed_m_s {
         Some(v) => println!(
             "nonlinear critical speed (ramp): {:.1} km/h (amplitude below {} x the peak {:.2} mm)",
             v * 3.6,
             a.threshold,
-            r.ramp.peak_amplitude_m * 1e3
+            r.peak_amplitude_m * 1e3
         ),
         None => println!(
             "nonlinear critical speed (ramp): not found (peak amplitude {:.3} mm; the limit cycle did not die on the ramp, or never formed)",
-            r.ramp.peak_amplitude_m * 1e3
+            r.peak_amplitude_m * 1e3
         ),
     }
-    let st = r.ramp.stats;
-    println!("integration: {} steps ({} rejected), {} LU, {:.2} s", st.steps, st.rejected, st.lu, r.seconds);
-    for f in &r.files {
+    println!("integration: {} steps ({} rejected), {} LU, {:.2} s", r.steps, r.rejected, r.lu, r.seconds);
+    for f in &files {
         println!("wrote {}", f.display());
     }
     Ok(())

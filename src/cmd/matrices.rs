@@ -1,10 +1,8 @@
-//! `rail matrices`: the system matrices at a speed, numeric or symbolic.
+//! `rail matrices`: the system matrices at a speed, numeric or symbolic
+//! (`rail_core::jobs::matrices`).
 
-use super::common::{matrix_json, prepare, ExportArgs, ModelArgs};
-use rail_core::assemble::MatrixKind;
-use rail_core::model::Model;
-use rail_core::units::parse_speed;
-use serde_json::json;
+use super::common::{prepare, print_json, speed, ExportArgs, ModelArgs};
+use rail_core::jobs::matrices;
 
 /// Arguments of `rail matrices`.
 #[derive(clap::Args, Clone)]
@@ -26,53 +24,37 @@ pub struct MatricesArgs {
 
 /// Runs `rail matrices`.
 pub fn run(a: &MatricesArgs) -> anyhow::Result<()> {
-    let (m, speed, as_json, symbolic) = (&a.m, a.speed.as_str(), a.json, a.symbolic);
-    let v = parse_speed(speed).map_err(anyhow::Error::msg)?;
-    Model::check_speed(v)?;
-    let (asm, p) = prepare(m)?;
-    let model = &asm.model;
-    if symbolic {
-        for (name, mat) in asm.system.matrices() {
-            println!("{name}:");
-            for ((i, j), e) in &mat.entries {
-                let col = if name.is_input() { model.inputs[*j].name.clone() } else { model.dof_name(*j) };
-                println!("  [{}, {}] = {}", model.dof_name(*i), col, e);
+    let v = speed("--speed", &a.speed)?;
+    rail_core::model::Model::check_speed(v)?;
+    let (asm, p) = prepare(&a.m)?;
+    if a.symbolic {
+        let s = matrices::symbolic(&asm)?;
+        let mut current = "";
+        for e in &s.entries {
+            if e.matrix != current {
+                println!("{}:", e.matrix);
+                current = &e.matrix;
             }
+            println!("  [{}, {}] = {}", e.row, e.column, e.expression);
         }
         return Ok(());
     }
-    let mats = asm.evaluate(&p, Some(v))?;
-    if a.export.any() {
-        a.export.write(&rail_core::export::of::matrices(model, &mats, v))?;
+    let r = matrices::run(&asm, &p, v)?;
+    a.export.write(&r)?;
+    if a.json {
+        return print_json(&r);
     }
-    if as_json {
-        let mut out = json!({
-            "model": model.name,
-            "speed_m_s": v,
-            "dofs": model.dof_names(),
-            "inputs": model.inputs.iter().map(|i| i.name.clone()).collect::<Vec<_>>(),
-            "C": matrix_json(&mats.c()),
-            "K": matrix_json(&mats.k()),
-        });
-        for (kind, sym) in asm.system.matrices() {
-            // B_rate only where a contact term uses the input's rate.
-            if kind != MatrixKind::InputRate || !sym.entries.is_empty() {
-                out[kind.name()] = matrix_json(mats.get(kind));
-            }
-        }
-        println!("{}", serde_json::to_string_pretty(&out)?);
-        return Ok(());
-    }
-    println!("model {} at {:.3} m/s ({:.1} km/h); DOFs: {}", model.name, v, v * 3.6, model.dof_names().join(" "));
+    println!("model {} at {:.3} m/s ({:.1} km/h); DOFs: {}", r.about.model, v, v * 3.6, r.dofs.join(" "));
     for (name, mat) in [
-        ("M", mats.m.clone()),
-        ("K_suspension", mats.k_susp.clone()),
-        ("C_suspension", mats.c_susp.clone()),
-        ("K", mats.k()),
-        ("C", mats.c()),
-        ("B", mats.b.clone()),
+        ("M", &r.m),
+        ("K_suspension", &r.k_suspension),
+        ("C_suspension", &r.c_suspension),
+        ("K", &r.k),
+        ("C", &r.c),
+        ("B", &r.b),
     ] {
-        println!("{name} ={mat:.4e}");
+        let m = rail_core::nalgebra::DMatrix::from_fn(mat.len(), mat.first().map_or(0, |x| x.len()), |i, j| mat[i][j]);
+        println!("{name} ={m:.4e}");
     }
     Ok(())
 }

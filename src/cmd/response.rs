@@ -1,27 +1,14 @@
 //! `rail response`: random response PSDs and RMS at one speed (seed paper
-//! eqs 8-10), and the response setup that `sweep` and `analyze` share.
+//! eqs 8-10, `rail_core::jobs::response`), and the response options that
+//! `sweep`, `study` and `analyze` share.
 
-use super::common::{prepare, ExportArgs, ModelArgs};
-use super::track::{load_psd, verified_note};
+use super::common::{prepare, print_json, speed, ExportArgs, ModelArgs};
 use anyhow::Context as _;
 use clap::Args;
 use rail_core::assemble::Assembler;
-use rail_core::comfort::{self, RideAxis, RideIndices};
-use rail_core::plot::{Plot, Series};
-use rail_core::report::csv;
-use rail_core::response::{
-    self, Formula, GridSpec, InputGeometry, Method, Output, ResponseError, Spacing, SpeedResponse, G,
-};
-use rail_core::track::TrackSpectrum;
-use rail_core::units::parse_speed;
-use serde_json::json;
+use rail_core::jobs::response::{self, verified_note, Problem, Request, Response};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-
-/// The paper's Indian track spectra (Iyengar & Jaiswal) are not available;
-/// the analysis defaults to FRA class 5, a named standard spectrum.
-pub const DEFAULT_ALIGNMENT_PSD: &str = "fra5-alignment";
-pub const DEFAULT_GAUGE_PSD: &str = "fra5-gauge";
 
 /// The frequency band and base grid of a response computation.
 #[derive(Args, Clone, Copy)]
@@ -70,165 +57,80 @@ pub struct ResponseArgs {
     pub(crate) dense: bool,
 }
 
-pub(crate) struct Prepared {
-    pub(crate) asm: Assembler,
-    pub(crate) p: Vec<f64>,
-    pub(crate) geometry: InputGeometry,
-    pub(crate) output: Output,
-    pub(crate) spectrum: TrackSpectrum,
-    pub(crate) input: &'static str,
-    pub(crate) grid: GridSpec,
-    pub(crate) formula: Formula,
-    pub(crate) method: Method,
-}
-
-pub(crate) fn prepare_response(a: &ResponseArgs) -> anyhow::Result<Prepared> {
-    let input = match a.input.trim().to_ascii_lowercase().as_str() {
-        "alignment" => "alignment",
-        "gauge" => "gauge",
-        other => anyhow::bail!("--input '{other}': expected alignment or gauge"),
-    };
-    let spacing = match a.spacing.trim().to_ascii_lowercase().as_str() {
-        "log" => Spacing::Log,
-        "linear" | "lin" => Spacing::Linear,
-        other => anyhow::bail!("--spacing '{other}': expected log or linear"),
-    };
-    let formula = Formula::parse(&a.formula).map_err(|x| anyhow::anyhow!("--formula: {x}"))?;
-    let grid =
-        GridSpec { start_hz: a.band.f_min, stop_hz: a.band.f_max, points: a.band.points, spacing, refine: a.refine };
-    grid.base()?;
-    let name = a
-        .psd
-        .clone()
-        .unwrap_or_else(|| if input == "gauge" { DEFAULT_GAUGE_PSD } else { DEFAULT_ALIGNMENT_PSD }.to_string());
-    let spectrum = load_psd(&name)?;
-    let (asm, p) = prepare(&a.m)?;
-    let geometry = InputGeometry::from_model(&asm.model, &p)?;
-    let output = Output::resolve(&asm.model, &p, a.output.as_deref())?;
-    Ok(Prepared {
-        asm,
-        p,
-        geometry,
-        output,
-        spectrum,
-        input,
-        grid,
-        formula,
-        method: if a.dense { Method::Dense } else { Method::Modal },
-    })
-}
-
-impl Prepared {
-    pub(crate) fn run(&self, v: f64) -> Result<SpeedResponse, ResponseError> {
-        response::analyze_model(&self.setup(), v)
-    }
-
-    /// The library's view of this problem.
-    pub(crate) fn setup(&self) -> response::ModelSetup<'_> {
-        response::ModelSetup {
-            asm: &self.asm,
-            params: &self.p,
-            geometry: &self.geometry,
-            output: &self.output,
-            spectrum: &self.spectrum,
-            grid: self.grid,
-            formula: self.formula,
-            method: self.method,
+impl ResponseArgs {
+    /// The library's request.
+    pub(crate) fn request(&self) -> Request {
+        Request {
+            psd: self.psd.clone(),
+            input: self.input.clone(),
+            output: self.output.clone(),
+            formula: self.formula.clone(),
+            f_min_hz: self.band.f_min,
+            f_max_hz: self.band.f_max,
+            points: self.band.points,
+            spacing: self.spacing.clone(),
+            refine: self.refine,
+            method: if self.dense { "dense" } else { "modal" }.into(),
         }
     }
 
-    pub(crate) fn header(&self) -> String {
-        let mut s = String::new();
-        let g = &self.geometry;
-        let _ = writeln!(
-            s,
-            "model {}; output {} = {} [{}]",
-            self.asm.model.name,
-            self.output.name,
-            self.output.description,
-            self.output.unit()
-        );
-        let _ = writeln!(
-            s,
-            "input: {} irregularity, track PSD '{}' ({}); {}",
-            self.input,
-            self.spectrum.name(),
-            self.spectrum.description(),
-            verified_note(&self.spectrum)
-        );
-        if self.input == "gauge" {
-            let _ = writeln!(s, "  gauge: the paper's assumption, the gauge spectrum fed into the same lateral input u as alignment (docs/response.md)");
-        }
-        let _ = writeln!(
-            s,
-            "leading wheelset: {} (largest x = {:.3} m; x = direction of travel)",
-            g.names[g.lead], g.x[g.lead]
-        );
-        let lags: Vec<String> = g.names.iter().zip(&g.behind).map(|(n, d)| format!("{n} {d:.3} m")).collect();
-        let _ = writeln!(s, "distances behind the leader: {}", lags.join(", "));
-        let _ = write!(s, "formula: {}; PSDs one-sided per Hz", self.formula.name());
-        s
+    /// The model and the checked problem.
+    pub(crate) fn prepare(&self) -> anyhow::Result<(Assembler, Vec<f64>, Problem)> {
+        let (asm, p) = prepare(&self.m)?;
+        let pr = Problem::new(&asm, &p, &self.request())?;
+        Ok((asm, p, pr))
     }
 }
 
-pub(crate) fn unit_words(o: &Output) -> (&'static str, f64, &'static str) {
-    // (display unit of displacement, factor from SI, acceleration unit)
-    if o.rotation {
+/// The header of the response reports.
+pub(crate) fn header(model: &str, pr: &Problem) -> String {
+    let mut s = String::new();
+    let (g, o, sp) = (&pr.geometry, &pr.output, &pr.spectrum);
+    let _ = writeln!(s, "model {model}; output {} = {} [{}]", o.name, o.description, o.unit());
+    let _ = writeln!(
+        s,
+        "input: {} irregularity, track PSD '{}' ({}); {}",
+        pr.input,
+        sp.name(),
+        sp.description(),
+        verified_note(sp)
+    );
+    if pr.input == "gauge" {
+        let _ = writeln!(s, "  gauge: the paper's assumption, the gauge spectrum fed into the same lateral input u as alignment (docs/response.md)");
+    }
+    let _ = writeln!(
+        s,
+        "leading wheelset: {} (largest x = {:.3} m; x = direction of travel)",
+        g.names[g.lead], g.x[g.lead]
+    );
+    let lags: Vec<String> = g.names.iter().zip(&g.behind).map(|(n, d)| format!("{n} {d:.3} m")).collect();
+    let _ = writeln!(s, "distances behind the leader: {}", lags.join(", "));
+    let _ = write!(s, "formula: {}; PSDs one-sided per Hz", pr.formula.name());
+    s
+}
+
+/// (display unit of displacement, factor from SI, acceleration unit).
+pub(crate) fn unit_words(rotation: bool) -> (&'static str, f64, &'static str) {
+    if rotation {
         ("rad", 1.0, "rad/s^2")
     } else {
         ("mm", 1e3, "m/s^2")
     }
 }
 
-/// Ride indices of a response along its output's axis
-/// ([`comfort::RideAxis::of`]); `None` for an angular output, which has
-/// none; an error rather than a NaN or inf index.
-pub(crate) fn ride(o: &Output, r: &SpeedResponse) -> anyhow::Result<Option<RideIndices>> {
-    let Ok(axis) = RideAxis::of(o.direction) else { return Ok(None) };
-    let ri = comfort::ride_indices(axis, &r.psd.f_hz, &r.psd.acceleration());
-    if !(ri.a_w.is_finite() && ri.wz.is_none_or(f64::is_finite)) {
-        anyhow::bail!(
-            "the ride indices at {:.3} m/s are not finite (a_w = {}, Wz = {:?}): narrow the frequency band",
-            r.speed_m_s,
-            ri.a_w,
-            ri.wz
-        );
-    }
-    Ok(Some(ri))
-}
-
-/// The ride indices as JSON (SI): axis, weighting, `a_w_m_s2`, `sperling_wz`
-/// (null where undefined, with the reason).
-pub(crate) fn ride_json(o: &Output, ri: &Option<RideIndices>) -> serde_json::Value {
-    match (ri, RideAxis::of(o.direction)) {
-        (Some(ri), Ok(axis)) => json!({
-            "axis": axis.word(), "weighting": ri.weighting, "a_w_m_s2": ri.a_w, "sperling_wz": ri.wz,
-            "sperling_note": axis.sperling_factor().err(),
-        }),
-        (_, Err(why)) => json!({"axis": null, "weighting": null, "a_w_m_s2": null, "sperling_wz": null, "note": why}),
-        (None, Ok(_)) => json!(null),
-    }
-}
-
 /// One line describing the ride indices, for the text reports.
-pub(crate) fn ride_text(o: &Output, ri: &Option<RideIndices>) -> String {
-    match (ri, RideAxis::of(o.direction)) {
-        (Some(ri), Ok(axis)) => format!(
-            "ride ({}): {}-weighted RMS a_w = {:.4e} m/s^2 (EN 12299), Sperling Wz ({} factor) = {}",
-            axis.word(),
-            ri.weighting,
-            ri.a_w,
-            axis.word(),
-            ri.wz
+pub(crate) fn ride_text(r: &response::Ride) -> String {
+    match (&r.ride_axis, r.a_w_m_s2) {
+        (Some(axis), Some(aw)) => format!(
+            "ride ({axis}): {}-weighted RMS a_w = {aw:.4e} m/s^2 (EN 12299), Sperling Wz ({axis} factor) = {}",
+            r.weighting.as_deref().unwrap_or(""),
+            r.sperling_wz
                 .map(|w| format!("{w:.3}"))
-                .unwrap_or_else(|| format!("- ({})", axis.sperling_factor().err().unwrap_or_default()))
+                .unwrap_or_else(|| format!("- ({})", r.ride_note.as_deref().unwrap_or_default()))
         ),
-        (_, Err(why)) => format!("ride: {why}"),
-        (None, Ok(_)) => String::new(),
+        _ => format!("ride: {}", r.ride_note.as_deref().unwrap_or_default()),
     }
 }
-
-// ------------------------------------------------------------- rail response
 
 #[derive(Args, Clone)]
 pub struct ResponseCmd {
@@ -254,122 +156,58 @@ pub struct ResponseCmd {
     export: ExportArgs,
 }
 
-/// The PSD table (SI, one-sided per Hz; headers `name [unit]`, rail_core::report::csv).
-pub(crate) fn psd_csv(r: &SpeedResponse, o: &Output) -> String {
-    let u = o.unit();
-    let (d, v, a) = (format!("{u}^2/Hz"), format!("({u}/s)^2/Hz"), format!("({u}/s^2)^2/Hz"));
-    let mut s = csv::header(&[
-        ("f", "Hz"),
-        ("input_psd", "m^2/Hz"),
-        ("displacement_psd", d.as_str()),
-        ("velocity_psd", v.as_str()),
-        ("acceleration_psd", a.as_str()),
-    ]);
-    s.push('\n');
-    let (vel, acc) = (r.psd.velocity(), r.psd.acceleration());
-    for i in 0..r.psd.f_hz.len() {
-        let _ = writeln!(
-            s,
-            "{:e},{:e},{:e},{:e},{:e}",
-            r.psd.f_hz[i], r.psd.input[i], r.psd.displacement[i], vel[i], acc[i]
-        );
-    }
-    s
-}
-
 /// Runs `rail response`.
 pub fn run(c: &ResponseCmd) -> anyhow::Result<()> {
-    let v = parse_speed(&c.speed).map_err(anyhow::Error::msg)?;
+    let v = speed("--speed", &c.speed)?;
     if !(v > 0.0) {
         anyhow::bail!("--speed {}: the speed must be > 0", c.speed);
     }
-    let pr = prepare_response(&c.a)?;
-    let r = pr.run(v)?;
-    let ri = ride(&pr.output, &r)?;
-    if c.export.any() {
-        let mut arrays = rail_core::export::of::response(&pr.asm.model, &pr.output.name, pr.output.unit(), &r);
-        if let Some(ri) = &ri {
-            arrays.scalar("a_w_m_s2", ri.a_w).scalar("sperling_wz", ri.wz.unwrap_or(f64::NAN));
-        }
-        c.export.write(&arrays)?;
-    }
+    let (asm, p, pr) = c.a.prepare()?;
+    let r = response::run(&asm, &p, &pr, v)?;
+    c.export.write(&r)?;
     if let Some(path) = &c.plot {
-        write_psd_plots(path, &pr, &r, c.png)?;
+        write_psd_plots(path, &r, c.png)?;
     }
     if c.csv {
-        print!("{}", psd_csv(&r, &pr.output));
+        print!("{}", rail_core::report::csv::psd(&r));
         return Ok(());
     }
     if c.json {
-        let out = json!({
-            "model": pr.asm.model.name, "speed_m_s": v, "output": pr.output.name, "output_unit": pr.output.unit(),
-            "input": pr.input, "psd": pr.spectrum.name(), "psd_constants_verified": pr.spectrum.constants_verified(),
-            "formula": pr.formula.name(), "method": format!("{:?}", r.method).to_lowercase(),
-            "leading_input": pr.geometry.names[pr.geometry.lead], "inputs": pr.geometry.names, "distance_behind_leader_m": pr.geometry.behind, "lags_s": r.lags_s,
-            "band_hz": [r.rms.band_hz.0, r.rms.band_hz.1],
-            "output_description": pr.output.description, "output_direction": pr.output.direction.key(),
-            "rms": {"displacement": r.rms.displacement, "velocity": r.rms.velocity, "acceleration": r.rms.acceleration, "acceleration_g": (!pr.output.rotation).then(|| r.rms.acceleration / G)},
-            "ride": ride_json(&pr.output, &ri),
-            "psd_convention": "one-sided, per Hz; SI units",
-            "f_hz": r.psd.f_hz, "input_psd": r.psd.input, "displacement_psd": r.psd.displacement, "velocity_psd": r.psd.velocity(), "acceleration_psd": r.psd.acceleration(),
-        });
-        println!("{}", serde_json::to_string_pretty(&out)?);
-        return Ok(());
+        return print_json(&r);
     }
-    println!("{}", pr.header());
-    println!("speed {:.1} km/h ({:.3} m/s); receptances: {:?}; grid {} points ({} base, refined near {} lightly damped modes)", v * 3.6, v, r.method, r.psd.f_hz.len(), pr.grid.points, r.modes.iter().filter(|m| m.1 < 0.5 && m.0 > 0.0).count());
-    let (du, df, au) = unit_words(&pr.output);
-    // An angular acceleration [rad/s^2] has no g equivalent.
-    let in_g = if pr.output.rotation { String::new() } else { format!(" ({:.4e} g)", r.rms.acceleration / G) };
+    println!("{}", header(&r.about.model, &pr));
+    println!(
+        "speed {:.1} km/h ({:.3} m/s); receptances: {}; grid {} points ({} base, refined near {} lightly damped modes)",
+        v * 3.6,
+        v,
+        r.method,
+        r.f_hz.len(),
+        r.base_points,
+        r.refined_modes
+    );
+    let (du, df, au) = unit_words(r.rotation);
+    let in_g = r.rms_acceleration_g.map(|g| format!(" ({g:.4e} g)")).unwrap_or_default();
     println!(
         "RMS over {}-{} Hz: displacement {:.4} {du}, velocity {:.4e} {}/s, acceleration {:.4e} {au}{in_g}",
-        r.rms.band_hz.0,
-        r.rms.band_hz.1,
-        r.rms.displacement * df,
-        r.rms.velocity,
-        pr.output.unit(),
-        r.rms.acceleration,
+        r.band_hz[0],
+        r.band_hz[1],
+        r.rms_displacement * df,
+        r.rms_velocity,
+        r.output_unit,
+        r.rms_acceleration,
     );
-    println!("{}", ride_text(&pr.output, &ri));
+    println!("{}", ride_text(&r.ride));
     Ok(())
 }
 
-pub(crate) fn write_psd_plots(path: &Path, pr: &Prepared, r: &SpeedResponse, png: bool) -> anyhow::Result<()> {
+pub(crate) fn write_psd_plots(path: &Path, r: &Response, png: bool) -> anyhow::Result<()> {
     let stem = path.with_extension("");
     let stem = stem.to_string_lossy();
-    if let Some(dir) = path.parent() {
-        if !dir.as_os_str().is_empty() {
-            std::fs::create_dir_all(dir).with_context(|| format!("cannot create '{}'", dir.display()))?;
-        }
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).with_context(|| format!("cannot create '{}'", dir.display()))?;
     }
-    let f = &r.psd.f_hz;
-    let title = format!(
-        "{} at {} km/h, {} ({})",
-        pr.output.name,
-        csv::display(r.speed_m_s * 3.6),
-        pr.input,
-        pr.spectrum.name()
-    );
-    let d: Vec<(f64, f64)> = f.iter().copied().zip(r.psd.displacement.iter().copied()).collect();
-    // In g^2/Hz for a translation; an angular acceleration stays in SI.
-    let scale = if pr.output.rotation { 1.0 } else { 1.0 / (G * G) };
-    let a: Vec<(f64, f64)> = f.iter().copied().zip(r.psd.acceleration().into_iter().map(|x| x * scale)).collect();
-    let u = pr.output.unit();
-    Plot::new(format!("displacement PSD, {title}"), "frequency f [Hz]", format!("S_x [{u}^2/Hz]"))
-        .log_x()
-        .log_y()
-        .with(Series::line(pr.formula.name(), d))
-        .write(Path::new(&format!("{stem}_displacement.svg")), png)?;
-    Plot::new(
-        format!("acceleration PSD, {title}"),
-        "frequency f [Hz]",
-        if pr.output.rotation { "S_a [(rad/s^2)^2/Hz]" } else { "S_a [g^2/Hz]" },
-    )
-    .log_x()
-    .log_y()
-    .with(Series::line(pr.formula.name(), a))
-    .write(Path::new(&format!("{stem}_acceleration.svg")), png)?;
+    let [d, a] = rail_core::report::figures::psds(r);
+    d.write(Path::new(&format!("{stem}_displacement.svg")), png)?;
+    a.write(Path::new(&format!("{stem}_acceleration.svg")), png)?;
     Ok(())
 }
-
-// ---------------------------------------------------------------- rail sweep

@@ -1,23 +1,19 @@
 //! `rail simulate`: a model on a synthesized track in the time domain
-//! (`rail_core::simulate::job::simulate`), linear or with the nonlinear
-//! wheel-rail contact; CSV and SVG time histories, RMS and comfort.
+//! (`rail_core::jobs::simulate`), linear or with the nonlinear wheel-rail
+//! contact; the CSV, plots, JSON and arrays render its result.
 //!
 //! The built-in coaches are compiled in by `#[derive(RailModel)]`: for
 //! them the matrices come from the generated code and the stepping runs on
 //! fixed-size (`Const`) matrices; model files take the dynamic path.
 
-use super::common::{load, parse_sets, ExportArgs, ModelArgs};
-use super::track::load_psd;
+use super::common::{load, parse_sets, print_json, ExportArgs, ModelArgs};
 use clap::Args;
 use rail_core::assemble::Assembler;
-use rail_core::inputs::synthesis::Amplitudes;
+use rail_core::jobs::simulate::{self as job, Contact, Request, Simulation, Value};
 use rail_core::nalgebra::{Const, Dyn};
 use rail_core::response::System;
-use rail_core::simulate::job::{self, resolve_value, NonlinearRun, SimulateJob, SimulateReport};
-use rail_core::simulate::nonlinear::{Flange, NonlinearOptions, Rosenbrock23};
-use rail_core::simulate::{SimulationError, Start};
+use rail_core::simulate::SimulationError;
 use rail_core::system::{FixedSystem, RailModel};
-use rail_core::units::Dimension;
 use rail_core::units::{parse_length, parse_speed};
 use std::path::PathBuf;
 
@@ -62,30 +58,17 @@ pub struct ContactArgs {
 }
 
 impl ContactArgs {
-    pub(crate) fn run(&self, asm: &Assembler, p: &[f64], h_max: f64) -> anyhow::Result<NonlinearRun> {
-        let mu = self
-            .mu
-            .ok_or_else(|| anyhow::anyhow!("the nonlinear contact needs --mu (the friction coefficient, e.g. 0.3)"))?;
-        let m = &asm.model;
-        let flange = match (self.flange_clearance, self.flange_stiffness) {
-            (Some(c), Some(k)) => Some(Flange { clearance_m: c, stiffness_n_per_m: k }),
-            (None, None) => None,
-            _ => anyhow::bail!("--flange-clearance and --flange-stiffness go together"),
-        };
-        let options = NonlinearOptions {
-            mu,
-            normal_load_n: resolve_value(m, p, &self.normal_load, "--normal-load", Dimension::FORCE)?,
-            contact_half_distance_m: resolve_value(
-                m,
-                p,
-                &self.contact_half_distance,
-                "--contact-half-distance",
-                Dimension::LENGTH,
-            )?,
-            flange,
-        };
-        options.validate()?;
-        Ok(NonlinearRun { options, integrator: Rosenbrock23 { rtol: self.rtol, atol: self.atol, h_max } })
+    /// The library's contact options.
+    pub(crate) fn contact(&self) -> Contact {
+        Contact {
+            mu: self.mu,
+            contact_half_distance: Value::Text(self.contact_half_distance.clone()),
+            normal_load: Value::Text(self.normal_load.clone()),
+            flange_clearance: self.flange_clearance.map(Value::Si),
+            flange_stiffness: self.flange_stiffness.map(Value::Si),
+            rtol: self.rtol,
+            atol: self.atol,
+        }
     }
 }
 
@@ -127,9 +110,15 @@ pub struct SimulateArgs {
     /// Folder for simulation.csv and the SVG plots.
     #[arg(long, default_value = "out/simulate")]
     out: PathBuf,
+    /// Do not write simulation.csv (the npz/mat files hold the same histories, in binary).
+    #[arg(long)]
+    no_csv: bool,
     /// Also write the plots as PNG beside the SVG (embedded font).
     #[arg(long)]
     png: bool,
+    /// Print JSON (every history: large for long records; --npz is the compact form).
+    #[arg(long)]
+    json: bool,
     /// Nonlinear wheel-rail contact (creep saturation, optional flange).
     #[arg(long)]
     nonlinear: bool,
@@ -139,22 +128,19 @@ pub struct SimulateArgs {
     export: ExportArgs,
 }
 
-fn print(r: &SimulateReport) {
-    let h = &r.history;
+fn print(r: &Simulation, files: &[PathBuf]) {
+    let n = r.t_s.len();
     println!(
         "{}: {} samples at {:.4} ms, {:.1} s, {:.1} km/h; start: {}",
         r.path,
-        h.len(),
-        h.step_s * 1e3,
-        (h.len().max(1) - 1) as f64 * h.step_s,
-        h.speed_m_s * 3.6,
-        match h.start {
-            Start::Periodic => "periodic steady state",
-            Start::Rest => "rest",
-        }
+        n,
+        r.step_s * 1e3,
+        (n.max(1) - 1) as f64 * r.step_s,
+        r.speed_m_s * 3.6,
+        r.start
     );
-    if let Some(n) = &h.note {
-        println!("note: {n}");
+    for note in &r.about.notes {
+        println!("note: {note}");
     }
     println!(
         "track: period {:.1} m, record RMS {:.3} mm, band RMS of the spectrum {:.3} mm",
@@ -162,39 +148,33 @@ fn print(r: &SimulateReport) {
         r.record_rms_m * 1e3,
         r.band_rms_m * 1e3
     );
-    let lags: Vec<String> = h.inputs.names.iter().zip(&h.inputs.lags_s).map(|(n, l)| format!("{n} {l:.3} s")).collect();
+    let lags: Vec<String> = r.inputs.iter().map(|i| format!("{} {:.3} s", i.name, i.lag_s)).collect();
     println!("inputs, lag behind the leading wheelset: {}", lags.join(", "));
     println!("{:<28} {:>14} {:>14}  unit", "channel", "RMS", "peak");
     for c in &r.channels {
-        println!(
-            "{:<28} {:>14.5e} {:>14.5e}  {}",
-            format!("{} {}", c.channel.output, c.channel.quantity.name()),
-            c.rms,
-            c.peak,
-            c.channel.unit
-        );
+        println!("{:<28} {:>14.5e} {:>14.5e}  {}", format!("{} {}", c.output, c.quantity), c.rms, c.peak, c.unit);
     }
     for c in &r.comfort {
-        let w = if c.axis == 'z' { "Wb" } else { "Wd" };
+        let w = if c.axis == "z" { "Wb" } else { "Wd" };
         print!(
             "comfort {} ({}): a_P95^{w} = {:.4} m/s^2, N_MV ({} only) = {:.3} from {} blocks of 5 s",
-            c.output, c.axis, c.p95, c.axis, c.n_mv, c.blocks
+            c.output, c.axis, c.a_p95_m_s2, c.axis, c.n_mv, c.blocks
         );
         if c.blocks < 60 {
             print!(" (EN 12299 evaluates 5-min sections: 60 blocks)");
         }
-        match c.wz {
+        match c.sperling_wz {
             Some(wz) => println!("; Sperling Wz = {wz:.3}"),
             None => println!(),
         }
     }
-    if let Some((st, secs)) = r.nonlinear_stats {
+    if let Some(st) = &r.nonlinear {
         println!(
-            "nonlinear: {} steps ({} rejected), {} LU, {} evaluations, {secs:.2} s",
-            st.steps, st.rejected, st.lu, st.f_evals
+            "nonlinear: {} steps ({} rejected), {} LU, {} evaluations, {:.2} s",
+            st.steps, st.rejected, st.lu, st.f_evals, st.seconds
         );
     }
-    for f in &r.files {
+    for f in files {
         println!("wrote {}", f.display());
     }
 }
@@ -210,6 +190,23 @@ fn fixed_system<M: RailModel<17, 4>>(
     })
 }
 
+/// Writes `simulation.csv` (unless `--no-csv`) and the plots into the folder.
+fn write_files(r: &Simulation, a: &SimulateArgs) -> anyhow::Result<Vec<PathBuf>> {
+    std::fs::create_dir_all(&a.out).map_err(|e| anyhow::anyhow!("cannot create '{}': {e}", a.out.display()))?;
+    let mut files = Vec::new();
+    if !a.no_csv {
+        let path = a.out.join("simulation.csv");
+        let f = std::fs::File::create(&path).map_err(|e| anyhow::anyhow!("cannot write '{}': {e}", path.display()))?;
+        let mut w = std::io::BufWriter::with_capacity(1 << 16, f);
+        rail_core::report::csv::simulation(r, &mut w)
+            .and_then(|()| std::io::Write::flush(&mut w).map_err(|e| e.to_string()))
+            .map_err(|e| anyhow::anyhow!("cannot write '{}': {e}", path.display()))?;
+        files.push(path);
+    }
+    files.extend(rail_core::report::figures::write_all(&a.out, rail_core::report::figures::simulation(r), a.png)?);
+    Ok(files)
+}
+
 /// Runs `rail simulate`.
 pub fn run(a: &SimulateArgs) -> anyhow::Result<()> {
     let spec = a.m.model.as_deref().unwrap_or("emu17_paper");
@@ -219,56 +216,46 @@ pub fn run(a: &SimulateArgs) -> anyhow::Result<()> {
     let sets = parse_sets(&model, &a.m.set)?;
     let asm = Assembler::new(model)?;
     let p = asm.parameters(&sets)?;
-    let spectrum = load_psd(&a.psd)?;
     let v = parse_speed(&a.speed).map_err(|e| anyhow::anyhow!("--speed: {e}"))?;
     let length = parse_length(&a.length).map_err(|e| anyhow::anyhow!("--length: {e}"))?;
     if !(length > 0.0) {
         anyhow::bail!("--length {}: expected a track length > 0", a.length);
     }
-    let amplitudes = Amplitudes::parse(&a.amplitudes).map_err(|e| anyhow::anyhow!("--amplitudes: {e}"))?;
-    let start = match a.start.trim() {
-        "periodic" => Start::Periodic,
-        "rest" => Start::Rest,
-        s => anyhow::bail!("--start '{s}': expected 'periodic' or 'rest'"),
-    };
-    let nonlinear = if a.nonlinear { Some(a.contact.run(&asm, &p, 1.0 / a.rate)?) } else { None };
-    let runtime = |v: f64| -> Result<System, SimulationError> { asm.system_at(&p, v).map_err(SimulationError::from) };
-    let mut jobspec = SimulateJob {
-        asm: &asm,
-        params: &p,
-        system_at: &runtime,
-        spectrum: &spectrum,
+    let req = Request {
+        psd: a.psd.clone(),
         speed_m_s: v,
         length_m: length,
+        seed: a.seed,
+        amplitudes: a.amplitudes.clone(),
+        outputs: a.outputs.clone(),
         rate_hz: a.rate,
         band_hz: (a.f_min, a.f_max),
-        amplitudes,
-        seed: a.seed,
-        outputs: &a.outputs,
-        start,
-        nonlinear,
-        out_dir: Some(&a.out),
-        png: a.png,
-        path_name: "dynamic",
+        start: a.start.clone(),
+        nonlinear: a.nonlinear.then(|| a.contact.contact()),
     };
-    let report = match (builtin, asm.model.name.as_str()) {
+    let r = match (builtin, asm.model.name.as_str()) {
         (true, "emu17_paper") => {
             let sys = fixed_system::<Emu17Paper>(&sets)?;
-            jobspec.system_at = &sys;
-            jobspec.path_name = "fixed, generated emu17_paper";
-            job::simulate(&jobspec, Const::<34>, Const::<4>)
+            job::run(&asm, &p, &req, &sys, "fixed, generated emu17_paper", Const::<34>, Const::<4>)?
         }
         (true, "emu17") => {
             let sys = fixed_system::<Emu17>(&sets)?;
-            jobspec.system_at = &sys;
-            jobspec.path_name = "fixed, generated emu17";
-            job::simulate(&jobspec, Const::<34>, Const::<4>)
+            job::run(&asm, &p, &req, &sys, "fixed, generated emu17", Const::<34>, Const::<4>)?
         }
-        _ => job::simulate(&jobspec, Dyn(2 * asm.model.ndof()), Dyn(asm.model.ninput())),
-    }?;
-    if a.export.any() {
-        a.export.write(&rail_core::export::of::simulation(&asm.model, &report))?;
+        _ => {
+            let runtime =
+                |v: f64| -> Result<System, SimulationError> { asm.system_at(&p, v).map_err(SimulationError::from) };
+            job::run(&asm, &p, &req, &runtime, "dynamic", Dyn(2 * asm.model.ndof()), Dyn(asm.model.ninput()))?
+        }
+    };
+    a.export.write(&r)?;
+    let files = write_files(&r, a)?;
+    if a.json {
+        for f in &files {
+            eprintln!("wrote {}", f.display());
+        }
+        return print_json(&r);
     }
-    print(&report);
+    print(&r, &files);
     Ok(())
 }

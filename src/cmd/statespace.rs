@@ -1,10 +1,7 @@
 //! `rail statespace`: the first-order form x' = A x + B u + B_rate u',
-//! y = C x + D u + D_rate u' at one speed (`rail_core::statespace`).
+//! y = C x + D u + D_rate u' at one speed (`rail_core::jobs::statespace`).
 
-use super::common::{matrix_json, prepare, ExportArgs, ModelArgs};
-use rail_core::statespace::{self, StateOutput};
-use rail_core::units::parse_speed;
-use serde_json::json;
+use super::common::{prepare, print_json, speed, ExportArgs, ModelArgs};
 
 /// Arguments of `rail statespace`.
 #[derive(clap::Args, Clone)]
@@ -28,39 +25,21 @@ pub struct StateSpaceArgs {
 
 /// Runs `rail statespace`.
 pub fn run(a: &StateSpaceArgs) -> anyhow::Result<()> {
-    let v = parse_speed(&a.speed).map_err(anyhow::Error::msg)?;
+    let v = speed("--speed", &a.speed)?;
     let (asm, p) = prepare(&a.m)?;
-    let outs: Vec<StateOutput> = a
-        .outputs
-        .iter()
-        .filter(|s| !s.trim().is_empty())
-        .map(|s| StateOutput::parse(&asm.model, &p, s).map_err(|e| anyhow::anyhow!("--outputs: {e}")))
-        .collect::<Result<_, _>>()?;
-    let ss = statespace::state_space(&asm, &p, v, &outs)?;
-    if a.export.any() {
-        a.export.write(&rail_core::export::of::state_space(&asm.model, &ss))?;
-    }
+    let ss = rail_core::jobs::statespace::run(&asm, &p, v, &a.outputs)?;
+    a.export.write(&ss)?;
     if a.json {
-        let out = json!({
-            "model": asm.model.name, "speed_m_s": v,
-            "form": "x' = A x + B u + B_rate u', y = C x + D u + D_rate u'; x = [q; q']; \
-                     without u': z = x - B_rate u, z' = A z + B0 u, y = C z + D0 u + D_rate u'",
-            "states": ss.states, "inputs": ss.inputs, "outputs": ss.outputs, "output_units": ss.output_units,
-            "A": matrix_json(&ss.a), "B": matrix_json(&ss.b), "B_rate": matrix_json(&ss.b_rate),
-            "C": matrix_json(&ss.c), "D": matrix_json(&ss.d), "D_rate": matrix_json(&ss.d_rate),
-            "B0": matrix_json(&ss.b0), "D0": matrix_json(&ss.d0),
-        });
-        println!("{}", serde_json::to_string_pretty(&out)?);
-        return Ok(());
+        return print_json(&ss);
     }
-    println!("model {} at {:.3} m/s ({:.1} km/h)", asm.model.name, v, v * 3.6);
+    println!("model {} at {:.3} m/s ({:.1} km/h)", ss.about.model, v, v * 3.6);
     println!("x' = A x + B u + B_rate u',  y = C x + D u + D_rate u',  x = [q; q'] (q in DOF order, then the rates)");
     println!("equivalent without u': z = x - B_rate u,  z' = A z + B0 u,  y = C z + D0 u + D_rate u'");
     println!(
         "A {0}x{0}, B and B_rate {0}x{1}, C {2}x{0}, D and D_rate {2}x{1}",
-        ss.a.nrows(),
-        ss.b.ncols(),
-        ss.c.nrows()
+        ss.a.len(),
+        ss.inputs.len(),
+        ss.c.len()
     );
     println!("states:  {}", ss.states.join(" "));
     println!("inputs:  {}", ss.inputs.join(" "));

@@ -1,14 +1,13 @@
 //! `rail study`: a parameter study (grid, Latin hypercube or random
-//! sample) evaluated in parallel on every core (`rail_core::study`).
+//! sample) evaluated in parallel on every core (`rail_core::jobs::study`).
 
-use super::common::{parse_sets, ExportArgs};
-use super::response::{prepare_response, ResponseArgs};
+use super::common::{parse_sets, print_json, progress_bar, ExportArgs};
+use super::response::ResponseArgs;
 use super::stability::DEFAULT_SPEEDS;
-use super::sweep::progress_bar;
 use clap::{Args, ValueEnum};
-use rail_core::study::{self, Of, RmsSpec, Sampling, Study, Vary};
+use rail_core::jobs::study::{self, Quantity, Request};
+use rail_core::study::Sampling;
 use rail_core::units::{parse_speed, parse_speed_range};
-use serde_json::json;
 use std::path::PathBuf;
 
 /// What each variant computes.
@@ -88,87 +87,56 @@ pub struct StudyArgs {
 
 /// Runs `rail study`.
 pub fn run(a: &StudyArgs) -> anyhow::Result<()> {
-    let pr = prepare_response(&a.r)?;
-    let asm = &pr.asm;
-    let varies: Vec<Vary> = a.vary.iter().map(|s| Vary::parse(s, asm)).collect::<Result<_, _>>()?;
+    let (asm, _, pr) = a.r.prepare()?;
     let sampling = match a.sample {
         SampleArg::Grid => Sampling::Grid,
         SampleArg::Lhs => Sampling::Lhs { n: a.n, seed: a.seed },
         SampleArg::Random => Sampling::Random { n: a.n, seed: a.seed },
     };
     let of = match a.of {
-        OfArg::CriticalSpeed => Of::CriticalSpeed {
-            speeds: parse_speed_range(&a.speeds).map_err(|e| anyhow::anyhow!("--speeds: {e}"))?,
-            tolerance: parse_speed(&a.tolerance).map_err(|e| anyhow::anyhow!("--tolerance: {e}"))?,
+        OfArg::CriticalSpeed => Quantity::CriticalSpeed {
+            speeds_m_s: parse_speed_range(&a.speeds).map_err(|e| anyhow::anyhow!("--speeds: {e}"))?,
+            tolerance_m_s: parse_speed(&a.tolerance).map_err(|e| anyhow::anyhow!("--tolerance: {e}"))?,
         },
-        OfArg::Modes => Of::Modes,
+        OfArg::Modes => Quantity::Modes,
         OfArg::Rms => {
             let s =
                 a.speed.as_deref().ok_or_else(|| anyhow::anyhow!("--of rms needs --speed, e.g. --speed 120km/h"))?;
-            Of::Rms(Box::new(RmsSpec {
-                output: pr.output.name.clone(),
-                spectrum: pr.spectrum.clone(),
-                grid: pr.grid,
-                formula: pr.formula,
-                method: pr.method,
-                speed: parse_speed(s).map_err(|e| anyhow::anyhow!("--speed: {e}"))?,
-            }))
+            Quantity::Rms(Box::new(pr), parse_speed(s).map_err(|e| anyhow::anyhow!("--speed: {e}"))?)
         }
     };
-    if a.gradient && matches!(of, Of::Rms(_)) {
-        anyhow::bail!("--gradient is available for --of critical-speed and --of modes");
-    }
-    let plan = study::plan(&varies, sampling)?;
-    let spec = Study { of, varies, base: parse_sets(&asm.model, &a.r.m.set)?, gradient: a.gradient };
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(a.jobs).build()?;
-    let pb = progress_bar(plan.len(), "study", "variants");
-    let start = std::time::Instant::now();
-    let result = pool.install(|| study::run(asm, &spec, &plan, &|| pb.inc(1)));
-    let secs = start.elapsed().as_secs_f64();
+    let req = Request {
+        vary: a.vary.clone(),
+        of,
+        sampling,
+        base: parse_sets(&asm.model, &a.r.m.set)?,
+        gradient: a.gradient,
+        threads: a.jobs,
+    };
+    let pb = progress_bar(0, "study", "variants");
+    let r = study::run(&asm, &req, &|| pb.inc(1))?;
     pb.finish_and_clear();
-    let failed = result.rows.iter().filter(|r| r.note.is_some()).count();
-    eprintln!(
-        "{} variants in {secs:.2} s on {} thread(s): {:.1} ms per variant per thread; {failed} without a result",
-        plan.len(),
-        pool.current_num_threads(),
-        1e3 * secs * pool.current_num_threads() as f64 / plan.len().max(1) as f64
-    );
+    for n in &r.about.notes {
+        eprintln!("{n}");
+    }
     if let Some(dir) = a.plot.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(|e| anyhow::anyhow!("cannot create '{}': {e}", dir.display()))?;
     }
-    match result.plot(&asm.model.name, sampling == Sampling::Grid).write(&a.plot, a.png) {
+    match rail_core::report::figures::study(&r, sampling == Sampling::Grid).write(&a.plot, a.png) {
         Ok(()) => eprintln!("wrote {}", a.plot.display()),
         Err(rail_core::plot::PlotError::NoData(_)) => eprintln!("no plot: no variant has a finite result"),
         Err(e) => return Err(e.into()),
     }
+    let table = rail_core::report::csv::study(&r);
     if let Some(path) = &a.csv {
-        std::fs::write(path, result.to_csv()).map_err(|e| anyhow::anyhow!("cannot write '{}': {e}", path.display()))?;
+        std::fs::write(path, &table).map_err(|e| anyhow::anyhow!("cannot write '{}': {e}", path.display()))?;
         eprintln!("wrote {}", path.display());
     }
-    if a.export.any() {
-        let mut arrays = result.to_arrays();
-        arrays.text("model", &asm.model.name);
-        a.export.write(&arrays)?;
-    }
+    a.export.write(&r)?;
     if a.json {
-        let num = |x: f64| if x.is_finite() { json!(x) } else { json!(null) };
-        let rows: Vec<_> = result
-            .rows
-            .iter()
-            .map(|r| {
-                let mut o = serde_json::Map::new();
-                for (n, x) in result.parameters.iter().zip(&r.values).chain(result.quantities.iter().zip(&r.results)) {
-                    o.insert(n.clone(), num(*x));
-                }
-                o.insert("note".into(), json!(r.note));
-                serde_json::Value::Object(o)
-            })
-            .collect();
-        let out = json!({"model": asm.model.name, "parameters": result.parameters, "quantities": result.quantities,
-            "seconds": secs, "threads": pool.current_num_threads(), "rows": rows});
-        println!("{}", serde_json::to_string_pretty(&out)?);
+        print_json(&r)
     } else {
-        print!("{}", result.to_csv());
+        print!("{table}");
+        Ok(())
     }
-    Ok(())
 }

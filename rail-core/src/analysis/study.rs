@@ -312,16 +312,6 @@ fn quantity_units(asm: &Assembler, of: &Of, gradient: bool, parameter_units: &[S
     u
 }
 
-/// A column label with its unit: `f4 [Hz]` from `f4_hz`, `k_px [N/m]`.
-fn axis_label(name: &str, unit: &str) -> String {
-    let bare = ["_m_s2", "_m_s", "_hz"].iter().find_map(|suf| name.strip_suffix(suf)).unwrap_or(name);
-    if unit.is_empty() {
-        bare.to_string()
-    } else {
-        format!("{bare} [{unit}]")
-    }
-}
-
 /// The result columns of a study of `of` (`gradient`: the derivatives of
 /// the first quantity with respect to each varied parameter follow).
 pub fn quantities(asm: &Assembler, of: &Of, varies: &[Vary], gradient: bool) -> Vec<String> {
@@ -476,78 +466,6 @@ impl StudyResult {
             .or_else(|| stats.iter().position(nonzero))
             .unwrap_or(0)
     }
-
-    /// The table as CSV: the parameters, the quantities, then `note`
-    /// (empty, or why the row has no result); NaN is written as an empty
-    /// field.
-    pub fn to_csv(&self) -> String {
-        let mut s = self.parameters.iter().chain(&self.quantities).cloned().collect::<Vec<_>>().join(",");
-        s.push_str(",note\n");
-        for r in &self.rows {
-            let cells: Vec<String> = r
-                .values
-                .iter()
-                .chain(&r.results)
-                .map(|x| if x.is_nan() { String::new() } else { format!("{x:e}") })
-                .collect();
-            let note = r.note.as_deref().unwrap_or("").replace('"', "'").replace('\n', " ");
-            s.push_str(&cells.join(","));
-            s.push_str(&format!(",\"{note}\"\n"));
-        }
-        s
-    }
-
-    /// The table as arrays, one column each (NPZ/MAT): every parameter and
-    /// quantity by its name, `note` (text per row), `parameters` and
-    /// `quantities` (the column names).
-    pub fn to_arrays(&self) -> crate::export::Arrays {
-        let mut a = crate::export::Arrays::new();
-        a.texts("parameters", &self.parameters).texts("quantities", &self.quantities);
-        for (j, p) in self.parameters.iter().enumerate() {
-            a.vector(p, &self.rows.iter().map(|r| r.values[j]).collect::<Vec<_>>());
-        }
-        for (j, q) in self.quantities.iter().enumerate() {
-            a.vector(q, &self.rows.iter().map(|r| r.results[j]).collect::<Vec<_>>());
-        }
-        a.texts("note", &self.rows.iter().map(|r| r.note.clone().unwrap_or_default()).collect::<Vec<_>>());
-        a
-    }
-
-    /// A plot of the quantity [`StudyResult::plotted`] against the first
-    /// parameter, axes labelled with their units, titled `MODEL: q over
-    /// p`: with a
-    /// second grid parameter, one line per value of it (a carpet of lines,
-    /// the usual parameter-study chart); for samples, a scatter.
-    pub fn plot(&self, model: &str, grid: bool) -> crate::plot::Plot {
-        use crate::plot::{Plot, Series};
-        let j = self.plotted();
-        let q = self.quantities.get(j).cloned().unwrap_or_default();
-        let unit = |v: &[String], i: usize| v.get(i).cloned().unwrap_or_default();
-        let title = format!("{model}: {q} over {}", self.parameters.join(", "));
-        let mut plot = Plot::new(
-            title,
-            axis_label(&self.parameters[0], &unit(&self.parameter_units, 0)),
-            axis_label(&q, &unit(&self.quantity_units, j)),
-        );
-        let point = |r: &Row| (r.values[0], r.results.get(j).copied().unwrap_or(f64::NAN));
-        if grid && self.parameters.len() >= 2 {
-            let mut seconds: Vec<f64> = Vec::new();
-            for r in &self.rows {
-                if !seconds.iter().any(|&s| s == r.values[1]) {
-                    seconds.push(r.values[1]);
-                }
-            }
-            for s in seconds {
-                let pts = self.rows.iter().filter(|r| r.values[1] == s).map(point).filter(|p| p.1.is_finite());
-                plot = plot.with(Series::line(format!("{} = {s:.4e}", self.parameters[1]), pts.collect()));
-            }
-        } else if grid {
-            plot = plot.with(Series::line(q, self.rows.iter().map(point).filter(|p| p.1.is_finite()).collect()));
-        } else {
-            plot = plot.with(Series::scatter(q, self.rows.iter().map(point).filter(|p| p.1.is_finite()).collect()));
-        }
-        plot
-    }
 }
 
 #[cfg(test)]
@@ -652,7 +570,6 @@ mod tests {
         }
         assert!(r.rows[4].results.iter().all(|x| x.is_nan()));
         assert!(r.rows[4].note.as_deref().unwrap_or("").contains("not finite"), "{:?}", r.rows[4].note);
-        assert!(r.to_csv().lines().next().unwrap_or("").ends_with(",note"));
     }
 
     /// The study plot of shipped emu17 (free laterally on its suspension:
@@ -660,7 +577,7 @@ mod tests {
     /// round-off columns and labels both axes with units: the parameter's
     /// declared dimension and Hz.
     #[test]
-    fn plot_skips_rigid_body_modes_and_has_units() {
+    fn plotted_column_skips_rigid_body_modes_and_units_are_known() {
         let asm = Assembler::new(Model::from_str(crate::models::EMU17, "emu17.toml").expect("model")).expect("asm");
         let vs = vec![vary("k_px", 2e5, 2e6, 3)];
         let rows = plan(&vs, Sampling::Grid).expect("plan");
@@ -686,8 +603,7 @@ mod tests {
         let (d, m) = spread(j);
         assert!(d > 1e-3 * m, "the plotted column varies: {d} of {m}");
         assert!(j > 0, "emu17 has rigid-body modes on its suspension");
-        let svg = r.plot("emu17", true).to_svg().expect("svg");
-        assert!(svg.contains("k_px [N/m]") && svg.contains(&format!("f{} [Hz]", j + 1)), "axis labels with units");
         assert_eq!(r.quantity_units.len(), r.quantities.len());
+        assert_eq!(r.parameter_units, vec!["N/m".to_string()]);
     }
 }

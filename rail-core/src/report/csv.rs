@@ -59,6 +59,128 @@ pub fn numpy_name(cell: &str) -> String {
     cell.trim().replace(' ', "_").chars().filter(|c| !DELETE.contains(*c)).collect()
 }
 
+/// A number in its shortest round-trip form (`zmij`, the formatter of
+/// serde_json): exact, and several times faster than `format!("{:e}")`
+/// on a large table; an empty cell for a missing value.
+pub struct Num(zmij::Buffer);
+
+impl Default for Num {
+    fn default() -> Num {
+        Num(zmij::Buffer::new())
+    }
+}
+
+impl Num {
+    /// The text of `x` (`""` for NaN: a missing value).
+    pub fn text(&mut self, x: f64) -> &str {
+        if x.is_nan() {
+            ""
+        } else {
+            self.0.format(x)
+        }
+    }
+
+    /// The text of `x`, empty for `None`.
+    pub fn opt(&mut self, x: Option<f64>) -> &str {
+        match x {
+            Some(x) => self.text(x),
+            None => "",
+        }
+    }
+}
+
+fn io(e: std::io::Error) -> String {
+    e.to_string()
+}
+
+/// `simulation.csv` of a simulation, written row by row to `w`: time, track
+/// position, every input's irregularity, every channel (SI, units in the
+/// headers).
+pub fn simulation<W: std::io::Write>(r: &crate::jobs::simulate::Simulation, w: &mut W) -> Result<(), String> {
+    let mut head = header(&[("t", "s"), ("track_position", "m")]);
+    for i in &r.inputs {
+        head.push(',');
+        head.push_str(&column(&i.name, "m"));
+    }
+    for c in &r.channels {
+        head.push(',');
+        head.push_str(&column(&format!("{}_{}", c.output, c.quantity), &c.unit));
+    }
+    head.push('\n');
+    w.write_all(head.as_bytes()).map_err(io)?;
+    let mut num = Num::default();
+    let mut line = String::with_capacity(32 * (2 + r.inputs.len() + r.channels.len()));
+    for (k, &t) in r.t_s.iter().enumerate() {
+        line.clear();
+        line.push_str(num.text(t));
+        line.push(',');
+        line.push_str(num.text(t * r.speed_m_s));
+        for i in &r.inputs {
+            line.push(',');
+            line.push_str(num.text(i.u_m.get(k).copied().unwrap_or(f64::NAN)));
+        }
+        for c in &r.channels {
+            line.push(',');
+            line.push_str(num.text(c.values[k]));
+        }
+        line.push('\n');
+        w.write_all(line.as_bytes()).map_err(io)?;
+    }
+    Ok(())
+}
+
+/// `bifurcation.csv` of a ramp: time, speed [km/h], amplitude [m], creep ratio, flange contact.
+pub fn bifurcation(r: &crate::jobs::hunting::Hunting) -> String {
+    let mut s =
+        header(&[("t", "s"), ("speed", "km/h"), ("amplitude", "m"), ("max_creep_ratio", ""), ("flange_contact", "")]);
+    s.push('\n');
+    let mut n = Num::default();
+    for p in &r.points {
+        for x in [p.t_s, p.speed_m_s * 3.6, p.amplitude_m, p.max_creep_ratio] {
+            s.push_str(n.text(x));
+            s.push(',');
+        }
+        s.push_str(if p.flange_contact { "true\n" } else { "false\n" });
+    }
+    s
+}
+
+/// The study table: the parameters, the quantities, then `note` (empty, or
+/// why the row has no result, quoted); a missing value is an empty field.
+pub fn study(r: &crate::jobs::study::Study) -> String {
+    let mut s = r.columns.keys().cloned().collect::<Vec<_>>().join(",");
+    s.push_str(",note\n");
+    for k in 0..r.note.len() {
+        for col in r.columns.values() {
+            s.push_str(&col[k].map(|x| format!("{x:e}")).unwrap_or_default());
+            s.push(',');
+        }
+        s.push_str(&format!("\"{}\"\n", r.note[k].replace('"', "'").replace('\n', " ")));
+    }
+    s
+}
+
+/// The PSD table of a response (SI, one-sided per Hz).
+pub fn psd(r: &crate::jobs::response::Response) -> String {
+    let u = &r.output_unit;
+    let (d, v, a) = (format!("{u}^2/Hz"), format!("({u}/s)^2/Hz"), format!("({u}/s^2)^2/Hz"));
+    let mut s = header(&[
+        ("f", "Hz"),
+        ("input_psd", "m^2/Hz"),
+        ("displacement_psd", d.as_str()),
+        ("velocity_psd", v.as_str()),
+        ("acceleration_psd", a.as_str()),
+    ]);
+    s.push('\n');
+    for i in 0..r.f_hz.len() {
+        s.push_str(&format!(
+            "{:e},{:e},{:e},{:e},{:e}\n",
+            r.f_hz[i], r.input_psd[i], r.displacement_psd[i], r.velocity_psd[i], r.acceleration_psd[i]
+        ));
+    }
+    s
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -4,9 +4,10 @@
 //! per branch, damping and frequency versus speed, every unstable interval shaded) and Bode diagrams of
 //! receptances.
 
-use super::comfort::{nmv_lateral, EN12299_NMV_CLASSES, SPERLING_THRESHOLDS};
 use super::plot::{stack, Along, Dash, Marker, Plot, PlotError, Series, PALETTE};
-use crate::stability::{Mode, StabilityResult};
+use crate::comfort::{nmv_lateral, EN12299_NMV_CLASSES, SPERLING_THRESHOLDS};
+use crate::jobs::stability::Stability;
+use crate::stability::StabilityCriterion;
 use num_complex::Complex64;
 
 /// Fill of the unstable speed range.
@@ -51,13 +52,13 @@ pub fn with_unstable_ranges(
 /// onset to its offset (bisected crossings), `-inf` for an interval already
 /// unstable at the lowest grid speed and `+inf` for one still unstable at
 /// the highest.
-pub fn unstable_ranges_kmh(r: &StabilityResult) -> Vec<(f64, f64)> {
+pub fn unstable_ranges_kmh(r: &Stability) -> Vec<(f64, f64)> {
     r.intervals
         .iter()
         .map(|i| {
             (
-                i.from.as_ref().map(|c| kmh(c.speed)).unwrap_or(f64::NEG_INFINITY),
-                i.to.as_ref().map(|c| kmh(c.speed)).unwrap_or(f64::INFINITY),
+                i.onset.as_ref().map(|c| kmh(c.speed_m_s)).unwrap_or(f64::NEG_INFINITY),
+                i.offset.as_ref().map(|c| kmh(c.speed_m_s)).unwrap_or(f64::INFINITY),
             )
         })
         .collect()
@@ -121,36 +122,31 @@ pub struct Branch {
     pub points: Vec<(f64, Complex64, f64, f64)>,
 }
 
-/// An oscillatory, non-neutral mode: a complex pair, not overdamped
-/// (zeta < 0.99) and above 0.01 Hz. Real roots (zeta = 1, f = 0) and
-/// neutral modes are left out of the stability figures.
-pub fn oscillatory(m: &Mode) -> bool {
-    !m.neutral && m.damping_ratio < 0.99 && m.frequency_hz > 0.01
-}
-
 /// The oscillatory parts of the tracked branches of the sweep
 /// ([`crate::stability::Tracks`], the one mode tracking: MAC on the
 /// displacement shapes times eigenvalue continuity): one branch per tracked
 /// eigenvalue with `Im > 0` somewhere, holding the speeds where it is
-/// oscillatory (a complex pair, zeta < 0.99, above 0.01 Hz, not neutral).
-pub fn branches(r: &StabilityResult) -> Vec<Branch> {
+/// oscillatory (a complex pair, zeta < 0.99, above 0.01 Hz, not neutral by
+/// the sweep's criterion). Real roots and neutral modes are left out.
+pub fn branches(r: &Stability) -> Vec<Branch> {
     let t = &r.tracks;
-    let crit = &r.criterion;
-    let nb = t.labels.len();
+    let crit = StabilityCriterion { neutral_tolerance: r.neutral_tolerance, ..StabilityCriterion::default() };
+    let nb = t.label.len();
     let mut out = Vec::new();
     for b in 0..nb {
         let mut points = Vec::new();
-        for (s, pt) in r.points.iter().enumerate() {
-            let Some(&l) = t.values.get(s).and_then(|row| row.get(b)) else { continue };
+        for (s, &v) in r.speeds_m_s.iter().enumerate() {
+            let Some(l) = t.eigenvalue.get(s).and_then(|row| row.get(b)).map(|z| z.0) else { continue };
+            let scale = r.spectral_scale_per_s.get(s).copied().unwrap_or(0.0);
             let mag = l.norm();
             let zeta = if mag > 0.0 { -l.re / mag } else { 0.0 };
             let f = l.im / (2.0 * std::f64::consts::PI);
-            if l.im > 0.0 && zeta < 0.99 && f > 0.01 && !crit.is_neutral(l, pt.scale) {
-                points.push((pt.speed, l, zeta, f));
+            if l.im > 0.0 && zeta < 0.99 && f > 0.01 && !crit.is_neutral(l, scale) {
+                points.push((v, l, zeta, f));
             }
         }
         if !points.is_empty() {
-            out.push(Branch { label: t.labels[b].clone(), points });
+            out.push(Branch { label: t.label[b].clone(), points });
         }
     }
     out
@@ -176,12 +172,13 @@ fn kmh(v: f64) -> f64 {
 /// triangle, a few round speeds ([`locus_marks`]) by crosses with the speed
 /// written beside them, rays of constant damping 5, 10 and 20 %, the
 /// hunting eigenvalue as a diamond). Every unstable interval is shaded.
-pub fn stability_figures(model: &str, r: &StabilityResult) -> Vec<(&'static str, Plot)> {
+pub fn stability_figures(r: &Stability) -> Vec<(&'static str, Plot)> {
+    let model = r.about.model.as_str();
     let br = branches(r);
-    let vc = r.critical_speed().map(kmh);
+    let vc = r.critical_speed_m_s.map(kmh);
     let ranges = unstable_ranges_kmh(r);
     let (v_lo, v_hi) =
-        (r.points.first().map(|p| kmh(p.speed)).unwrap_or(0.0), r.points.last().map(|p| kmh(p.speed)).unwrap_or(0.0));
+        (r.speeds_m_s.first().map(|&v| kmh(v)).unwrap_or(0.0), r.speeds_m_s.last().map(|&v| kmh(v)).unwrap_or(0.0));
     let mut damping = with_unstable_ranges(
         Plot::new(
             format!("{model}: damping ratio of the oscillatory modes versus speed"),
@@ -214,7 +211,7 @@ pub fn stability_figures(model: &str, r: &StabilityResult) -> Vec<(&'static str,
     let mut order: Vec<usize> = (0..br.len()).collect();
     order.sort_by(|&a, &b| min_zeta(&br[a]).total_cmp(&min_zeta(&br[b])));
     let (mut others_named_d, mut others_named_l) = (false, false);
-    let speeds: Vec<f64> = r.points.iter().map(|p| p.speed).collect();
+    let speeds: Vec<f64> = r.speeds_m_s.clone();
     let speeds_kmh: Vec<f64> = speeds.iter().map(|&v| kmh(v)).collect();
     let marks = locus_marks(&speeds_kmh);
     let mut marks_named = false;
@@ -288,9 +285,9 @@ pub fn stability_figures(model: &str, r: &StabilityResult) -> Vec<(&'static str,
                 .no_range(),
         );
     }
-    if let Some(h) = &r.hunting {
+    if let Some(h) = &r.hunting_mode {
         locus = locus.with(
-            Series::scatter("hunting mode at the critical speed", vec![(h.eigenvalue.re, h.eigenvalue.im)])
+            Series::scatter("hunting mode at the critical speed", vec![(h.eigenvalue.0.re, h.eigenvalue.0.im)])
                 .color(CRITICAL_COLOR)
                 .marker(Marker::Diamond),
         );
@@ -329,67 +326,214 @@ pub fn bode(title: &str, f_hz: &[f64], h: &[Complex64], unit: &str) -> Result<St
     stack(&[top, bottom])
 }
 
+/// Writes each `(file name, plot)` into `dir` as SVG (and PNG when `png`);
+/// a plot with no finite data is skipped. Returns the SVG paths.
+pub fn write_all(
+    dir: &std::path::Path,
+    plots: Vec<(String, Plot)>,
+    png: bool,
+) -> Result<Vec<std::path::PathBuf>, PlotError> {
+    std::fs::create_dir_all(dir).map_err(|e| PlotError::Write {
+        title: plots.first().map(|p| p.1.title.clone()).unwrap_or_default(),
+        path: dir.display().to_string(),
+        message: e.to_string(),
+    })?;
+    let mut out = Vec::new();
+    for (name, plot) in plots {
+        let path = dir.join(name);
+        match plot.write(&path, png) {
+            Ok(()) => out.push(path),
+            Err(PlotError::NoData(_)) => {}
+            Err(e) => return Err(e),
+        }
+    }
+    Ok(out)
+}
+
+/// A column label with its unit: `f4 [Hz]` from `f4_hz`, `k_px [N/m]`.
+fn axis_label(name: &str, unit: &str) -> String {
+    let bare = ["_m_s2", "_m_s", "_hz"].iter().find_map(|suf| name.strip_suffix(suf)).unwrap_or(name);
+    if unit.is_empty() {
+        bare.to_string()
+    } else {
+        format!("{bare} [{unit}]")
+    }
+}
+
+/// The study plot: the quantity the study chose ([`crate::jobs::study::Study::plotted`])
+/// against the first parameter, axes with units; with a second grid
+/// parameter one line per value of it (a carpet), for samples a scatter.
+pub fn study(r: &crate::jobs::study::Study, grid: bool) -> Plot {
+    let j = r.plotted;
+    let q = r.quantities.get(j).cloned().unwrap_or_default();
+    let unit = |v: &[String], i: usize| v.get(i).cloned().unwrap_or_default();
+    let title = format!("{}: {q} over {}", r.about.model, r.parameters.join(", "));
+    let mut plot = Plot::new(
+        title,
+        axis_label(&r.parameters[0], &unit(&r.parameter_units, 0)),
+        axis_label(&q, &unit(&r.quantity_units, j)),
+    );
+    let col = |name: &str| r.columns.get(name).cloned().unwrap_or_default();
+    let (x, y) = (col(&r.parameters[0]), col(&q));
+    let point = |k: usize| (x[k].unwrap_or(f64::NAN), y[k].unwrap_or(f64::NAN));
+    let n = x.len();
+    if grid && r.parameters.len() >= 2 {
+        let second = col(&r.parameters[1]);
+        let mut seconds: Vec<f64> = Vec::new();
+        for s in second.iter().flatten() {
+            if !seconds.contains(s) {
+                seconds.push(*s);
+            }
+        }
+        for s in seconds {
+            let pts = (0..n).filter(|&k| second[k] == Some(s)).map(point).filter(|p| p.1.is_finite());
+            plot = plot.with(Series::line(format!("{} = {s:.4e}", r.parameters[1]), pts.collect()));
+        }
+    } else if grid {
+        plot = plot.with(Series::line(q, (0..n).map(point).filter(|p| p.1.is_finite()).collect()));
+    } else {
+        plot = plot.with(Series::scatter(q, (0..n).map(point).filter(|p| p.1.is_finite()).collect()));
+    }
+    plot
+}
+
+/// The plots of a simulation: displacement and acceleration of each output
+/// versus time (`output<k>_displacement.svg`, ...) and the first two track
+/// inputs (`track.svg`); long records are decimated when drawn
+/// ([`super::plot::decimate`]).
+pub fn simulation(r: &crate::jobs::simulate::Simulation) -> Vec<(String, Plot)> {
+    let kmh = r.speed_m_s * 3.6;
+    let pts = |y: &[f64]| -> Vec<(f64, f64)> { r.t_s.iter().copied().zip(y.iter().copied()).collect() };
+    let mut outputs: Vec<&str> = r.channels.iter().map(|c| c.output.as_str()).collect();
+    outputs.dedup();
+    let mut plots = Vec::new();
+    for (idx, o) in outputs.iter().enumerate() {
+        for q in ["displacement", "acceleration"] {
+            let Some(c) = r.channels.iter().find(|c| c.output == *o && c.quantity == q) else { continue };
+            plots.push((
+                format!("output{}_{q}.svg", idx + 1),
+                Plot::new(format!("{o} {q} at {kmh:.1} km/h ({})", r.path), "time t [s]", format!("{q} [{}]", c.unit))
+                    .with(Series::line(*o, pts(&c.values))),
+            ));
+        }
+    }
+    let mut track = Plot::new(format!("track irregularity at the wheelsets, {kmh:.1} km/h"), "time t [s]", "u [m]");
+    for i in r.inputs.iter().take(2) {
+        track = track.with(Series::line(i.name.as_str(), pts(&i.u_m)));
+    }
+    plots.push(("track.svg".into(), track));
+    plots
+}
+
+/// The bifurcation diagram of a ramp, with the linear and nonlinear critical speeds.
+pub fn bifurcation(r: &crate::jobs::hunting::Hunting) -> Plot {
+    let pts: Vec<(f64, f64)> = r.points.iter().map(|p| (p.speed_m_s * 3.6, p.amplitude_m * 1e3)).collect();
+    let top = pts.iter().map(|p| p.1).fold(0.0, f64::max).max(1e-3);
+    let mut plot = Plot::new(
+        format!("{}: ramp {:.0} -> {:.0} km/h, mu = {}", r.about.model, r.from_m_s * 3.6, r.to_m_s * 3.6, r.mu),
+        "speed [km/h]",
+        "limit-cycle amplitude, max |y| of the wheelsets [mm]",
+    )
+    .with(Series::scatter("ramp (nonlinear)", pts));
+    if let Some(vc) = r.linear_critical_speed_m_s {
+        plot = plot.with(Series::line(
+            format!("linear critical {:.1} km/h", vc * 3.6),
+            vec![(vc * 3.6, 0.0), (vc * 3.6, top)],
+        ));
+    }
+    if let Some(vn) = r.nonlinear_critical_speed_m_s {
+        plot = plot.with(Series::line(
+            format!("nonlinear critical {:.1} km/h", vn * 3.6),
+            vec![(vn * 3.6, 0.0), (vn * 3.6, top)],
+        ));
+    }
+    plot
+}
+
+/// The displacement and acceleration PSDs of a response (acceleration in
+/// g^2/Hz for a translation).
+pub fn psds(r: &crate::jobs::response::Response) -> [Plot; 2] {
+    let title = format!("{} at {} km/h, {} ({})", r.output, super::csv::display(r.speed_m_s * 3.6), r.input, r.psd);
+    let g = crate::response::G;
+    let scale = if r.rotation { 1.0 } else { 1.0 / (g * g) };
+    let d: Vec<(f64, f64)> = r.f_hz.iter().copied().zip(r.displacement_psd.iter().copied()).collect();
+    let a: Vec<(f64, f64)> = r.f_hz.iter().copied().zip(r.acceleration_psd.iter().map(|x| x * scale)).collect();
+    let u = &r.output_unit;
+    [
+        Plot::new(format!("displacement PSD, {title}"), "frequency f [Hz]", format!("S_x [{u}^2/Hz]"))
+            .log_x()
+            .log_y()
+            .with(Series::line(r.formula.as_str(), d)),
+        Plot::new(
+            format!("acceleration PSD, {title}"),
+            "frequency f [Hz]",
+            if r.rotation { "S_a [(rad/s^2)^2/Hz]" } else { "S_a [g^2/Hz]" },
+        )
+        .log_x()
+        .log_y()
+        .with(Series::line(r.formula.as_str(), a)),
+    ]
+}
+
+/// A track spectrum versus wavenumber.
+pub fn track(t: &crate::jobs::track::Track) -> Plot {
+    let pts: Vec<(f64, f64)> =
+        t.wavenumber_cycles_per_m.iter().copied().zip(t.psd_m2_per_cycle_per_m.iter().copied()).collect();
+    Plot::new(format!("{} (one-sided)", t.description), "wavenumber n [cycles/m]", "S(n) [m^2/(cycle/m)]")
+        .log_x()
+        .log_y()
+        .with(Series::line(t.name.as_str(), pts))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::stability::{SpeedPoint, StabilityCriterion, Tracks, Verdict};
-    use nalgebra::DVector;
-
-    fn mode(re: f64, im: f64, label: &str) -> Mode {
-        let l = Complex64::new(re, im);
-        Mode {
-            eigenvalue: l,
-            frequency_hz: im / (2.0 * std::f64::consts::PI),
-            damping_ratio: -re / l.norm(),
-            label: label.into(),
-            shape: DVector::from_element(1, Complex64::new(1.0, 0.0)),
-            neutral: false,
-            index: 0,
-        }
-    }
+    use crate::jobs::stability::Tracks;
+    use crate::jobs::{About, C64};
 
     /// Two tracked loci give two branches (their conjugates and the real
     /// root, zeta = 1, give none).
     #[test]
     fn branches_follow_the_tracks() {
-        let points: Vec<SpeedPoint> = (0..5)
-            .map(|i| {
-                let s = i as f64;
-                let mut modes = vec![
-                    mode(-2.0 + 0.4 * s, 30.0 + s, "yaw"),
-                    mode(-1.0 - 0.2 * s, 10.0, "roll"),
-                    mode(-400.0, 0.0, "real"),
-                ];
-                modes.sort_by(|a, b| a.damping_ratio.total_cmp(&b.damping_ratio));
-                SpeedPoint { speed: 10.0 * (s + 1.0), modes, scale: 400.0 }
-            })
-            .collect();
         // The tracked eigenvalues (all 2n, conjugates included) that
-        // `stability::root_locus` would give for these points.
-        let values: Vec<Vec<Complex64>> = (0..5)
+        // `stability::root_locus` would give.
+        let eigenvalue: Vec<Vec<C64>> = (0..5)
             .map(|i| {
                 let s = i as f64;
                 let (y, r) = (Complex64::new(-2.0 + 0.4 * s, 30.0 + s), Complex64::new(-1.0 - 0.2 * s, 10.0));
-                vec![y, y.conj(), r, r.conj(), Complex64::new(-400.0, 0.0)]
+                [y, y.conj(), r, r.conj(), Complex64::new(-400.0, 0.0)].into_iter().map(C64).collect()
             })
             .collect();
-        let labels = ["yaw", "yaw", "roll", "roll", "real"].iter().map(|s| s.to_string()).collect();
-        let tracks = Tracks { values, labels };
-        let r = StabilityResult {
-            points,
+        let label = ["yaw", "yaw", "roll", "roll", "real"].iter().map(|s| s.to_string()).collect();
+        let r = Stability {
+            about: About { model: "t".into(), ..About::default() },
+            dofs: vec!["w.y".into()],
+            status: "stable on the whole grid".into(),
+            criterion: String::new(),
+            neutral_tolerance: crate::stability::NEUTRAL_TOLERANCE,
+            speed_tolerance_m_s: 1e-3,
+            critical_speed_m_s: None,
+            critical_speed_bracket_m_s: None,
+            hunting_frequency_hz: None,
+            hunting_speed_m_s: None,
+            hunting_mode: None,
+            modes_at_hunting_speed: None,
             intervals: Vec::new(),
-            verdict: Verdict::StableUpTo(50.0),
-            hunting: None,
-            hunting_speed: None,
-            tracks,
-            criterion: StabilityCriterion::default(),
+            speeds_m_s: (0..5).map(|i| 10.0 * (i as f64 + 1.0)).collect(),
+            unstable: vec![false; 5],
+            max_real_per_s: vec![None; 5],
+            spectral_scale_per_s: vec![400.0; 5],
+            least_damped: vec![Vec::new(); 5],
+            neutral_at_first_speed: 0,
+            tracks: Tracks { eigenvalue, label },
+            shapes_at: Vec::new(),
         };
         let b = branches(&r);
         assert_eq!(b.len(), 2);
         let yaw = b.iter().find(|x| x.label == "yaw").expect("yaw branch");
         assert_eq!(yaw.points.len(), 5);
         assert!(yaw.points.iter().all(|p| p.1.im >= 30.0));
-        for (_, p) in stability_figures("t", &r) {
+        for (_, p) in stability_figures(&r) {
             let f = super::super::check::check_svg(&p.to_svg().expect("svg")).expect("parses");
             assert!(f.problems.is_empty(), "{:#?}", f.problems);
         }

@@ -1,17 +1,17 @@
 //! What an engineer reads: plots (written as SVG by a small plotting module
 //! of our own, rasterized to PNG with an embedded font), the FRF and
-//! mode-shape figures, the HTML report, comparisons with published values
-//! ride comfort indices, and arrays exported to NumPy and MATLAB files.
+//! mode-shape figures, the HTML report, comparisons with published values,
+//! JSON text, CSV tables and arrays exported to NumPy and MATLAB files.
+//! Everything here renders a result; the numbers come from `crate::jobs`.
 
 pub mod check;
-pub mod comfort;
-pub mod comfort_time;
 pub mod compare;
 pub mod csv;
 pub mod export;
 pub mod figures;
 pub mod font;
 pub mod html;
+pub mod json;
 pub mod modeshape;
 pub mod plot;
 pub mod png;

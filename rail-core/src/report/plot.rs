@@ -523,6 +523,38 @@ enum Swatch<'a> {
     Band(&'a Band),
 }
 
+/// A polyline in pixel coordinates reduced to what a pixel column can
+/// show: each run of consecutive points in one column (x rounded down to
+/// the pixel) keeps its first, lowest, highest and last point, in their
+/// order along the line. The drawn envelope is the full record's: every
+/// peak survives (tested), and a 45,000-sample history of a 1,000-pixel
+/// plot becomes at most about 4,000 points.
+pub fn decimate(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
+    let mut out = Vec::with_capacity(points.len().min(4096));
+    let mut k = 0;
+    while k < points.len() {
+        let col = points[k].0.floor();
+        let mut end = k + 1;
+        while end < points.len() && points[end].0.floor() == col {
+            end += 1;
+        }
+        let run = &points[k..end];
+        let lo = (0..run.len()).min_by(|&a, &b| run[a].1.total_cmp(&run[b].1)).unwrap_or(0);
+        let hi = (0..run.len()).max_by(|&a, &b| run[a].1.total_cmp(&run[b].1)).unwrap_or(0);
+        let mut idx = [0, lo, hi, run.len() - 1];
+        idx.sort_unstable();
+        let mut last = usize::MAX;
+        for i in idx {
+            if i != last {
+                out.push(run[i]);
+                last = i;
+            }
+        }
+        k = end;
+    }
+    out
+}
+
 impl Plot {
     /// An empty linear plot, 900 px wide with a 400 px high plot area.
     pub fn new(title: impl Into<String>, x_label: impl Into<String>, y_label: impl Into<String>) -> Plot {
@@ -796,14 +828,18 @@ impl Plot {
                     ser.dash.attr(ser.width)
                 );
                 for seg in pts.split(|p| p.is_none()) {
+                    let seg: Vec<(f64, f64)> = seg.iter().flatten().copied().collect();
+                    // A long record (a time history) is drawn as its min/max per
+                    // pixel column: what the eye can see, peaks kept exactly.
+                    let seg = if seg.len() > 4 * pw as usize { decimate(&seg) } else { seg };
                     let mut kept: Vec<(f64, f64)> = Vec::with_capacity(seg.len());
-                    for p in seg.iter().flatten() {
+                    for p in &seg {
                         match kept.last() {
                             Some(q) if (p.0 - q.0).abs() < 0.3 && (p.1 - q.1).abs() < 0.3 => {}
                             _ => kept.push(*p),
                         }
                     }
-                    if let (Some(last), Some(q)) = (seg.last().copied().flatten(), kept.last()) {
+                    if let (Some(last), Some(q)) = (seg.last().copied(), kept.last()) {
                         if *q != last {
                             kept.push(last);
                         }
@@ -1222,5 +1258,41 @@ mod tests {
         let (lines, size) = fit_title(t, 876.0);
         assert!(lines.iter().all(|l| text_width(l, size, true) <= 876.0));
         assert_eq!(lines.join(" "), t);
+    }
+
+    /// A 45,000-sample record with one spike: the drawn line keeps the
+    /// spike's exact height and has at most four points per pixel column.
+    #[test]
+    fn long_records_are_decimated_and_peaks_survive() {
+        let n = 45_000;
+        let y: Vec<(f64, f64)> =
+            (0..n).map(|k| (k as f64 * 1e-3, if k == 31_337 { 5.0 } else { (k as f64 * 0.37).sin() })).collect();
+        let svg = Plot::new("record", "t [s]", "y [m]").with(Series::line("y", y)).to_svg().expect("svg");
+        // The data line: the path with the most points.
+        let pts: Vec<(f64, f64)> = svg
+            .split(" d=\"")
+            .skip(1)
+            .map(|rest| {
+                let nums: Vec<f64> = rest
+                    .split('"')
+                    .next()
+                    .unwrap_or("")
+                    .split(|c: char| c == ' ' || c == 'M' || c == 'L')
+                    .filter_map(|t| t.parse().ok())
+                    .collect();
+                nums.chunks(2).filter(|c| c.len() == 2).map(|c| (c[0], c[1])).collect::<Vec<_>>()
+            })
+            .max_by_key(|v| v.len())
+            .unwrap_or_default();
+        assert!(pts.len() > 1000 && pts.len() < 4 * 1200, "{} points drawn", pts.len());
+        // The spike is the smallest pixel y (the top of the data); the sine
+        // never reaches above 1, drawn far lower.
+        let top = pts.iter().map(|p| p.1).fold(f64::INFINITY, f64::min);
+        let second = pts.iter().map(|p| p.1).filter(|&v| v > top + 1.0).fold(f64::INFINITY, f64::min);
+        assert!(second - top > 50.0, "the spike stands out: top {top}, next {second}");
+        let d = decimate(&[(0.1, 1.0), (0.5, 3.0), (0.7, -2.0), (0.9, 0.0), (1.2, 5.0)]);
+        assert_eq!(d, vec![(0.1, 1.0), (0.5, 3.0), (0.7, -2.0), (0.9, 0.0), (1.2, 5.0)]);
+        let d = decimate(&[(0.1, 1.0), (0.2, 3.0), (0.3, 2.0), (0.4, -2.0), (0.5, 0.0), (0.6, 0.5)]);
+        assert_eq!(d, vec![(0.1, 1.0), (0.2, 3.0), (0.4, -2.0), (0.6, 0.5)]);
     }
 }

@@ -1,7 +1,9 @@
 //! The whole simulation jobs behind `rail simulate` and `rail hunting`:
 //! from a model, a track spectrum and a speed to time histories, their RMS
-//! and comfort indices, CSV and SVG files; and the ramp method's
-//! bifurcation diagram beside the linear critical speed.
+//! and comfort indices; and the ramp method's bifurcation diagram beside
+//! the linear critical speed. Nothing is written here: the result types of
+//! `crate::jobs::simulate` and `crate::jobs::hunting` are rendered by the
+//! views (CSV and SVG: `crate::report`).
 
 use super::linear::{Channel, Quantity};
 use super::nonlinear::{
@@ -12,14 +14,11 @@ use crate::assemble::Assembler;
 use crate::comfort_time::{self, Floor};
 use crate::inputs::synthesis::{Amplitudes, SynthesisSpec, TrackRecord, WheelsetInputs};
 use crate::model::Model;
-use crate::plot::{Plot, Series};
 use crate::response::{InputGeometry, Output, System};
 use crate::stability;
 use crate::track::TrackSpectrum;
 use nalgebra::allocator::Allocator;
 use nalgebra::{DefaultAllocator, Dim};
-use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
 
 /// A contact option's value in SI: a parameter of the model by name (whose
 /// dimension, where the model knows it, must be `want`), a number with a
@@ -89,10 +88,6 @@ pub struct SimulateJob<'a> {
     pub start: Start,
     /// `Some`: the nonlinear contact instead of the linear simulation.
     pub nonlinear: Option<NonlinearRun>,
-    /// Where to write the CSV and SVG files (`None`: nothing written).
-    pub out_dir: Option<&'a Path>,
-    /// Also write each SVG plot as PNG beside it (embedded font, `report::png`).
-    pub png: bool,
     /// The stepping path's name for the report (`fixed` or `dynamic`).
     pub path_name: &'static str,
 }
@@ -144,13 +139,10 @@ pub struct SimulateReport {
     pub path: String,
     /// Nonlinear integration statistics and wall time [s].
     pub nonlinear_stats: Option<(Stats, f64)>,
-    /// Files written.
-    pub files: Vec<PathBuf>,
 }
 
 /// Runs the job: synthesizes the record, simulates (linear with `Stepper<S,
-/// I>`, or nonlinear), computes RMS, peaks and comfort, and writes
-/// `simulation.csv`, one SVG per output and `track.svg` to `out_dir`.
+/// I>`, or nonlinear), computes RMS, peaks and comfort.
 pub fn simulate<S: Dim, I: Dim>(job: &SimulateJob, s: S, i: I) -> Result<SimulateReport, SimulationError>
 where
     DefaultAllocator: Allocator<S, S>,
@@ -249,7 +241,7 @@ where
             wz,
         });
     }
-    let mut report = SimulateReport {
+    Ok(SimulateReport {
         record_period_m: record.period_m(),
         record_rms_m: record.variance().sqrt(),
         band_rms_m: record.band_variance().sqrt(),
@@ -257,13 +249,8 @@ where
         comfort,
         path,
         nonlinear_stats: nl_stats,
-        files: Vec::new(),
         history,
-    };
-    if let Some(dir) = job.out_dir {
-        report.files = write_files(&report, dir, job.png)?;
-    }
-    Ok(report)
+    })
 }
 
 /// Nonlinear run sampled at the record's time step: adaptive Rosenbrock
@@ -352,91 +339,6 @@ fn simulate_nonlinear(
     ))
 }
 
-fn io_err(path: &Path, e: impl std::fmt::Display) -> SimulationError {
-    SimulationError::Spec(format!("cannot write '{}': {e}", path.display()))
-}
-
-/// Min/max envelope of `y(t)` in at most `bins` bins (keeps the peaks of a
-/// long record in a small SVG).
-fn envelope(t_step: f64, y: &[f64], bins: usize) -> Vec<(f64, f64)> {
-    if y.len() <= 2 * bins {
-        return y.iter().enumerate().map(|(k, v)| (k as f64 * t_step, *v)).collect();
-    }
-    let per = y.len().div_ceil(bins);
-    let mut pts = Vec::with_capacity(2 * bins);
-    for (b, chunk) in y.chunks(per).enumerate() {
-        let (mut lo, mut hi) = ((0, f64::INFINITY), (0, f64::NEG_INFINITY));
-        for (j, v) in chunk.iter().enumerate() {
-            if *v < lo.1 {
-                lo = (j, *v);
-            }
-            if *v > hi.1 {
-                hi = (j, *v);
-            }
-        }
-        let (a, c) = if lo.0 <= hi.0 { (lo, hi) } else { (hi, lo) };
-        pts.push(((b * per + a.0) as f64 * t_step, a.1));
-        pts.push(((b * per + c.0) as f64 * t_step, c.1));
-    }
-    pts
-}
-
-fn write_files(r: &SimulateReport, dir: &Path, png: bool) -> Result<Vec<PathBuf>, SimulationError> {
-    std::fs::create_dir_all(dir).map_err(|e| io_err(dir, e))?;
-    let h = &r.history;
-    let mut files = Vec::new();
-    let csv = dir.join("simulation.csv");
-    let mut text = String::new();
-    // Headers as every command's CSV (report::csv): `name [unit]`.
-    text.push_str(&crate::report::csv::header(&[("t", "s"), ("track_position", "m")]));
-    for n in &h.inputs.names {
-        let _ = write!(text, ",{}", crate::report::csv::column(n, "m"));
-    }
-    for c in &h.channels {
-        let _ = write!(text, ",{}", crate::report::csv::column(&format!("{}_{}", c.output, c.quantity.name()), c.unit));
-    }
-    text.push('\n');
-    for k in 0..h.len() {
-        let t = k as f64 * h.step_s;
-        let _ = write!(text, "{t:.6},{:.6}", t * h.speed_m_s);
-        for u in &h.inputs.u {
-            let _ = write!(text, ",{:.9e}", u[k]);
-        }
-        for d in &h.data {
-            let _ = write!(text, ",{:.9e}", d[k]);
-        }
-        text.push('\n');
-    }
-    std::fs::write(&csv, text).map_err(|e| io_err(&csv, e))?;
-    files.push(csv);
-    let kmh = h.speed_m_s * 3.6;
-    let mut outputs: Vec<&str> = h.channels.iter().map(|c| c.output.as_str()).collect();
-    outputs.dedup();
-    for (idx, o) in outputs.iter().enumerate() {
-        for q in [Quantity::Displacement, Quantity::Acceleration] {
-            let Some(d) = h.channel(o, q) else { continue };
-            let unit = h.channels.iter().find(|c| c.output == *o && c.quantity == q).map_or("", |c| c.unit);
-            let path = dir.join(format!("output{}_{}.svg", idx + 1, q.name()));
-            Plot::new(
-                format!("{o} {} at {kmh:.1} km/h ({})", q.name(), r.path),
-                "time t [s]",
-                format!("{} [{unit}]", q.name()),
-            )
-            .with(Series::line(*o, envelope(h.step_s, d, 2000)))
-            .write(&path, png)?;
-            files.push(path);
-        }
-    }
-    let path = dir.join("track.svg");
-    let mut plot = Plot::new(format!("track irregularity at the wheelsets, {kmh:.1} km/h"), "time t [s]", "u [m]");
-    for (n, u) in h.inputs.names.iter().zip(&h.inputs.u).take(2) {
-        plot = plot.with(Series::line(n.as_str(), envelope(h.step_s, &u[..h.len().min(u.len())], 2000)));
-    }
-    plot.write(&path, png)?;
-    files.push(path);
-    Ok(files)
-}
-
 /// What `rail hunting` does (see [`hunting`]).
 pub struct HuntingJob<'a> {
     /// The model.
@@ -449,10 +351,6 @@ pub struct HuntingJob<'a> {
     pub ramp: RampSpec,
     /// Grid step of the linear critical-speed sweep [m/s].
     pub linear_step_m_s: f64,
-    /// Where to write `bifurcation.csv` and `bifurcation.svg`.
-    pub out_dir: Option<&'a Path>,
-    /// Also write each SVG plot as PNG beside it (embedded font, `report::png`).
-    pub png: bool,
 }
 
 /// The result of [`hunting`].
@@ -464,8 +362,6 @@ pub struct HuntingReport {
     pub linear_critical_m_s: Option<f64>,
     /// Wall time of the ramp [s].
     pub seconds: f64,
-    /// Files written.
-    pub files: Vec<PathBuf>,
 }
 
 /// The nonlinear critical speed by the ramp method with its bifurcation
@@ -487,56 +383,7 @@ pub fn hunting(job: &HuntingJob) -> Result<HuntingReport, SimulationError> {
     let grid: Vec<f64> = (0..=n).map(|k| lo + (hi - lo) * k as f64 / n as f64).collect();
     let lin = stability::root_locus(asm, p, &grid, &stability::StabilityCriterion::default(), &mut |_, _| {})
         .map_err(Box::new)?;
-    let mut report = HuntingReport { linear_critical_m_s: lin.critical_speed(), ramp: r, seconds, files: Vec::new() };
-    if let Some(dir) = job.out_dir {
-        std::fs::create_dir_all(dir).map_err(|e| io_err(dir, e))?;
-        let csv = dir.join("bifurcation.csv");
-        let mut text = crate::report::csv::header(&[
-            ("t", "s"),
-            ("speed", "km/h"),
-            ("amplitude", "m"),
-            ("max_creep_ratio", ""),
-            ("flange_contact", ""),
-        ]);
-        text.push('\n');
-        for pt in &report.ramp.points {
-            let _ = writeln!(
-                text,
-                "{:.4},{:.4},{:.6e},{:.4},{}",
-                pt.t,
-                pt.speed_m_s * 3.6,
-                pt.amplitude_m,
-                pt.max_creep_ratio,
-                pt.flange_contact
-            );
-        }
-        std::fs::write(&csv, text).map_err(|e| io_err(&csv, e))?;
-        let svg = dir.join("bifurcation.svg");
-        let pts: Vec<(f64, f64)> =
-            report.ramp.points.iter().map(|p| (p.speed_m_s * 3.6, p.amplitude_m * 1e3)).collect();
-        let top = pts.iter().map(|p| p.1).fold(0.0, f64::max).max(1e-3);
-        let mut plot = Plot::new(
-            format!("{}: ramp {:.0} -> {:.0} km/h, mu = {}", asm.model.name, hi * 3.6, lo * 3.6, job.run.options.mu),
-            "speed [km/h]",
-            "limit-cycle amplitude, max |y| of the wheelsets [mm]",
-        )
-        .with(Series::scatter("ramp (nonlinear)", pts));
-        if let Some(vc) = report.linear_critical_m_s {
-            plot = plot.with(Series::line(
-                format!("linear critical {:.1} km/h", vc * 3.6),
-                vec![(vc * 3.6, 0.0), (vc * 3.6, top)],
-            ));
-        }
-        if let Some(vn) = report.ramp.critical_speed_m_s {
-            plot = plot.with(Series::line(
-                format!("nonlinear critical {:.1} km/h", vn * 3.6),
-                vec![(vn * 3.6, 0.0), (vn * 3.6, top)],
-            ));
-        }
-        plot.write(&svg, job.png)?;
-        report.files = vec![csv, svg];
-    }
-    Ok(report)
+    Ok(HuntingReport { linear_critical_m_s: lin.critical_speed(), ramp: r, seconds })
 }
 
 #[cfg(test)]

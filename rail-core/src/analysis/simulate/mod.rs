@@ -60,9 +60,6 @@ pub enum SimulationError {
     #[error("{0}")]
     /// A comfort evaluation of the records failed.
     Comfort(#[from] crate::comfort_time::ComfortError),
-    #[error("{0}")]
-    /// A plot could not be drawn or written.
-    Plot(#[from] crate::report::plot::PlotError),
     #[error("linear critical speed: {0}")]
     /// The linear stability sweep beside the ramp failed.
     Stability(#[from] Box<crate::stability::StabilityError>),

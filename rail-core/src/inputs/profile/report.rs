@@ -1,6 +1,6 @@
-//! `rail contact`: the contact geometry of a wheel/rail pair as text, JSON,
-//! CSV, model-parameter lines and SVG plots, from one call to
-//! [`contact_report`].
+//! `rail contact`: the contact geometry of a wheel/rail pair as text, CSV,
+//! model-parameter lines and SVG plots, from one call to
+//! [`contact_report`] (its JSON and arrays: `crate::jobs::contact`).
 //!
 //! # Linear parameters for the models
 //!
@@ -27,7 +27,6 @@ use super::geometry::{ContactGeometry, ContactState, ContactSweep, Side, TrackGe
 use super::read::{load, ProfileOptions};
 use super::{Profile, ProfileKind};
 use crate::plot::{Plot, PlotError, Series};
-use serde_json::{json, Value};
 use std::f64::consts::PI;
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
@@ -166,22 +165,6 @@ pub fn contact_report(req: &ContactRequest) -> Result<ContactReport, String> {
     Ok(ContactReport { request: req.clone(), wheel, rail, geometry, sweep, conicity, parameters })
 }
 
-fn side_json(c: &super::geometry::WheelContact) -> Value {
-    json!({
-        "wheel_u_mm": c.wheel_u, "rail_v_mm": c.rail_v, "track_y_mm": c.track_y, "rail_z_mm": c.rail_z,
-        "rolling_radius_mm": c.rolling_radius, "contact_angle_rad": c.contact_angle, "wheel_angle_rad": c.wheel_angle,
-        "wheel_radius_mm": finite(c.wheel_radius), "rail_radius_mm": finite(c.rail_radius), "clearance_mm": c.clearance,
-    })
-}
-
-fn finite(x: f64) -> Value {
-    if x.is_finite() {
-        json!(x)
-    } else {
-        Value::Null
-    }
-}
-
 impl ContactReport {
     fn setup_line(&self) -> String {
         let t = &self.request.track;
@@ -280,52 +263,6 @@ impl ContactReport {
             let _ = writeln!(o, "  wrote {}", f.display());
         }
         o
-    }
-
-    /// Everything as JSON (lengths in mm, angles in rad).
-    pub fn json(&self, plots: &[PathBuf]) -> Value {
-        let t = &self.request.track;
-        let w = &self.request.wheelset;
-        let pl = self.geometry.placement();
-        let st = self.sweep.ordered_states();
-        let col = |f: &dyn Fn(&ContactState) -> f64| st.iter().map(|s| f(s)).collect::<Vec<f64>>();
-        let p = &self.parameters;
-        json!({
-            "wheel": {"name": self.wheel.name, "source": self.wheel.source, "notes": self.wheel.notes},
-            "rail": {"name": self.rail.name, "source": self.rail.source, "notes": self.rail.notes},
-            "notes": self.geometry.notes,
-            "units": "lengths mm, angles rad; y positive right, z down, roll positive right side down",
-            "track": {"gauge_mm": t.gauge, "gauge_height_mm": t.gauge_height, "inclination": t.inclination.tan()},
-            "wheelset": {"back_to_back_mm": w.back_to_back, "nominal_radius_mm": self.geometry.nominal_radius()},
-            "placement": {"rail_origin_mm": pl.rail_origin, "wheel_origin_mm": pl.wheel_origin,
-                          "gauge_point_u_mm": pl.gauge_point_u, "rail_top_z_mm": pl.rail_top},
-            "shifts": {
-                "y_mm": col(&|s| s.y), "delta_r_mm": col(&|s| s.delta_r()), "roll_rad": col(&|s| s.roll),
-                "axle_z_mm": col(&|s| s.axle_z),
-                "contact_angle_left_rad": col(&|s| s.left.contact_angle),
-                "contact_angle_right_rad": col(&|s| s.right.contact_angle),
-                "wheel_u_left_mm": col(&|s| s.left.wheel_u), "wheel_u_right_mm": col(&|s| s.right.wheel_u),
-                "rail_v_left_mm": col(&|s| s.left.rail_v), "rail_v_right_mm": col(&|s| s.right.rail_v),
-            },
-            "jumps": self.sweep.jumps.iter().map(|j| json!({
-                "side": j.side.name(), "y_mm": j.y,
-                "before": side_json(j.before.side(j.side)), "after": side_json(j.after.side(j.side)),
-                "delta_r_before_mm": j.before.delta_r(), "delta_r_after_mm": j.after.delta_r(),
-            })).collect::<Vec<_>>(),
-            "conicity": self.conicity.iter().map(|(a, c)| match c {
-                Ok(c) => json!({"amplitude_mm": a, "en15302": c.tan_gamma_e, "regression": c.regression,
-                                "harmonic": c.harmonic, "wavelength_mm": c.wavelength, "centre_mm": c.centre,
-                                "turning_points_mm": [c.turning.0, c.turning.1]}),
-                Err(e) => json!({"amplitude_mm": a, "error": e}),
-            }).collect::<Vec<_>>(),
-            "parameters": {
-                "amplitude_mm": p.amplitude, "lambda_e": p.conicity.tan_gamma_e,
-                "lambda_e_regression": p.conicity.regression, "lambda_e_harmonic": p.conicity.harmonic,
-                "sigma": p.sigma, "epsilon": p.epsilon, "delta_0_rad": p.delta_0,
-                "k_grav_per_load_per_m": p.k_grav_per_load, "l0_mm": p.l0, "r0_mm": p.r0,
-            },
-            "plots": plots.iter().map(|f| f.display().to_string()).collect::<Vec<_>>(),
-        })
     }
 
     /// One row per shift (the jumps' two sides included), lengths mm, angles rad.

@@ -23,7 +23,9 @@
 
 pub mod mat;
 pub mod npy;
-pub mod of;
+pub mod tree;
+
+pub use tree::{c64s, first_non_finite, to_arrays, C64, SEPARATOR};
 
 use nalgebra::DMatrix;
 use num_complex::Complex64;
@@ -90,6 +92,10 @@ pub enum ExportError {
     /// are 32-bit, ZIP without ZIP64 is limited to 4 GiB).
     #[error("{0}")]
     TooLarge(String),
+    /// A value that has no array form (a sequence mixing strings and
+    /// numbers, raw bytes, a top level that is not a struct).
+    #[error("arrays of a result: {0}")]
+    Value(String),
     /// The file could not be written.
     #[error("cannot write '{path}': {message}")]
     Io {
