@@ -69,13 +69,15 @@ class Model:
     def modes(self) -> Arrays: ...
     def damped(self, speed: float) -> Arrays: ...
     def stability(
-        self, speeds: Optional[Sequence[float]] = None, tolerance: Optional[float] = None
+        self,
+        speeds: Optional[Sequence[float]] = None,
+        tolerance: Optional[float] = None,
+        shapes_at: Optional[Sequence[float]] = None,
     ) -> Arrays:
-        """Root locus and critical speed: the `rail stability --npz` arrays,
-        `unstable_intervals_m_s` (k x 2; NaN end: still unstable at the top)
-        and `tracks` (dict: `speeds_m_s` (n_v), `eigenvalues_re`,
-        `eigenvalues_im`, `frequency_hz`, `damping_ratio` (n_v x 2n, one
-        column per tracked branch), `labels` (2n)) as `rail stability --json`."""
+        """Root locus and critical speed as `rail stability --json`:
+        `tracks` (`eigenvalue`: n_v x 2n complex, one column per tracked
+        branch; `label`), `intervals`, `hunting_mode`, `least_damped`,
+        `shapes_at` (every mode with its shape at `shapes_at` [m/s])."""
     def critical_speed(
         self, speeds: Optional[Sequence[float]] = None, tolerance: Optional[float] = None
     ) -> Optional[float]: ...
@@ -86,7 +88,7 @@ class Model:
         self,
         psd: str,
         speed: float,
-        output: str = "c.y",
+        output: Optional[str] = None,
         f_min: float = 0.1,
         f_max: float = 50.0,
         points: int = 2000,
@@ -94,12 +96,13 @@ class Model:
         refine: float = 1.0,
         formula: str = "exact",
         method: str = "modal",
+        input: str = "alignment",
     ) -> Arrays: ...
     def sweep(
         self,
         psd: str,
         speeds: Sequence[float],
-        output: str = "c.y",
+        output: Optional[str] = None,
         f_min: float = 0.1,
         f_max: float = 50.0,
         points: int = 2000,
@@ -107,8 +110,25 @@ class Model:
         refine: float = 1.0,
         formula: str = "exact",
         method: str = "modal",
+        input: str = "alignment",
     ) -> Arrays: ...
     def sensitivity(self, of: str = "modes", speeds: Optional[Sequence[float]] = None) -> Arrays: ...
+    def hunting(
+        self,
+        start: float,
+        end: float,
+        ramp_rate: float = ...,
+        disturbance: float = 3e-3,
+        window: float = 2.0,
+        threshold: float = 0.1,
+        mu: Optional[float] = None,
+        contact_half_distance: Optional[Quantity] = None,
+        normal_load: Optional[Quantity] = None,
+        flange_clearance: Optional[Quantity] = None,
+        flange_stiffness: Optional[Quantity] = None,
+        rtol: float = 1e-4,
+        atol: float = 1e-7,
+    ) -> Arrays: ...
     def statespace(self, speed: float, outputs: Optional[Sequence[str]] = None) -> Arrays: ...
     def simulate(
         self,
@@ -172,6 +192,7 @@ class Track:
     def psd(self, n: Sequence[float]) -> List[float]: ...
     def temporal_psd(self, f: Sequence[float], speed: float) -> List[float]: ...
     def band_rms(self, n1: float, n2: float) -> float: ...
+    def table(self, n1: Optional[float] = None, n2: Optional[float] = None) -> Arrays: ...
 
 def track(name: str) -> Track: ...
 def contact(

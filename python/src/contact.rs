@@ -1,15 +1,11 @@
-//! `rail.contact`: the profile contact geometry of `rail contact`
-//! (`rail_core::inputs::profile::report::contact_report`) as numpy arrays.
-//! The library works in mm; the package is SI, so every length is
-//! returned in m (the library's mm value divided by 1000) and angles in rad.
+//! `rail.contact`: the profile contact geometry of `rail contact --json`
+//! (`rail_core::jobs::contact`, SI: lengths in m, angles in rad) as a dict.
 
 use crate::{to_dict, RailError, Spec};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use rail_core::export::Arrays;
-use rail_core::inputs::profile::geometry::ContactState;
 use rail_core::inputs::profile::read::{load, ProfileError as IrProfileError};
-use rail_core::inputs::profile::report::{contact_report, ContactReport, ContactRequest};
+use rail_core::inputs::profile::report::ContactRequest;
 use rail_core::inputs::profile::{builtin_names, ProfileKind, ProfileOptions, TrackGeometry, WheelsetGeometry};
 use rail_core::units::{parse_length, parse_ratio};
 
@@ -133,76 +129,6 @@ fn request(
     })
 }
 
-/// The report as arrays: lengths in m (mm / 1000), angles in rad.
-fn arrays(r: &ContactReport) -> Arrays {
-    let m = |x: f64| x / 1000.0;
-    let st = r.sweep.ordered_states();
-    let col = |f: &dyn Fn(&ContactState) -> f64| st.iter().map(|s| f(s)).collect::<Vec<f64>>();
-    let mut a = Arrays::new();
-    a.text("wheel", &r.wheel.name)
-        .text("rail", &r.rail.name)
-        .text("wheel_source", &r.wheel.source)
-        .text("rail_source", &r.rail.source);
-    let notes: Vec<&String> = r.wheel.notes.iter().chain(&r.rail.notes).chain(&r.geometry.notes).collect();
-    a.texts("notes", &notes);
-    let t = &r.request.track;
-    a.scalar("gauge_m", m(t.gauge))
-        .scalar("gauge_height_m", m(t.gauge_height))
-        .scalar("inclination", t.inclination.tan());
-    a.vector("nominal_radius_m", &r.geometry.nominal_radius().map(m));
-    // The states over the shifts, the jumps' two sides included.
-    a.vector("y_m", &col(&|s| m(s.y)))
-        .vector("delta_r_m", &col(&|s| m(s.delta_r())))
-        .vector("roll_rad", &col(&|s| s.roll))
-        .vector("axle_z_m", &col(&|s| m(s.axle_z)))
-        .vector("contact_angle_left_rad", &col(&|s| s.left.contact_angle))
-        .vector("contact_angle_right_rad", &col(&|s| s.right.contact_angle))
-        .vector("wheel_u_left_m", &col(&|s| m(s.left.wheel_u)))
-        .vector("wheel_u_right_m", &col(&|s| m(s.right.wheel_u)))
-        .vector("rail_v_left_m", &col(&|s| m(s.left.rail_v)))
-        .vector("rail_v_right_m", &col(&|s| m(s.right.rail_v)));
-    let j = &r.sweep.jumps;
-    let jc =
-        |f: &dyn Fn(&rail_core::inputs::profile::geometry::ContactJump) -> f64| j.iter().map(f).collect::<Vec<_>>();
-    a.texts("jump_side", &j.iter().map(|j| j.side.name()).collect::<Vec<_>>())
-        .vector("jump_y_m", &jc(&|j| m(j.y)))
-        .vector("jump_delta_r_before_m", &jc(&|j| m(j.before.delta_r())))
-        .vector("jump_delta_r_after_m", &jc(&|j| m(j.after.delta_r())))
-        .vector("jump_wheel_u_before_m", &jc(&|j| m(j.before.side(j.side).wheel_u)))
-        .vector("jump_wheel_u_after_m", &jc(&|j| m(j.after.side(j.side).wheel_u)))
-        .vector("jump_rail_v_before_m", &jc(&|j| m(j.before.side(j.side).rail_v)))
-        .vector("jump_rail_v_after_m", &jc(&|j| m(j.after.side(j.side).rail_v)))
-        .vector("jump_contact_angle_before_rad", &jc(&|j| j.before.side(j.side).contact_angle))
-        .vector("jump_contact_angle_after_rad", &jc(&|j| j.after.side(j.side).contact_angle));
-    // Conicity per amplitude by each method; NaN (and the reason in
-    // `conicity_errors`) where the amplitude leaves the lateral range.
-    let cc = |f: &dyn Fn(&rail_core::inputs::profile::conicity::Conicity) -> f64| {
-        r.conicity.iter().map(|(_, c)| c.as_ref().map_or(f64::NAN, f)).collect::<Vec<_>>()
-    };
-    a.vector("amplitudes_m", &r.conicity.iter().map(|(x, _)| m(*x)).collect::<Vec<_>>())
-        .vector("conicity_en15302", &cc(&|c| c.tan_gamma_e))
-        .vector("conicity_regression", &cc(&|c| c.regression))
-        .vector("conicity_harmonic", &cc(&|c| c.harmonic))
-        .vector("wavelength_m", &cc(&|c| m(c.wavelength)))
-        .vector("conicity_centre_m", &cc(&|c| m(c.centre)))
-        .texts(
-            "conicity_errors",
-            &r.conicity.iter().map(|(_, c)| c.as_ref().err().cloned().unwrap_or_default()).collect::<Vec<_>>(),
-        );
-    let p = &r.parameters;
-    a.scalar("amplitude_m", m(p.amplitude))
-        .scalar("lambda_e", p.conicity.tan_gamma_e)
-        .scalar("lambda_e_regression", p.conicity.regression)
-        .scalar("lambda_e_harmonic", p.conicity.harmonic)
-        .scalar("sigma", p.sigma)
-        .scalar("epsilon", p.epsilon)
-        .scalar("delta_0_rad", p.delta_0)
-        .scalar("k_grav_per_load_per_m", p.k_grav_per_load)
-        .scalar("l0_m", m(p.l0))
-        .scalar("r0_m", m(p.r0));
-    a
-}
-
 /// Wheel-rail contact geometry of a symmetric wheelset on its track, as
 /// `rail contact WHEEL RAIL --json`: the rolling-radius difference, contact
 /// angles, roll and contact points over the lateral shifts, the
@@ -221,15 +147,16 @@ fn arrays(r: &ContactReport) -> Arrays {
 /// `smoothing`: spline parameter [mm^3] for measured profiles. `unit`: the
 /// length unit of two-column files (default mm).
 ///
-/// Returns a dict, lengths in m and angles in rad: `y_m`, `delta_r_m`,
-/// `roll_rad`, `axle_z_m`, `contact_angle_left_rad`,
-/// `contact_angle_right_rad`, `wheel_u_*_m`, `rail_v_*_m` (one per shift);
-/// `jump_side`, `jump_y_m`, `jump_*_before/after_*`; `amplitudes_m`,
-/// `conicity_en15302`, `conicity_regression`, `conicity_harmonic`,
-/// `wavelength_m`, `conicity_centre_m`, `conicity_errors`; `lambda_e`,
-/// `sigma`, `epsilon`, `delta_0_rad`, `k_grav_per_load_per_m`, `l0_m`,
-/// `r0_m` at `amplitude_m`. Raises `rail.ProfileError` (with file, line,
-/// column) for a profile that cannot be read, `rail.RailError` otherwise.
+/// Returns the dict of `rail contact --json` (SI: lengths in m, angles in
+/// rad): `y_m`, `delta_r_m`, `roll_rad`, `axle_z_m`,
+/// `contact_angle_left_rad`, `contact_angle_right_rad`, `wheel_u_*_m`,
+/// `rail_v_*_m` (one per shift); `jumps` (`side`, `y_m`, `delta_r_m`, ...:
+/// before and after); `conicity` (`amplitude_m`, `en15302`, `regression`,
+/// `harmonic`, `wavelength_m`, `centre_m`, `error`; NaN where an amplitude
+/// has none); `parameters` (`lambda_e`, `sigma`, `epsilon`, `delta_0_rad`,
+/// `k_grav_per_load_per_m`, `l0_m`, `r0_m` at `amplitude_m`). Raises
+/// `rail.ProfileError` (with file, line, column) for a profile that cannot
+/// be read, `rail.RailError` otherwise.
 #[pyfunction]
 #[allow(clippy::too_many_arguments)]
 #[pyo3(signature = (wheel = "s1002", rail = "uic60", gauge = None, gauge_height = None, inclination = None, rail_cant = None, back_to_back = None, flange_back = None, radius = None, amplitude = None, amplitudes = None, shift = None, points = 2001, smoothing = 0.0, mirror_y = false, unit = None))]
@@ -270,9 +197,9 @@ pub(crate) fn contact<'py>(
         mirror_y,
         unit.as_ref(),
     )?;
-    let report = py.detach(|| contact_report(&req));
+    let report = py.detach(|| rail_core::jobs::contact::run(&req));
     match report {
-        Ok(r) => to_dict(py, &arrays(&r)),
+        Ok(r) => to_dict(py, &r),
         Err(msg) => {
             // contact_report gives the message only; a profile that does
             // not load is read again for its structured error (file, line, column).
@@ -281,7 +208,7 @@ pub(crate) fn contact<'py>(
                     return Err(profile_err(&e));
                 }
             }
-            Err(RailError::new_err(msg))
+            Err(RailError::new_err(msg.to_string()))
         }
     }
 }

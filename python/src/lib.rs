@@ -1,7 +1,11 @@
 //! `rail._rail`: the native part of the Python package `rail`, a thin layer
-//! over rail-core's library API (the CLI is never run). Results come back
-//! as dicts of numpy arrays with the variable names of the `--npz`/`--mat`
-//! files (`rail_core::export::of`, docs/export.md); SI units, speeds in m/s.
+//! over rail-core's jobs (`rail_core::jobs`, the same functions the CLI
+//! calls; the CLI is never run). Each method converts its arguments to the
+//! job's request, calls the job, and returns its result as a dict through
+//! the one generic mapping of the result type (`rail_core::export::to_arrays`,
+//! the `--npz`/`--mat` arrays): the keys are those of `--json`, a nested
+//! struct a nested dict (`d["tracks"]["eigenvalue"]` is the array
+//! `tracks__eigenvalue`), numbers as numpy arrays or floats, SI units.
 //! Long computations run with the GIL released (`Python::detach`), so
 //! Python threads (concurrent.futures, Dask's threaded scheduler) run them
 //! in parallel.
@@ -11,14 +15,10 @@ use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict, PyList, PyTuple};
 use rail_core::assemble::Assembler;
-use rail_core::export::{of, Arrays, Data};
+use rail_core::export::{Arrays, Data, SEPARATOR};
+use rail_core::jobs::{self, JobError};
 use rail_core::model::{Model as IrModel, ModelError as IrError};
-use rail_core::response::{self, Formula, GridSpec, InputGeometry, Method, Output, Spacing};
-use rail_core::stability::{self, StabilityError};
-use rail_core::statespace::{self, StateOutput};
-use rail_core::study::{self, Sampling, Study, Vary};
 use rail_core::track::TrackSpectrum;
-use rail_core::{comfort, frf, modal, sensitivity};
 use std::sync::Arc;
 
 mod contact;
@@ -70,10 +70,10 @@ impl From<IrError> for Fail {
     }
 }
 
-impl From<StabilityError> for Fail {
-    fn from(e: StabilityError) -> Fail {
+impl From<JobError> for Fail {
+    fn from(e: JobError) -> Fail {
         match e {
-            StabilityError::Model(m) => Fail::Model(m),
+            JobError::Model(m) => Fail::Model(m),
             other => Fail::Rail(other.to_string()),
         }
     }
@@ -83,11 +83,6 @@ impl From<String> for Fail {
     fn from(e: String) -> Fail {
         Fail::Rail(e)
     }
-}
-
-/// `Fail::Rail` of any displayable error.
-fn rail<E: std::fmt::Display>(e: E) -> Fail {
-    Fail::Rail(e.to_string())
 }
 
 impl From<Fail> for PyErr {
@@ -122,47 +117,64 @@ fn ndarray<'py>(py: Python<'py>, bytes: &[u8], dtype: &str, shape: &[usize]) -> 
     flat.call_method1("reshape", (PyTuple::new(py, shape)?,))?.call_method0("copy")
 }
 
-/// A set of arrays as a dict: real and complex arrays as numpy arrays,
+/// One array as a Python value: real and complex arrays as numpy arrays,
 /// scalars as float/complex/str, a list of names as a list of str.
-fn to_dict<'py>(py: Python<'py>, arrays: &Arrays) -> PyResult<Bound<'py, PyDict>> {
-    let d = PyDict::new(py);
+fn value<'py>(py: Python<'py>, data: &Data, shape: &[usize]) -> PyResult<Bound<'py, PyAny>> {
+    Ok(match (data, shape.len()) {
+        (Data::Real(x), 0) => x[0].into_pyobject(py)?.into_any(),
+        (Data::Complex(z), 0) => z[0].into_pyobject(py)?.into_any(),
+        (Data::Text(s), 0) => s[0].clone().into_pyobject(py)?.into_any(),
+        (Data::Text(s), 1) => PyList::new(py, s)?.into_any(),
+        (Data::Text(s), _) => {
+            let np = py.import("numpy")?;
+            np.call_method1("array", (PyList::new(py, s)?,))?.call_method1("reshape", (PyTuple::new(py, shape)?,))?
+        }
+        (Data::Real(x), _) => {
+            let bytes: Vec<u8> = x.iter().flat_map(|v| v.to_le_bytes()).collect();
+            ndarray(py, &bytes, "<f8", shape)?
+        }
+        (Data::Complex(z), _) => {
+            let bytes: Vec<u8> = z.iter().flat_map(|c| [c.re.to_le_bytes(), c.im.to_le_bytes()]).flatten().collect();
+            ndarray(py, &bytes, "<c16", shape)?
+        }
+    })
+}
+
+/// A set of arrays as a dict, nested where a name holds the separator
+/// (`tracks__eigenvalue` is `d["tracks"]["eigenvalue"]`).
+fn arrays_dict<'py>(py: Python<'py>, arrays: &Arrays) -> PyResult<Bound<'py, PyDict>> {
+    let top = PyDict::new(py);
     for a in &arrays.arrays {
-        let v: Bound<'py, PyAny> = match (&a.data, a.shape.len()) {
-            (Data::Real(x), 0) => x[0].into_pyobject(py)?.into_any(),
-            (Data::Complex(z), 0) => z[0].into_pyobject(py)?.into_any(),
-            (Data::Text(s), 0) => s[0].clone().into_pyobject(py)?.into_any(),
-            (Data::Text(s), 1) => PyList::new(py, s)?.into_any(),
-            (Data::Text(s), _) => {
-                let np = py.import("numpy")?;
-                np.call_method1("array", (PyList::new(py, s)?,))?
-                    .call_method1("reshape", (PyTuple::new(py, &a.shape)?,))?
-            }
-            (Data::Real(x), _) => {
-                let bytes: Vec<u8> = x.iter().flat_map(|v| v.to_le_bytes()).collect();
-                ndarray(py, &bytes, "<f8", &a.shape)?
-            }
-            (Data::Complex(z), _) => {
-                let bytes: Vec<u8> =
-                    z.iter().flat_map(|c| [c.re.to_le_bytes(), c.im.to_le_bytes()]).flatten().collect();
-                ndarray(py, &bytes, "<c16", &a.shape)?
-            }
-        };
-        d.set_item(&a.name, v)?;
+        let mut parts: Vec<&str> = a.name.split(SEPARATOR).collect();
+        let leaf = parts.pop().unwrap_or_default();
+        let mut d = top.clone();
+        for part in parts {
+            let next = match d.get_item(part)? {
+                Some(x) => x.downcast_into::<PyDict>()?,
+                None => {
+                    let n = PyDict::new(py);
+                    d.set_item(part, &n)?;
+                    n
+                }
+            };
+            d = next;
+        }
+        d.set_item(leaf, value(py, &a.data, &a.shape)?)?;
     }
-    Ok(d)
+    Ok(top)
 }
 
-/// The response options shared by `response`, `sweep` and `study`.
-struct ResponseOptions {
-    spectrum: TrackSpectrum,
-    grid: GridSpec,
-    formula: Formula,
-    method: Method,
+/// A job's result as a dict (its `--npz` arrays, nested).
+fn to_dict<'py, T: serde::Serialize>(py: Python<'py>, result: &T) -> PyResult<Bound<'py, PyDict>> {
+    let arrays = rail_core::export::to_arrays(result).map_err(|e| RailError::new_err(e.to_string()))?;
+    arrays_dict(py, &arrays)
 }
 
+/// A response request from the keyword arguments.
 #[allow(clippy::too_many_arguments)]
-fn response_options(
+fn response_request(
     psd: &str,
+    output: Option<&str>,
     f_min: f64,
     f_max: f64,
     points: usize,
@@ -170,25 +182,20 @@ fn response_options(
     refine: f64,
     formula: &str,
     method: &str,
-) -> Res<ResponseOptions> {
-    let spacing = match spacing.trim().to_ascii_lowercase().as_str() {
-        "log" => Spacing::Log,
-        "linear" | "lin" => Spacing::Linear,
-        other => return Err(Fail::Rail(format!("spacing '{other}': expected 'log' or 'linear'"))),
-    };
-    let method = match method.trim().to_ascii_lowercase().as_str() {
-        "modal" => Method::Modal,
-        "dense" => Method::Dense,
-        other => return Err(Fail::Rail(format!("method '{other}': expected 'modal' or 'dense'"))),
-    };
-    let grid = GridSpec { start_hz: f_min, stop_hz: f_max, points, spacing, refine };
-    grid.base().map_err(rail)?;
-    Ok(ResponseOptions {
-        spectrum: TrackSpectrum::load(psd).map_err(|e| Fail::Rail(format!("psd '{psd}': {e}")))?,
-        grid,
-        formula: Formula::parse(formula).map_err(Fail::Rail)?,
-        method,
-    })
+    input: &str,
+) -> jobs::response::Request {
+    jobs::response::Request {
+        psd: Some(psd.to_string()),
+        input: input.to_string(),
+        output: output.map(str::to_string),
+        formula: formula.to_string(),
+        f_min_hz: f_min,
+        f_max_hz: f_max,
+        points,
+        spacing: spacing.to_string(),
+        refine,
+        method: method.to_string(),
+    }
 }
 
 /// A vehicle model: a TOML model file compiled once, with parameter
@@ -213,36 +220,13 @@ impl Model {
         &self.asm.model
     }
 
-    /// The one resolver of the CLI: a declared name, a DOF, a point, or (None) the model's default.
-    fn output(&self, spec: Option<&str>) -> Res<Output> {
-        Output::resolve(self.ir(), &self.params, spec).map_err(rail)
-    }
-
-    fn stability_result(&self, speeds: Option<Vec<f64>>, tolerance: Option<f64>) -> Res<stability::StabilityResult> {
-        let speeds = speeds.unwrap_or_else(default_speeds);
-        let tol = tolerance.unwrap_or(stability::DEFAULT_SPEED_TOLERANCE);
-        Ok(stability::root_locus(
-            &self.asm,
-            &self.params,
-            &speeds,
-            &stability::StabilityCriterion::with_speed_tolerance(tol),
-            &mut |_, _| {},
-        )?)
-    }
-
-    fn response_at(&self, o: &ResponseOptions, output: &Output, v: f64) -> Res<response::SpeedResponse> {
-        let geometry = InputGeometry::from_model(self.ir(), &self.params).map_err(rail)?;
-        let setup = response::ModelSetup {
-            asm: &self.asm,
-            params: &self.params,
-            geometry: &geometry,
-            output,
-            spectrum: &o.spectrum,
-            grid: o.grid,
-            formula: o.formula,
-            method: o.method,
+    fn stability_result(&self, speeds: Option<Vec<f64>>, tolerance: Option<f64>) -> Res<jobs::stability::Stability> {
+        let req = jobs::stability::Request {
+            speeds_m_s: speeds.unwrap_or_else(default_speeds),
+            tolerance_m_s: tolerance.unwrap_or(rail_core::stability::DEFAULT_SPEED_TOLERANCE),
+            shapes_at_m_s: Vec::new(),
         };
-        response::analyze_model(&setup, v).map_err(rail)
+        Ok(jobs::stability::run(&self.asm, &self.params, &req, &mut |_, _| {})?.0)
     }
 }
 
@@ -385,75 +369,52 @@ impl Model {
         Ok(Model { asm: self.asm.clone(), overrides, params })
     }
 
-    /// The system matrices at `speed` [m/s]: dict of `M`, `K_suspension`,
-    /// `C_suspension`, `K_contact`, `C_contact`, `K`, `C`, `B`, `B_rate`
-    /// (numpy arrays), `dofs`, `inputs`, `speed_m_s`, `model`.
+    /// The system matrices at `speed` [m/s], as `rail matrices --json`:
+    /// `M`, `K_suspension`, `C_suspension`, `K_contact`, `C_contact`, `K`,
+    /// `C`, `B`, `B_rate`, `dofs`, `inputs`, `speed_m_s`, `model`, ...
     fn matrices<'py>(&self, py: Python<'py>, speed: f64) -> PyResult<Bound<'py, PyDict>> {
-        let mats = self.asm.evaluate(&self.params, Some(speed)).map_err(Fail::from)?;
-        to_dict(py, &of::matrices(self.ir(), &mats, speed))
+        let r = jobs::matrices::run(&self.asm, &self.params, speed).map_err(Fail::from)?;
+        to_dict(py, &r)
     }
 
-    /// Natural modes of (M, K_suspension): `frequency_hz`, `omega2`,
-    /// `rigid`, `labels`, `shapes` (n_dofs x n_modes, mass-normalized).
+    /// Natural modes of (M, K_suspension), as `rail modes --json`: `modes`
+    /// (a dict of per-mode arrays: `frequency_hz`, `omega2_rad2_s2`, `rigid`,
+    /// `label`, `shape` (n_modes x n_dofs, mass-normalized), ...), `dofs`, ...
     fn modes<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let mats = self.asm.evaluate(&self.params, None).map_err(Fail::from)?;
-        let lm = modal::labelled_modes(self.ir(), &self.params, &mats.m, &mats.k_susp).map_err(rail)?;
-        to_dict(py, &of::natural_modes(self.ir(), &lm))
+        let r = py.detach(|| jobs::modes::run(&self.asm, &self.params)).map_err(Fail::from)?;
+        to_dict(py, &r)
     }
 
-    /// Damped modes at `speed` [m/s] (one per eigenvalue with Im >= 0,
-    /// least damped first): `eigenvalue`, `frequency_hz`, `damping_ratio`,
-    /// `neutral`, `labels`, `shapes` (n_modes x n_dofs, complex).
+    /// Damped modes at `speed` [m/s], as `rail damped --json`: `modes` (per
+    /// mode with Im >= 0, least damped first: `eigenvalue`, `frequency_hz`,
+    /// `damping_ratio`, `neutral`, `label`, `shape` (n_modes x n_dofs, complex)).
     fn damped<'py>(&self, py: Python<'py>, speed: f64) -> PyResult<Bound<'py, PyDict>> {
-        let pt = py.detach(|| stability::analyse(&self.asm, &self.params, speed).map(|r| r.0)).map_err(Fail::from)?;
-        to_dict(py, &of::damped(self.ir(), &pt))
+        let r = py.detach(|| jobs::damped::run(&self.asm, &self.params, speed)).map_err(Fail::from)?;
+        to_dict(py, &r)
     }
 
     /// Root locus over `speeds` [m/s] (default 20-400 km/h by 5 km/h) and
-    /// the critical speed, bisected to `tolerance` [m/s] (default 0.001 km/h, `rail stability`'s):
-    /// the arrays of `rail stability --npz` (docs/export.md; per speed the
-    /// modes with Im >= 0, least damped first, NaN-padded), plus
-    /// `unstable_intervals_m_s` (n_intervals x 2: onset, end; the onset is
-    /// the lowest grid speed when already unstable there, the end NaN when
-    /// still unstable at the highest) and `tracks`, the 2n eigenvalues
-    /// followed from speed to speed as `rail stability --json` gives them
-    /// (a dict: `speeds_m_s` (n_v), `eigenvalues_re`, `eigenvalues_im`
-    /// [1/s], `frequency_hz` (Im/2 pi), `damping_ratio` (-Re/|lambda|),
-    /// each n_v x 2n, and `labels`, one per branch: its label at the first
-    /// speed).
-    #[pyo3(signature = (speeds = None, tolerance = None))]
+    /// the critical speed, bisected to `tolerance` [m/s] (default 0.001
+    /// km/h), as `rail stability --json`: `speeds_m_s`, `critical_speed_m_s`
+    /// (NaN when there is none), `hunting_mode`, `intervals`, `tracks`
+    /// (`eigenvalue`: n_v x 2n complex, the branches followed from speed to
+    /// speed; `label`), `least_damped`, `shapes_at` (the modes with shapes
+    /// at `shapes_at` [m/s]), ...
+    #[pyo3(signature = (speeds = None, tolerance = None, shapes_at = None))]
     fn stability<'py>(
         &self,
         py: Python<'py>,
         speeds: Option<Vec<f64>>,
         tolerance: Option<f64>,
+        shapes_at: Option<Vec<f64>>,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let r = py.detach(|| self.stability_result(speeds, tolerance))?;
-        let d = to_dict(py, &of::stability(self.ir(), &r))?;
-        let v0 = r.points.first().map_or(f64::NAN, |p| p.speed);
-        let iv: Vec<f64> = r
-            .intervals
-            .iter()
-            .flat_map(|i| [i.from.as_ref().map_or(v0, |c| c.speed), i.to.as_ref().map_or(f64::NAN, |c| c.speed)])
-            .collect();
-        let mut a = Arrays::new();
-        a.push("unstable_intervals_m_s", vec![r.intervals.len(), 2], Data::Real(iv));
-        let t = &r.tracks;
-        let (nv, nb) = (t.values.len(), t.values.first().map_or(0, |row| row.len()));
-        let map = |f: &dyn Fn(Complex64) -> f64| Data::Real(t.values.iter().flatten().map(|&l| f(l)).collect());
-        let mut tracks = Arrays::new();
-        tracks
-            .vector("speeds_m_s", &r.points.iter().map(|p| p.speed).collect::<Vec<_>>())
-            .push("eigenvalues_re", vec![nv, nb], map(&|l| l.re))
-            .push("eigenvalues_im", vec![nv, nb], map(&|l| l.im))
-            .push("frequency_hz", vec![nv, nb], map(&|l| l.im / (2.0 * std::f64::consts::PI)))
-            .push("damping_ratio", vec![nv, nb], map(&|l| if l.norm() > 0.0 { -l.re / l.norm() } else { 0.0 }))
-            .texts("labels", &t.labels);
-        for (k, v) in to_dict(py, &a)?.iter() {
-            d.set_item(k, v)?;
-        }
-        d.set_item("tracks", to_dict(py, &tracks)?)?;
-        Ok(d)
+        let req = jobs::stability::Request {
+            speeds_m_s: speeds.unwrap_or_else(default_speeds),
+            tolerance_m_s: tolerance.unwrap_or(rail_core::stability::DEFAULT_SPEED_TOLERANCE),
+            shapes_at_m_s: shapes_at.unwrap_or_default(),
+        };
+        let r = py.detach(|| jobs::stability::run(&self.asm, &self.params, &req, &mut |_, _| {})).map_err(Fail::from)?;
+        to_dict(py, &r.0)
     }
 
     /// The linear critical (hunting) speed [m/s], or None when the model is
@@ -465,13 +426,13 @@ impl Model {
         speeds: Option<Vec<f64>>,
         tolerance: Option<f64>,
     ) -> PyResult<Option<f64>> {
-        Ok(py.detach(|| self.stability_result(speeds, tolerance))?.critical_speed())
+        Ok(py.detach(|| self.stability_result(speeds, tolerance))?.critical_speed_m_s)
     }
 
     /// Receptance of `output` (`c.y`, or a point `c.y@X,Y,Z`) to the track
     /// input `input` (a name such as `w1.u`, or None for every input) at
-    /// `speed` [m/s], at each frequency of `freqs` [Hz]: complex array
-    /// (n_freqs,) or (n_freqs, n_inputs) [m (or rad) per m of input].
+    /// `speed` [m/s], at each frequency of `freqs` [Hz], as `rail frf`:
+    /// complex array (n_freqs,) or (n_freqs, n_inputs) [m (or rad) per m of input].
     #[pyo3(signature = (speed, output, freqs, input = None))]
     fn frf<'py>(
         &self,
@@ -481,39 +442,38 @@ impl Model {
         freqs: Vec<f64>,
         input: Option<&str>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let c = self.output(Some(output))?.dense(self.ir().ndof());
-        let inputs = self.inputs();
-        let cols: Vec<usize> = match input {
-            None => (0..inputs.len()).collect(),
-            Some(name) => vec![inputs.iter().position(|i| i == name).ok_or_else(|| {
-                RailError::new_err(format!("no input '{name}'; expected one of {}", inputs.join(", ")))
-            })?],
+        let inputs: Vec<String> = match input {
+            Some(i) => vec![i.to_string()],
+            None => self.ir().inputs.iter().map(|i| i.name.clone()).collect(),
         };
-        let h = py.detach(|| -> Res<Vec<Complex64>> {
-            let mats = self.asm.evaluate(&self.params, Some(speed))?;
-            let (cc, kk) = (mats.c(), mats.k());
-            let cx = c.map(|x| Complex64::new(x, 0.0)).transpose();
-            let mut out = Vec::with_capacity(freqs.len() * cols.len());
-            for &f in &freqs {
-                let h = frf::receptance(&mats.m, &cc, &kk, &mats.b, Some(&mats.b_rate), f).map_err(rail)?;
-                let row = &cx * h;
-                out.extend(cols.iter().map(|&j| row[(0, j)]));
-            }
-            Ok(out)
+        let cols = py.detach(|| -> Res<Vec<Vec<Complex64>>> {
+            inputs
+                .iter()
+                .map(|i| {
+                    let req = jobs::frf::Request {
+                        speed_m_s: speed,
+                        input: i.clone(),
+                        output: Some(output.to_string()),
+                        band_hz: (0.0, 0.0, 0),
+                        frequencies_hz: Some(freqs.clone()),
+                    };
+                    Ok(jobs::frf::run(&self.asm, &self.params, &req)?.h.iter().map(|z| z.0).collect())
+                })
+                .collect()
         })?;
-        let shape = if input.is_some() { vec![freqs.len()] } else { vec![freqs.len(), cols.len()] };
-        let bytes: Vec<u8> = h.iter().flat_map(|z| [z.re.to_le_bytes(), z.im.to_le_bytes()]).flatten().collect();
-        ndarray(py, &bytes, "<c16", &shape)
+        let n = freqs.len();
+        let h: Vec<Complex64> = (0..n).flat_map(|k| cols.iter().map(move |c| c[k])).collect();
+        let shape = if input.is_some() { vec![n] } else { vec![n, cols.len()] };
+        value(py, &Data::Complex(h), &shape)
     }
 
     /// Random response of `output` at `speed` [m/s] to the track spectrum
     /// `psd` (a name, e.g. `fra5-alignment`, or a CSV path), as `rail
-    /// response`: `f_hz`, `input_psd`, `gain`, `displacement_psd`,
-    /// `velocity_psd`, `acceleration_psd` (one-sided per Hz), the RMS
-    /// values, `a_w_m_s2` (EN 12299 Wd or Wb by the output's axis) and
-    /// `sperling_wz` (absent for an angular output).
+    /// response --json`: `f_hz`, `input_psd`, `gain`, `displacement_psd`,
+    /// `velocity_psd`, `acceleration_psd` (one-sided per Hz), `rms_*`,
+    /// `a_w_m_s2`, `sperling_wz` (NaN where undefined), ...
     #[allow(clippy::too_many_arguments)]
-    #[pyo3(signature = (psd, speed, output = None, f_min = 0.1, f_max = 50.0, points = 2000, spacing = "log", refine = 1.0, formula = "exact", method = "modal"))]
+    #[pyo3(signature = (psd, speed, output = None, f_min = 0.1, f_max = 50.0, points = 2000, spacing = "log", refine = 1.0, formula = "exact", method = "modal", input = "alignment"))]
     fn response<'py>(
         &self,
         py: Python<'py>,
@@ -527,25 +487,23 @@ impl Model {
         refine: f64,
         formula: &str,
         method: &str,
+        input: &str,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let o = response_options(psd, f_min, f_max, points, spacing, refine, formula, method)?;
-        let out = self.output(output)?;
-        let r = py.detach(|| self.response_at(&o, &out, speed))?;
-        let mut a = of::response(self.ir(), &out.name, out.unit(), &r);
-        // Ride indices along the output's axis; none for an angle (comfort::RideAxis).
-        if let Ok(axis) = comfort::RideAxis::of(out.direction) {
-            let ri = comfort::ride_indices(axis, &r.psd.f_hz, &r.psd.acceleration());
-            a.scalar("a_w_m_s2", ri.a_w).scalar("sperling_wz", ri.wz.unwrap_or(f64::NAN));
-        }
-        to_dict(py, &a)
+        let req = response_request(psd, output, f_min, f_max, points, spacing, refine, formula, method, input);
+        let r = py
+            .detach(|| -> Res<jobs::response::Response> {
+                let pr = jobs::response::Problem::new(&self.asm, &self.params, &req)?;
+                Ok(jobs::response::run(&self.asm, &self.params, &pr, speed)?)
+            })?;
+        to_dict(py, &r)
     }
 
     /// RMS response and ride indices over `speeds` [m/s], as `rail sweep
-    /// --npz`: `speeds_m_s`, `stable`, `rms_displacement`, `rms_velocity`,
+    /// --json`: `speeds_m_s`, `stable`, `rms_displacement`, `rms_velocity`,
     /// `rms_acceleration`, `a_w_m_s2`, `sperling_wz` (NaN where the vehicle
-    /// is unstable, with the reason in `notes`).
+    /// is unstable, with the reason in `message`).
     #[allow(clippy::too_many_arguments)]
-    #[pyo3(signature = (psd, speeds, output = None, f_min = 0.1, f_max = 50.0, points = 2000, spacing = "log", refine = 1.0, formula = "exact", method = "modal"))]
+    #[pyo3(signature = (psd, speeds, output = None, f_min = 0.1, f_max = 50.0, points = 2000, spacing = "log", refine = 1.0, formula = "exact", method = "modal", input = "alignment"))]
     fn sweep<'py>(
         &self,
         py: Python<'py>,
@@ -559,71 +517,44 @@ impl Model {
         refine: f64,
         formula: &str,
         method: &str,
+        input: &str,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let o = response_options(psd, f_min, f_max, points, spacing, refine, formula, method)?;
-        let out = self.output(output)?;
-        let rows = py.detach(|| {
-            speeds
-                .iter()
-                .map(|&v| match self.response_at(&o, &out, v) {
-                    Ok(r) => {
-                        let ri = comfort::RideAxis::of(out.direction)
-                            .ok()
-                            .map(|axis| comfort::ride_indices(axis, &r.psd.f_hz, &r.psd.acceleration()));
-                        let (aw, wz) = ri.map_or((f64::NAN, f64::NAN), |ri| (ri.a_w, ri.wz.unwrap_or(f64::NAN)));
-                        ([r.rms.displacement, r.rms.velocity, r.rms.acceleration, aw, wz], String::new())
-                    }
-                    Err(Fail::Rail(m) | Fail::Model(IrError::General(m))) => ([f64::NAN; 5], m),
-                    Err(Fail::Model(e)) => ([f64::NAN; 5], e.to_string()),
-                })
-                .collect::<Vec<_>>()
-        });
-        let mut a = Arrays::new();
-        a.text("model", &self.ir().name)
-            .text("output", &out.name)
-            .text("output_unit", out.unit())
-            .text("psd", o.spectrum.name());
-        a.vector("speeds_m_s", &speeds);
-        a.vector("stable", &rows.iter().map(|r| if r.1.is_empty() { 1.0 } else { 0.0 }).collect::<Vec<_>>());
-        for (k, name) in
-            ["rms_displacement", "rms_velocity", "rms_acceleration", "a_w_m_s2", "sperling_wz"].iter().enumerate()
-        {
-            a.vector(name, &rows.iter().map(|r| r.0[k]).collect::<Vec<_>>());
-        }
-        a.texts("notes", &rows.iter().map(|r| r.1.as_str()).collect::<Vec<_>>());
-        to_dict(py, &a)
+        let req = response_request(psd, output, f_min, f_max, points, spacing, refine, formula, method, input);
+        let r = py.detach(|| -> Res<jobs::sweep::Sweep> {
+            let pr = jobs::response::Problem::new(&self.asm, &self.params, &req)?;
+            Ok(jobs::sweep::run(&self.asm, &self.params, &pr, &speeds, &|| {})?)
+        })?;
+        to_dict(py, &r)
     }
 
     /// Exact parameter sensitivities (symbolic derivatives), as `rail
-    /// sensitivity --json`. `of="modes"`: per flexible natural mode
-    /// `frequency_hz`, `labels`, `derivative` and `normalized` (n_modes x
-    /// n_parameters: df/dp and (p/f) df/dp). `of="critical_speed"`:
-    /// `critical_speed_m_s`, `derivative` (dv/dp), `normalized`
-    /// ((p/v) dv/dp), `d_re_lambda_dv`, `hunting_eigenvalue`. Both list
-    /// `parameters` and their `units` (the columns).
+    /// sensitivity --json`. `of="modes"`: `modes` (per flexible natural mode:
+    /// `frequency_hz`, `label`, `derivative` and `normalized`, n_modes x
+    /// n_parameters). `of="critical_speed"`: `critical_speed_m_s`,
+    /// `derivative`, `normalized`, `d_re_lambda_dv_per_m`, `hunting_eigenvalue`.
+    /// Both list `parameters`, `units` and `values` (the columns).
     #[pyo3(signature = (of = "modes", speeds = None))]
     fn sensitivity<'py>(&self, py: Python<'py>, of: &str, speeds: Option<Vec<f64>>) -> PyResult<Bound<'py, PyDict>> {
-        let a = match of.replace('-', "_").as_str() {
+        match of.replace('-', "_").as_str() {
             "modes" => {
-                let s = py.detach(|| sensitivity::frequency_sensitivities(&self.asm, &self.params)).map_err(rail)?;
-                of::frequency_sensitivity(self.ir(), &s)
+                let r = py.detach(|| jobs::sensitivity::frequencies(&self.asm, &self.params)).map_err(Fail::from)?;
+                to_dict(py, &r)
             }
             "critical_speed" => {
-                let s = py.detach(|| -> Res<sensitivity::CriticalSpeedSensitivity> {
-                    let r = self.stability_result(speeds, Some(stability::DEFAULT_SPEED_TOLERANCE * 1e-3))?;
-                    sensitivity::critical_speed_sensitivities(&self.asm, &self.params, &r).map_err(rail)
-                })?;
-                of::critical_speed_sensitivity(self.ir(), &s)
+                let speeds = speeds.unwrap_or_else(default_speeds);
+                let r = py
+                    .detach(|| jobs::sensitivity::critical_speed(&self.asm, &self.params, &speeds))
+                    .map_err(Fail::from)?;
+                to_dict(py, &r)
             }
-            other => return Err(RailError::new_err(format!("of='{other}': expected 'modes' or 'critical_speed'"))),
-        };
-        to_dict(py, &a)
+            other => Err(RailError::new_err(format!("of='{other}': expected 'modes' or 'critical_speed'"))),
+        }
     }
 
-    /// State-space form at `speed` [m/s], as `rail statespace`: `A`, `B`,
-    /// `B_rate`, `C`, `D`, `D_rate`, `B0`, `D0`, `states` (x = [q; q']),
-    /// `inputs`, `outputs`. `outputs`: specs such as `c.y`,
-    /// `vel(c.y)`, `acc(c.y@7.3,0,-0.5)`; default every DOF displacement.
+    /// State-space form at `speed` [m/s], as `rail statespace --json`: `A`,
+    /// `B`, `B_rate`, `C`, `D`, `D_rate`, `B0`, `D0`, `states` (x = [q; q']),
+    /// `inputs`, `outputs`. `outputs`: specs such as `c.y`, `vel(c.y)`,
+    /// `acc(c.y@7.3,0,-0.5)`; default every DOF displacement.
     #[pyo3(signature = (speed, outputs = None))]
     fn statespace<'py>(
         &self,
@@ -631,42 +562,28 @@ impl Model {
         speed: f64,
         outputs: Option<Vec<String>>,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let outs: Vec<StateOutput> = outputs
-            .unwrap_or_default()
-            .iter()
-            .map(|s| StateOutput::parse(self.ir(), &self.params, s).map_err(rail))
-            .collect::<Res<_>>()?;
-        let ss = statespace::state_space(&self.asm, &self.params, speed, &outs).map_err(rail)?;
-        to_dict(py, &of::state_space(self.ir(), &ss))
+        let r = jobs::statespace::run(&self.asm, &self.params, speed, &outputs.unwrap_or_default())
+            .map_err(Fail::from)?;
+        to_dict(py, &r)
     }
 
-    /// Time-domain simulation on a synthesized track, as `rail simulate`
-    /// (the same library job; no file is written): a track record of
-    /// spectrum `psd` (a name or CSV path) over `length` [m] at `speed`
-    /// [m/s], seed `seed` (same seed, same track), `amplitudes`
-    /// `deterministic` (exact band RMS) or `rayleigh`, irregularity band
+    /// Time-domain simulation on a synthesized track, as `rail simulate
+    /// --json` (the same job; no file is written): a track record of
+    /// spectrum `psd` over `length` [m] at `speed` [m/s], seed `seed`,
+    /// `amplitudes` `deterministic` or `rayleigh`, irregularity band
     /// `f_min`..`f_max` [Hz], sampled and stepped at `rate` [Hz]; `start`
-    /// `periodic` (the exact steady state) or `rest`. `outputs`: a name
-    /// or a list (declared outputs, DOFs `c.y`, points `c.y@X,Y,Z`);
-    /// default the model's default output.
+    /// `periodic` or `rest`. `outputs`: a name or a list; default the
+    /// model's default output. `nonlinear=True`: the nonlinear wheel-rail
+    /// contact with friction `mu` (required), `rtol`, `atol`,
+    /// `contact_half_distance` [m] and `normal_load` [N] (numbers, strings
+    /// with a unit or parameter names; defaults `l_0`, `N_w`),
+    /// `flange_clearance` [m] with `flange_stiffness` [N/m].
     ///
-    /// `nonlinear=True`: the nonlinear wheel-rail contact (creep saturation
-    /// with friction coefficient `mu`, required), integrated by Rosenbrock
-    /// with `rtol`, `atol`; `contact_half_distance` [m] and `normal_load`
-    /// [N] are numbers in SI, strings with a unit (`"63.8kN"`) or parameter
-    /// names (defaults `l_0`, `N_w`); `flange_clearance` [m] with
-    /// `flange_stiffness` [N/m] add the flange (numbers or strings with a
-    /// unit). Nonlinear runs start at rest.
-    ///
-    /// Returns the arrays of `rail simulate --npz` (docs/export.md): `t_s`,
-    /// `history` (n_samples x n_channels), `channels`, `units`, `rms`,
-    /// `peak`, the inputs `u`, `du`, `inputs`, `lags_s`, `record_*`,
-    /// `band_rms_m`, the comfort (`comfort_outputs`, `n_mv`, `a_p95_m_s2`,
-    /// `comfort_blocks`, `sperling_wz`); plus one array per channel named
-    /// as the CSV column (`c.y_displacement`, `c.y_velocity`,
-    /// `c.y_acceleration`), `path`, and for nonlinear runs
-    /// `nonlinear_steps`, `nonlinear_rejected`, `nonlinear_seconds`. Runs
-    /// with the GIL released.
+    /// Returns `t_s`, `channels` (per channel: `output`, `quantity`, `unit`,
+    /// `rms`, `peak`, `values` (n_channels x n_samples)), `inputs` (`name`,
+    /// `lag_s`, `u_m`, `du_m_s`), `comfort`, `record_*`, `band_rms_m`,
+    /// `path`, `nonlinear` (steps, ... for a nonlinear run). Runs with the
+    /// GIL released.
     #[allow(clippy::too_many_arguments)]
     #[pyo3(signature = (speed, psd = "fra5-alignment", length = 2000.0, seed = 1, amplitudes = "deterministic", outputs = None, rate = 1000.0, f_min = 0.1, f_max = 50.0, start = "periodic", nonlinear = false, mu = None, contact_half_distance = None, normal_load = None, flange_clearance = None, flange_stiffness = None, rtol = 1e-4, atol = 1e-7))]
     fn simulate<'py>(
@@ -700,16 +617,10 @@ impl Model {
                 })?,
             },
         };
-        let contact = nonlinear.then(|| simulation::Contact {
-            mu,
-            contact_half_distance: contact_half_distance.unwrap_or(Spec::Text("l_0".into())),
-            normal_load: normal_load.unwrap_or(Spec::Text("N_w".into())),
-            flange_clearance,
-            flange_stiffness,
-            rtol,
-            atol,
+        let contact = nonlinear.then(|| {
+            simulation::contact(mu, contact_half_distance, normal_load, flange_clearance, flange_stiffness, rtol, atol)
         });
-        let req = simulation::Request {
+        let req = jobs::simulate::Request {
             psd: psd.to_string(),
             speed_m_s: speed,
             length_m: length,
@@ -721,15 +632,58 @@ impl Model {
             start: start.to_string(),
             nonlinear: contact,
         };
-        let a = py.detach(|| simulation::run(&self.asm, &self.params, &req))?;
-        to_dict(py, &a)
+        let r = py.detach(|| jobs::simulate::run_dynamic(&self.asm, &self.params, &req)).map_err(Fail::from)?;
+        to_dict(py, &r)
     }
 
-    /// A parameter study on every core, as `rail study`: `vary` maps each
-    /// parameter to a list of values or a string `"LO:HI:N"`; `of` is
+    /// The nonlinear critical speed by the ramp method, as `rail hunting
+    /// --json`: the speed decreases from `start` to `end` [m/s] at
+    /// `ramp_rate` [m/s per s] from a lateral `disturbance` [m] of the first
+    /// wheelset; `points` (the bifurcation diagram: `t_s`, `speed_m_s`,
+    /// `amplitude_m`, ...), `nonlinear_critical_speed_m_s`,
+    /// `linear_critical_speed_m_s` (NaN where none). Contact options as in
+    /// `simulate`.
+    #[allow(clippy::too_many_arguments)]
+    #[pyo3(signature = (start, end, ramp_rate = 1.0 / 3.6, disturbance = 3e-3, window = 2.0, threshold = 0.1, mu = None, contact_half_distance = None, normal_load = None, flange_clearance = None, flange_stiffness = None, rtol = 1e-4, atol = 1e-7))]
+    fn hunting<'py>(
+        &self,
+        py: Python<'py>,
+        start: f64,
+        end: f64,
+        ramp_rate: f64,
+        disturbance: f64,
+        window: f64,
+        threshold: f64,
+        mu: Option<f64>,
+        contact_half_distance: Option<Spec>,
+        normal_load: Option<Spec>,
+        flange_clearance: Option<Spec>,
+        flange_stiffness: Option<Spec>,
+        rtol: f64,
+        atol: f64,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let ramp = rail_core::simulate::nonlinear::RampSpec {
+            v_start: start,
+            v_end: end,
+            deceleration: ramp_rate,
+            disturbance_m: disturbance,
+            window_s: window,
+            update_s: 0.05,
+            threshold_fraction: threshold,
+        };
+        let contact =
+            simulation::contact(mu, contact_half_distance, normal_load, flange_clearance, flange_stiffness, rtol, atol);
+        let req = jobs::hunting::Request { ramp, contact, linear_step_m_s: 5.0 / 3.6 };
+        let r = py.detach(|| jobs::hunting::run(&self.asm, &self.params, &req)).map_err(Fail::from)?;
+        to_dict(py, &r)
+    }
+
+    /// A parameter study on every core, as `rail study --json`: `vary` maps
+    /// each parameter to a list of values or a string `"LO:HI:N"`; `of` is
     /// `critical_speed`, `modes` or `rms` (with `speed`, `psd`, `output`);
     /// `sample` is `grid`, `lhs` or `random` (`n` points, `seed`). Returns
-    /// the tidy table as columns: each parameter, each quantity, `note`.
+    /// the tidy table as columns: each parameter, each quantity (NaN where
+    /// a variant has no result), `note`.
     #[allow(clippy::too_many_arguments)]
     #[pyo3(signature = (vary, of = "critical_speed", sample = "grid", n = 100, seed = 1, speeds = None, tolerance = None, speed = None, psd = "fra5-alignment", output = None, gradient = false, jobs = 0))]
     fn study<'py>(
@@ -748,47 +702,41 @@ impl Model {
         gradient: bool,
         jobs: usize,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let mut varies = Vec::new();
+        let mut specs = Vec::new();
         for (k, v) in vary.iter() {
             let name: String = k.extract()?;
             let rhs = match v.extract::<String>() {
                 Ok(s) => s,
                 Err(_) => v.extract::<Vec<f64>>()?.iter().map(|x| format!("{x:e}")).collect::<Vec<_>>().join(","),
             };
-            varies.push(Vary::parse(&format!("{name}={rhs}"), &self.asm).map_err(rail)?);
+            specs.push(format!("{name}={rhs}"));
         }
         let sampling = match sample {
-            "grid" => Sampling::Grid,
-            "lhs" => Sampling::Lhs { n, seed },
-            "random" => Sampling::Random { n, seed },
+            "grid" => rail_core::study::Sampling::Grid,
+            "lhs" => rail_core::study::Sampling::Lhs { n, seed },
+            "random" => rail_core::study::Sampling::Random { n, seed },
             other => return Err(RailError::new_err(format!("sample='{other}': expected 'grid', 'lhs' or 'random'"))),
         };
         let of = match of.replace('-', "_").as_str() {
-            "critical_speed" => study::Of::CriticalSpeed {
-                speeds: speeds.unwrap_or_else(default_speeds),
-                tolerance: tolerance.unwrap_or(stability::DEFAULT_SPEED_TOLERANCE),
+            "critical_speed" => jobs::study::Quantity::CriticalSpeed {
+                speeds_m_s: speeds.unwrap_or_else(default_speeds),
+                tolerance_m_s: tolerance.unwrap_or(rail_core::stability::DEFAULT_SPEED_TOLERANCE),
             },
-            "modes" => study::Of::Modes,
+            "modes" => jobs::study::Quantity::Modes,
             "rms" => {
-                let o = response_options(psd, 0.1, 50.0, 2000, "log", 1.0, "exact", "modal")?;
-                study::Of::Rms(Box::new(study::RmsSpec {
-                    output: self.output(output)?.name,
-                    spectrum: o.spectrum,
-                    grid: o.grid,
-                    formula: o.formula,
-                    method: o.method,
-                    speed: speed.ok_or_else(|| RailError::new_err("of='rms' needs speed= [m/s]"))?,
-                }))
+                let req = response_request(psd, output, 0.1, 50.0, 2000, "log", 1.0, "exact", "modal", "alignment");
+                let pr = jobs::response::Problem::new(&self.asm, &self.params, &req).map_err(Fail::from)?;
+                let v = speed.ok_or_else(|| RailError::new_err("of='rms' needs speed= [m/s]"))?;
+                jobs::study::Quantity::Rms(Box::new(pr), v)
             }
             other => {
                 return Err(RailError::new_err(format!("of='{other}': expected 'critical_speed', 'modes' or 'rms'")))
             }
         };
-        let plan = study::plan(&varies, sampling).map_err(rail)?;
-        let spec = Study { of, varies, base: self.overrides.clone(), gradient };
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(jobs).build().map_err(rail)?;
-        let result = py.detach(|| pool.install(|| study::run(&self.asm, &spec, &plan, &|| {})));
-        to_dict(py, &result.to_arrays())
+        let req =
+            jobs::study::Request { vary: specs, of, sampling, base: self.overrides.clone(), gradient, threads: jobs };
+        let r = py.detach(|| jobs::study::run(&self.asm, &req, &|| {})).map_err(Fail::from)?;
+        to_dict(py, &r)
     }
 }
 
@@ -837,6 +785,15 @@ impl Track {
     /// RMS irregularity [m] over the wavenumber band n1..n2 [cycles/m].
     fn band_rms(&self, n1: f64, n2: f64) -> PyResult<f64> {
         self.spectrum.band_rms(n1, n2).map_err(|e| RailError::new_err(e.to_string()))
+    }
+    /// The spectrum tabulated as `rail track --json` gives it: 201
+    /// wavenumbers over its range, its RMS over `n1`..`n2` [cycles/m]
+    /// (default: a table's range, else 0.024-0.333).
+    #[pyo3(signature = (n1 = None, n2 = None))]
+    fn table<'py>(&self, py: Python<'py>, n1: Option<f64>, n2: Option<f64>) -> PyResult<Bound<'py, PyDict>> {
+        let band = n1.zip(n2);
+        let t = jobs::track::run(&self.spectrum, band).map_err(Fail::from)?;
+        to_dict(py, &t)
     }
     fn __repr__(&self) -> String {
         format!("rail.Track('{}')", self.spectrum.name())

@@ -1,29 +1,39 @@
-"""The package's results equal the CLI's (`rail ... --json`).
+"""One result, three views: for every command the package shares with the
+CLI, `rail ... --json`, the `--npz` arrays and the package's dict hold the
+same keys and the same values (conftest.assert_views_agree).
 
-Both front ends call the same rail-core functions on the same inputs, and
-serde_json prints every f64 in its shortest round-trip form, so the numbers
-must agree exactly; `assert_array_equal` checks bit equality (NaN == NaN).
+Both front ends call the same rail-core job on the same inputs and render
+its one result type through one mapping (rail_core::export::tree); serde_json
+prints every f64 in its shortest round-trip form, so the numbers agree
+bit for bit (NaN == NaN: a value missing in JSON, `null`, is NaN in the
+arrays). Keys that hold wall times differ between two runs and are left out.
 """
 
 import numpy as np
 import pytest
 
-from conftest import cli_json, run_cli
+import rail
+from conftest import assert_views_agree, cli_json, flat_dict, run_cli
 
 KMH = 1 / 3.6
 SPEEDS = "20:300:20km/h"
 SPEED_GRID = np.arange(20, 301, 20) * KMH
+TIMES = ("seconds", "notes", "nonlinear__seconds")
 
 
-def test_matrices(emu17):
-    j = cli_json("matrices", "emu17", "--speed", "100km/h")
-    py = emu17.matrices(100 * KMH)
-    assert py["dofs"] == j["dofs"] and py["inputs"] == j["inputs"]
-    for name in ["M", "K_suspension", "C_suspension", "K", "C", "B"]:
-        np.testing.assert_array_equal(py[name], np.array(j[name]), err_msg=name)
-    # The CLI's JSON leaves out B_rate when no contact term uses du.
-    np.testing.assert_array_equal(py["B_rate"], np.array(j.get("B_rate", np.zeros_like(py["B"]))))
-    np.testing.assert_array_equal(py["K_contact"] + py["K_suspension"], py["K"])
+def both(tmp_path, *args):
+    npz = tmp_path / "r.npz"
+    return cli_json(*args, "--npz", npz), npz
+
+
+def drop(d, keys=TIMES):
+    return {k: v for k, v in d.items() if k not in keys}
+
+
+def test_matrices(emu17, tmp_path):
+    j, npz = both(tmp_path, "matrices", "emu17", "--speed", "100km/h")
+    assert_views_agree(j, emu17.matrices(100 * KMH), npz)
+    np.testing.assert_array_equal(np.array(j["K_contact"]) + np.array(j["K_suspension"]), np.array(j["K"]))
 
 
 def test_parameters_and_overrides(emu17):
@@ -36,111 +46,85 @@ def test_parameters_and_overrides(emu17):
     assert emu17.parameters["k_px"]["value"] != 1.5e6
 
 
-def test_natural_modes(emu17):
-    j = cli_json("modes", "emu17")
+def test_natural_modes(emu17, tmp_path):
+    j, npz = both(tmp_path, "modes", "emu17")
     py = emu17.modes()
-    np.testing.assert_array_equal(py["frequency_hz"], [m["frequency_hz"] for m in j["modes"]])
-    np.testing.assert_array_equal(py["shapes"], np.array([m["shape"] for m in j["modes"]]).T)
-    assert py["labels"] == [m["label"] for m in j["modes"]]
-    assert py["rigid"].tolist() == [float(m["rigid"]) for m in j["modes"]]
+    assert_views_agree(j, py, npz)
+    assert py["modes"]["shape"].shape == (17, 17)
 
 
-def test_stability_and_critical_speed(emu17, tmp_path):
-    j = cli_json("stability", "emu17", "--speeds", SPEEDS, "--out", tmp_path)
-    py = emu17.stability(SPEED_GRID)
-    np.testing.assert_array_equal(py["speeds_m_s"], j["speeds"])
-    assert py["critical_speed_m_s"] == j["critical_speed_m_s"]
+def test_damped(emu17, tmp_path):
+    j, npz = both(tmp_path, "damped", "emu17", "--speed", "120km/h")
+    py = emu17.damped(120 * KMH)
+    assert_views_agree(j, py, npz)
+    assert py["unstable"] == 1.0 and py["modes"]["shape"].dtype == complex
+
+
+def test_stability(emu17, tmp_path):
+    j, npz = both(tmp_path, "stability", "emu17", "--speeds", SPEEDS, "--out", tmp_path, "--shapes-at", "100km/h")
+    py = emu17.stability(SPEED_GRID, shapes_at=[100 * KMH])
+    assert_views_agree(j, py, npz)
     assert emu17.critical_speed(SPEED_GRID) == j["critical_speed_m_s"]
-    assert py["hunting_frequency_hz"] == j["hunting_frequency_hz"]
-    for i, modes in enumerate(j["modes"]):
-        k = len(modes)
-        assert py["mode_count"][i] == k
-        np.testing.assert_array_equal(py["eigenvalue"][i, :k], [complex(*m["eigenvalue"]) for m in modes])
-        np.testing.assert_array_equal(py["damping_ratio"][i, :k], [m["damping_ratio"] for m in modes])
-        assert np.isnan(py["eigenvalue"][i, k:].real).all()
-    # The damped modes at one grid speed are that row of the root locus.
-    d = emu17.damped(SPEED_GRID[3])
-    k = int(py["mode_count"][3])
-    np.testing.assert_array_equal(d["eigenvalue"], py["eigenvalue"][3, :k])
-    np.testing.assert_array_equal(d["shapes"], py["shapes"][3, :k, :])
-
-
-def test_stability_tracks_and_intervals(emu17, tmp_path):
-    """The tracked branches (rectangular, one column per eigenvalue branch)
-    and the unstable intervals, as `rail stability --json` gives them."""
-    j = cli_json("stability", "emu17", "--speeds", SPEEDS, "--out", tmp_path)
-    py = emu17.stability(SPEED_GRID)
-    t, jt = py["tracks"], j["tracks"]
     n = len(emu17.dofs)
-    np.testing.assert_array_equal(t["speeds_m_s"], jt["speeds_m_s"])
-    for key in ["eigenvalues_re", "eigenvalues_im", "frequency_hz", "damping_ratio"]:
-        assert t[key].shape == (len(SPEED_GRID), 2 * n), key
-        np.testing.assert_array_equal(t[key], np.array(jt[key]), err_msg=key)
-    assert t["labels"] == jt["label"] and len(t["labels"]) == 2 * n
-    want = np.array([[a, np.nan if b is None else b] for a, b in j["unstable_intervals"]]).reshape(-1, 2)
-    np.testing.assert_array_equal(py["unstable_intervals_m_s"], want)
+    assert py["tracks"]["eigenvalue"].shape == (len(SPEED_GRID), 2 * n)
+    assert py["shapes_at"]["modes"]["shape"].shape[-1] == n
     # emu17 hunts above about 106 km/h and is still unstable at 300 km/h:
     # one interval from the critical speed, open at the top of the grid.
-    assert want.shape == (1, 2) and want[0, 0] == j["critical_speed_m_s"] and np.isnan(want[0, 1])
+    iv = py["intervals"]
+    assert iv["from_m_s"].tolist() == [j["critical_speed_m_s"]] and np.isnan(iv["to_m_s"]).all()
 
 
-def test_response(emu17):
-    j = cli_json("response", "emu17", "--speed", "80km/h", "--output", "c.y@7,0,-1.2")
+def test_response(emu17, tmp_path):
+    j, npz = both(tmp_path, "response", "emu17", "--speed", "80km/h", "--output", "c.y@7,0,-1.2")
     py = emu17.response("fra5-alignment", 80 * KMH, output="c.y@7,0,-1.2")
-    for key in ["f_hz", "input_psd", "displacement_psd", "velocity_psd", "acceleration_psd", "lags_s"]:
-        np.testing.assert_array_equal(py[key], j[key], err_msg=key)
-    for key in ["displacement", "velocity", "acceleration"]:
-        assert py["rms_" + key] == j["rms"][key]
-    assert py["a_w_m_s2"] == j["ride"]["a_w_m_s2"] and py["sperling_wz"] == j["ride"]["sperling_wz"]
-    assert j["ride"]["weighting"] == "Wd" and j["ride"]["axis"] == "lateral"
+    assert_views_agree(j, py, npz)
+    assert j["weighting"] == "Wd" and j["ride_axis"] == "lateral"
 
 
-def test_sweep(emu17):
-    j = cli_json("sweep", "emu17", "--speeds", "40:120:40km/h")
+def test_sweep(emu17, tmp_path):
+    j, npz = both(tmp_path, "sweep", "emu17", "--speeds", "40:120:40km/h")
     py = emu17.sweep("fra5-alignment", np.array([40, 80, 120]) * KMH)
-    for i, row in enumerate(j["rows"]):
-        assert bool(py["stable"][i]) == row["stable"]
-        if row["stable"]:
-            assert py["rms_acceleration"][i] == row["rms_acceleration"]
-            assert py["sperling_wz"][i] == row["sperling_wz"]
-        else:
-            assert np.isnan(py["rms_acceleration"][i]) and "not asymptotically stable" in py["notes"][i]
-    assert not j["rows"][2]["stable"], "120 km/h is above emu17's critical speed (about 106 km/h)"
+    assert_views_agree(j, py, npz)
+    assert j["stable"] == [True, True, False], "120 km/h is above emu17's critical speed (about 106 km/h)"
+    assert np.isnan(py["rms_acceleration"][2]) and "not asymptotically stable" in py["message"][2]
 
 
-def test_sensitivity_of_the_modes(emu17):
-    j = cli_json("sensitivity", "emu17")
-    py = emu17.sensitivity("modes")
-    col = {name: k for k, name in enumerate(py["parameters"])}
-    assert len(j["modes"]) == len(py["frequency_hz"])
-    for i, m in enumerate(j["modes"]):
-        assert py["frequency_hz"][i] == m["frequency_hz"]
-        for s in m["sensitivities"]:
-            assert py["derivative"][i, col[s["parameter"]]] == s["derivative"], s["parameter"]
+def test_sensitivity(emu17, tmp_path):
+    j, npz = both(tmp_path, "sensitivity", "emu17")
+    assert_views_agree(j, emu17.sensitivity("modes"), npz)
+    j, npz = both(tmp_path, "sensitivity", "emu17", "--of", "critical-speed", "--speeds", SPEEDS)
+    assert_views_agree(j, emu17.sensitivity("critical_speed", speeds=SPEED_GRID), npz)
 
 
-def test_statespace(emu17):
+def test_statespace(emu17, tmp_path):
     outs = "c.y;acc(c.y@7,0,-1.2);vel(w1.yaw)"
-    j = cli_json("statespace", "emu17", "--speed", "100km/h", "--outputs", outs)
+    j, npz = both(tmp_path, "statespace", "emu17", "--speed", "100km/h", "--outputs", outs)
     py = emu17.statespace(100 * KMH, outs.split(";"))
-    for name in ["A", "B", "B_rate", "C", "D", "D_rate", "B0", "D0"]:
-        np.testing.assert_array_equal(py[name], np.array(j[name]), err_msg=name)
-    assert py["states"] == j["states"] and py["outputs"] == outs.split(";")
+    assert_views_agree(j, py, npz)
+    assert py["outputs"] == outs.split(";")
 
 
 def test_study(emu17, tmp_path):
-    j = cli_json(
-        "study", "emu17", "--vary", "k_px=2e5:2e6:3", "--vary", "lambda_e=0.05:0.4:2",
+    j, npz = both(
+        tmp_path, "study", "emu17", "--vary", "k_px=2e5:2e6:3", "--vary", "lambda_e=0.05:0.4:2",
         "--speeds", SPEEDS, "--plot", tmp_path / "s.svg",
     )
     py = emu17.study({"k_px": "2e5:2e6:3", "lambda_e": "0.05:0.4:2"}, speeds=SPEED_GRID)
-    assert len(j["rows"]) == 6
-    for i, row in enumerate(j["rows"]):
-        assert py["k_px"][i] == row["k_px"] and py["lambda_e"][i] == row["lambda_e"]
-        want = row["critical_speed_m_s"]
-        got = py["critical_speed_m_s"][i]
-        assert (want is None and np.isnan(got)) or got == want
+    assert_views_agree(drop(j), drop(py))
+    z = np.load(npz)
+    for k in ["k_px", "lambda_e", "critical_speed_m_s", "hunting_frequency_hz"]:
+        np.testing.assert_array_equal(z[k], py[k], err_msg=k)
+    assert len(py["note"]) == 6
     assert (tmp_path / "s.svg").stat().st_size > 1000
+
+
+def test_frf(emu17, tmp_path):
+    j, npz = both(tmp_path, "frf", "emu17", "--speed", "80km/h", "--input", "w1.u", "--plot", tmp_path / "f.svg")
+    z = np.load(npz)
+    h = emu17.frf(80 * KMH, j["output"], z["f_hz"], input="w1.u")
+    np.testing.assert_array_equal(h, z["H"])
+    np.testing.assert_array_equal(z["H"], np.array(j["H"])[:, 0] + 1j * np.array(j["H"])[:, 1])
+    np.testing.assert_array_equal(emu17.frf(80 * KMH, j["output"], z["f_hz"][:5])[:, 0], h[:5])
 
 
 def test_frf_against_numpy(emu17):
@@ -154,19 +138,48 @@ def test_frf_against_numpy(emu17):
     h = emu17.frf(v, "c.y", f)
     for k, fk in enumerate(f):
         w = 2 * np.pi * fk
-        z = mats["K"] - w * w * mats["M"] + 1j * w * mats["C"]
-        want = np.linalg.solve(z, mats["B"] + 1j * w * mats["B_rate"])[row]
+        z = np.array(mats["K"]) - w * w * np.array(mats["M"]) + 1j * w * np.array(mats["C"])
+        want = np.linalg.solve(z, np.array(mats["B"]) + 1j * w * np.array(mats["B_rate"]))[row]
         np.testing.assert_allclose(h[k], want, rtol=1e-9, atol=1e-9 * np.abs(want).max())
-    np.testing.assert_array_equal(emu17.frf(v, "c.y", f, input="w2.u"), h[:, 1])
 
 
 def test_track(tmp_path):
-    import rail
-
-    j = cli_json("track", "fra5-alignment", "--band", "0.024:0.333", "--plot", tmp_path / "t.svg")
+    j, npz = both(tmp_path, "track", "fra5-alignment", "--band", "0.024:0.333", "--plot", tmp_path / "t.svg")
     t = rail.track("fra5-alignment")
+    assert_views_agree(j, t.table(0.024, 0.333), npz)
     assert t.band_rms(0.024, 0.333) == j["band_rms_m"]
-    assert t.psd([j["points"][0][0]])[0] == j["points"][0][1]
-    assert "fra5-alignment" in rail.track_names()
+    assert t.psd([j["wavenumber_cycles_per_m"][0]])[0] == j["psd_m2_per_cycle_per_m"][0]
     with pytest.raises(rail.RailError):
         rail.track("no-such-spectrum")
+
+
+def test_simulate(tmp_path):
+    """A model file (the runtime path the package takes), 150 m at 80 km/h."""
+    import shutil
+
+    from conftest import ROOT
+
+    f = tmp_path / "coach.toml"
+    shutil.copy(ROOT / "models" / "emu17.toml", f)
+    j, npz = both(tmp_path, "simulate", f, "--speed", "80km/h", "--length", "150m", "--out", tmp_path / "o")
+    py = rail.Model.load(str(f)).simulate(80 * KMH, length=150.0)
+    assert_views_agree(j, py, npz)
+
+
+def test_hunting(tmp_path):
+    args = ["hunting", "models/wheelset_restrained.toml", "--from", "400km/h", "--to", "300km/h", "--ramp-rate",
+            "20km/h", "--mu", "0.3", "--flange-clearance", "0.008", "--flange-stiffness", "1e7", "--out", tmp_path]
+    from conftest import ROOT
+
+    j, npz = both(tmp_path, *[str(a).replace("models/", str(ROOT / "models") + "/") for a in args])
+    m = rail.Model.load(str(ROOT / "models" / "wheelset_restrained.toml"))
+    py = m.hunting(400 * KMH, 300 * KMH, ramp_rate=20 * KMH, mu=0.3, flange_clearance=0.008, flange_stiffness=1e7)
+    assert_views_agree(drop(j), drop(py))
+
+
+def test_contact(tmp_path):
+    j, npz = both(tmp_path, "contact", "s1002", "uic60", "--out", tmp_path)
+    py = rail.contact("s1002", "uic60")
+    assert_views_agree(j, py, npz)
+    assert len(py["y_m"]) >= 2001 and len(py["conicity"]["en15302"]) == 6
+    assert 0.1 < py["parameters"]["lambda_e"] < 0.3

@@ -1,8 +1,6 @@
 """`rail.contact` against `rail contact --json`: the same library call
-(rail_core::inputs::profile::report::contact_report). The CLI prints mm;
-the package returns m, each value the library's mm value divided by 1000,
-which numpy's division of the printed mm value reproduces bit for bit
-(serde_json prints the shortest round-trip form), so the comparison is exact.
+(rail_core::inputs::profile::report::contact_report). Both render the one
+result of rail_core::jobs::contact (SI: m, rad), so the comparison is exact.
 """
 
 import re
@@ -11,58 +9,24 @@ import numpy as np
 import pytest
 
 import rail
-from conftest import cli_json, run_cli
-
-
-def m(x):
-    return np.array(x, dtype=float) / 1000
+from conftest import assert_views_agree, cli_json, run_cli
 
 
 def check_against(j, py):
-    s = j["shifts"]
-    for cli_key, py_key in [
-        ("y_mm", "y_m"), ("delta_r_mm", "delta_r_m"), ("axle_z_mm", "axle_z_m"),
-        ("wheel_u_left_mm", "wheel_u_left_m"), ("wheel_u_right_mm", "wheel_u_right_m"),
-        ("rail_v_left_mm", "rail_v_left_m"), ("rail_v_right_mm", "rail_v_right_m"),
-    ]:
-        np.testing.assert_array_equal(py[py_key], m(s[cli_key]), err_msg=py_key)
-    for key in ["roll_rad", "contact_angle_left_rad", "contact_angle_right_rad"]:
-        np.testing.assert_array_equal(py[key], s[key], err_msg=key)
-    assert py["jump_side"] == [jj["side"] for jj in j["jumps"]]
-    np.testing.assert_array_equal(py["jump_y_m"], m([jj["y_mm"] for jj in j["jumps"]]))
-    np.testing.assert_array_equal(py["jump_delta_r_before_m"], m([jj["delta_r_before_mm"] for jj in j["jumps"]]))
-    np.testing.assert_array_equal(py["jump_wheel_u_after_m"], m([jj["after"]["wheel_u_mm"] for jj in j["jumps"]]))
-    np.testing.assert_array_equal(
-        py["jump_contact_angle_before_rad"], [jj["before"]["contact_angle_rad"] for jj in j["jumps"]]
-    )
-    np.testing.assert_array_equal(py["amplitudes_m"], m([c["amplitude_mm"] for c in j["conicity"]]))
-    for k, c in enumerate(j["conicity"]):
-        if "error" in c:
-            assert py["conicity_errors"][k] == c["error"] and np.isnan(py["conicity_en15302"][k])
-            continue
-        assert py["conicity_errors"][k] == ""
-        for method in ["en15302", "regression", "harmonic"]:
-            assert py["conicity_" + method][k] == c[method], method
-        assert py["wavelength_m"][k] == c["wavelength_mm"] / 1000
-    p = j["parameters"]
-    for key in ["lambda_e", "lambda_e_regression", "lambda_e_harmonic", "sigma", "epsilon", "delta_0_rad",
-                "k_grav_per_load_per_m"]:
-        assert py[key] == p[key], key
-    assert py["l0_m"] == p["l0_mm"] / 1000 and py["r0_m"] == p["r0_mm"] / 1000
-    assert py["amplitude_m"] == p["amplitude_mm"] / 1000
-    assert py["wheel"] == j["wheel"]["name"] and py["rail"] == j["rail"]["name"]
+    """The package's dict is the CLI's JSON (SI) key by key."""
+    assert_views_agree(j, py)
 
 
 def test_default_pair_equals_the_cli(tmp_path):
     j = cli_json("contact", "s1002", "uic60", "--out", tmp_path)
     py = rail.contact("s1002", "uic60")
     check_against(j, py)
-    assert len(py["y_m"]) >= 2001 and len(py["conicity_en15302"]) == 6
+    assert len(py["y_m"]) >= 2001 and len(py["conicity"]["en15302"]) == 6
     # S1002 on UIC60 1:40 at 1435 mm has contact-point jumps (the
     # Manchester benchmark pair; tests/integration/contact.rs checks the
     # same on the CLI) and an equivalent conicity near 0.18 at 3 mm.
-    assert len(py["jump_y_m"]) > 0
-    assert 0.1 < py["lambda_e"] < 0.3
+    assert len(py["jumps"]["y_m"]) > 0
+    assert 0.1 < py["parameters"]["lambda_e"] < 0.3
 
 
 def test_options_equal_the_cli(tmp_path):
@@ -75,11 +39,11 @@ def test_options_equal_the_cli(tmp_path):
     q = rail.contact("s1002", "uic60", gauge=1.432, inclination=1 / 30, amplitude=0.004, shift=0.010,
                      points=801, radius=0.45)
     np.testing.assert_allclose(q["delta_r_m"], py["delta_r_m"], rtol=0, atol=1e-12)
-    assert q["lambda_e"] == pytest.approx(py["lambda_e"], rel=1e-9)
+    assert q["parameters"]["lambda_e"] == pytest.approx(py["parameters"]["lambda_e"], rel=1e-9)
     # The conicity table at amplitudes of one's choosing.
     t = rail.contact("s1002", "uic60", amplitudes=[0.002, "5mm"])
-    np.testing.assert_array_equal(t["amplitudes_m"], [0.002, 0.005])
-    assert t["conicity_en15302"][0] == pytest.approx(py["conicity_en15302"][1], abs=0.2)
+    np.testing.assert_array_equal(t["conicity"]["amplitude_m"], [0.002, 0.005])
+    assert t["conicity"]["en15302"][0] == pytest.approx(py["conicity"]["en15302"][1], abs=0.2)
     assert "s1002" in rail.profile_names() and "uic60" in rail.profile_names()
 
 

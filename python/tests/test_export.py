@@ -1,5 +1,7 @@
 """`--npz` and `--mat` files read back by numpy and scipy.io.loadmat hold
-exactly the numbers the CLI prints as JSON (and the package returns)."""
+the same arrays (the one mapping of a result, rail_core::export::tree),
+and they equal what `--json` prints (test_cli_agreement.py checks the
+package's dicts against both)."""
 
 import numpy as np
 import pytest
@@ -20,27 +22,24 @@ def test_matrices_files(emu17, tmp_path):
     assert z["dofs"].tolist() == j["dofs"] and str(z["model"]) == "emu17"
     assert [c[0] for c in m["dofs"][:, 0]] == j["dofs"] and m["model"][0] == "emu17"
     assert m["speed_m_s"].shape == (1, 1) and m["speed_m_s"][0, 0] == 100 / 3.6
-    py = emu17.matrices(100 / 3.6)
-    assert sorted(py) == sorted(z.files)
 
 
-def test_stability_files(emu17, tmp_path):
+def test_stability_files(tmp_path):
     npz, mat = tmp_path / "s.npz", tmp_path / "s.mat"
     j = cli_json("stability", "emu17", "--speeds", "60:160:20km/h", "--out", tmp_path, "--npz", npz, "--mat", mat)
     z, m = np.load(npz), sio.loadmat(mat)
     assert z["critical_speed_m_s"] == j["critical_speed_m_s"] == m["critical_speed_m_s"][0, 0]
-    np.testing.assert_array_equal(z["speeds_m_s"], j["speeds"])
-    np.testing.assert_array_equal(m["speeds_m_s"][:, 0], j["speeds"])
-    np.testing.assert_array_equal(z["eigenvalue"], m["eigenvalue"])
-    np.testing.assert_array_equal(z["shapes"], m["shapes"])
-    assert z["shapes"].shape == (len(j["speeds"]), z["eigenvalue"].shape[1], 17)
-    first = j["modes"][0][0]
-    assert z["eigenvalue"][0, 0] == complex(*first["eigenvalue"]) and z["labels"][0, 0] == first["label"]
-    np.testing.assert_array_equal(z["shapes"][0, 0], [complex(*c) for c in first["shape"]])
+    np.testing.assert_array_equal(z["speeds_m_s"], j["speeds_m_s"])
+    np.testing.assert_array_equal(m["speeds_m_s"][:, 0], j["speeds_m_s"])
+    np.testing.assert_array_equal(z["tracks__eigenvalue"], m["tracks__eigenvalue"])
+    assert z["tracks__eigenvalue"].shape == (len(j["speeds_m_s"]), 34)
+    h = j["hunting_mode"]
+    np.testing.assert_array_equal(z["hunting_mode__shape"], [complex(*c) for c in h["shape"]])
 
 
 @pytest.mark.parametrize("cmd", [
     ["modes", "emu17"],
+    ["damped", "emu17", "--speed", "80km/h"],
     ["sensitivity", "emu17"],
     ["response", "emu17", "--speed", "80km/h"],
     ["sweep", "emu17", "--speeds", "40:80:40km/h"],
@@ -56,37 +55,30 @@ def test_npz_and_mat_agree(cmd, tmp_path):
         if a.dtype.kind == "U":
             continue
         want = a.reshape(-1, 1) if a.ndim == 1 else (a.reshape(1, 1) if a.ndim == 0 else a)
+        if want.size == 0:
+            assert m[k].size == 0, k
+            continue
         np.testing.assert_array_equal(m[k], want, err_msg=k)
 
 
-def test_statespace_and_study_arrays(emu17, tmp_path):
-    npz = tmp_path / "ss.npz"
-    run_cli("statespace", "emu17", "--speed", "80km/h", "--npz", npz)
-    z = np.load(npz)
-    py = emu17.statespace(80 / 3.6)
-    for k in ["A", "B", "B_rate", "C", "D", "B0", "D0"]:
-        np.testing.assert_array_equal(z[k], py[k], err_msg=k)
-    n = len(emu17.dofs)
-    np.testing.assert_array_equal(z["C"], np.hstack([np.eye(n), np.zeros((n, n))]))
-    st = tmp_path / "st.npz"
-    run_cli("study", "emu17", "--of", "modes", "--vary", "k_px=2e5,2e6", "--plot", tmp_path / "p.svg", "--npz", st)
-    s = np.load(st)
-    np.testing.assert_array_equal(s["k_px"], [2e5, 2e6])
-    np.testing.assert_array_equal(s["f3_hz"], emu17.study({"k_px": [2e5, 2e6]}, of="modes")["f3_hz"])
-
-
-def test_frf_and_simulate_files(emu17, tmp_path):
-    npz = tmp_path / "frf.npz"
-    j = cli_json("frf", "emu17", "--speed", "80km/h", "--input", "w1.u", "--plot", tmp_path / "f.svg", "--npz", npz)
-    z = np.load(npz)
-    np.testing.assert_array_equal(z["f_hz"], j["f_hz"])
-    np.testing.assert_array_equal(z["H"], np.array(j["re"]) + 1j * np.array(j["im"]))
-    # The same receptance from the package (another route: one dense solve per frequency).
-    np.testing.assert_allclose(emu17.frf(80 / 3.6, "c.y", z["f_hz"][::50], input="w1.u"), z["H"][::50], rtol=1e-9)
+def test_simulate_files(tmp_path):
     sim, mat = tmp_path / "sim.npz", tmp_path / "sim.mat"
     run_cli("simulate", "emu17", "--speed", "80km/h", "--length", "300m", "--out", tmp_path, "--npz", sim, "--mat", mat)
     s, m = np.load(sim), sio.loadmat(mat)
-    assert s["history"].shape == (len(s["t_s"]), len(s["channels"])) and s["u"].shape[1] == 4
-    np.testing.assert_array_equal(m["history"], s["history"])
+    assert s["channels__values"].shape == (len(s["channels__output"]), len(s["t_s"]))
+    assert s["inputs__u_m"].shape == (4, len(s["t_s"]))
+    np.testing.assert_array_equal(m["channels__values"], s["channels__values"])
     # The channel statistics are those of the written history (mean square over the record).
-    np.testing.assert_allclose(s["rms"], np.sqrt(np.mean(s["history"] ** 2, axis=0)), rtol=1e-6)
+    np.testing.assert_allclose(s["channels__rms"], np.sqrt(np.mean(s["channels__values"] ** 2, axis=1)), rtol=1e-6)
+
+
+def test_short_run_has_no_comfort_and_still_writes_files(tmp_path, emu17):
+    """Under one 5-s block there is no N_MV: the comfort arrays are empty,
+    and the .npz and .mat files still hold them (scipy reads the .mat)."""
+    npz, mat = tmp_path / "s.npz", tmp_path / "s.mat"
+    run_cli("simulate", "emu17", "--speed", "80km/h", "--length", "80m", "--out", tmp_path, "--npz", npz, "--mat", mat)
+    z, m = np.load(npz), sio.loadmat(mat)
+    assert z["comfort"].shape == (0,)
+    assert m["comfort"].size == 0 and m["record_rms_m"][0, 0] == z["record_rms_m"]
+    py = emu17.simulate(80 / 3.6, length=80.0)
+    assert len(py["comfort"]) == 0

@@ -49,49 +49,57 @@ def read_csv(path):
     return {re.sub(r" \[.*\]$", "", h): data[:, k] for k, h in enumerate(header)}
 
 
+def channel_names(d):
+    return [f"{o}:{q}" for o, q in zip(d["channels"]["output"], d["channels"]["quantity"])]
+
+
 def test_linear_equals_the_cli_exactly(tmp_path, model_file):
     args = ["--speed", "80km/h", "--length", "600m", "--seed", "7"] + [a for o in OUTS for a in ("--output", o)]
     cli, text, csv_path = cli_simulate(tmp_path, model_file, *args)
     py = rail.Model.load(str(model_file)).simulate(80 * KMH, length=600.0, seed=7, outputs=OUTS)
     assert py["path"] == "linear (dynamic)"
-    assert list(cli["channels"]) == py["channels"] == [f"{o}:{q}" for o in OUTS for q in
-                                                       ("displacement", "velocity", "acceleration")]
-    for key in ["t_s", "history", "rms", "peak", "u", "du", "lags_s", "n_mv", "a_p95_m_s2", "comfort_blocks",
-                "sperling_wz", "record_period_m", "record_rms_m", "band_rms_m", "speed_m_s", "step_s"]:
+    assert channel_names(py) == [f"{o}:{q}" for o in OUTS for q in ("displacement", "velocity", "acceleration")]
+    for key in ["t_s", "record_period_m", "record_rms_m", "band_rms_m", "speed_m_s", "step_s"]:
         np.testing.assert_array_equal(py[key], cli[key], err_msg=key)
+    for key in ["values", "rms", "peak"]:
+        np.testing.assert_array_equal(py["channels"][key], cli["channels__" + key], err_msg=key)
+    for key in ["u_m", "du_m_s", "lag_s"]:
+        np.testing.assert_array_equal(py["inputs"][key], cli["inputs__" + key], err_msg=key)
+    for key in ["n_mv", "a_p95_m_s2", "blocks", "sperling_wz"]:
+        np.testing.assert_array_equal(py["comfort"][key], cli["comfort__" + key], err_msg=key)
     # 600 m at 80 km/h is 27 s: five 5-s blocks of comfort for each
     # translational output; none for the yaw angle.
-    assert py["comfort_outputs"] == ["c.y", "c.y@7,0,-1.2"] and (py["comfort_blocks"] == 5).all()
+    assert py["comfort"]["output"] == ["c.y", "c.y@7,0,-1.2"] and (py["comfort"]["blocks"] == 5).all()
     # N_MV as the terminal summary prints it (3 decimals).
     shown = [float(x) for x in re.findall(r"N_MV \(y only\) = ([0-9.]+)", text)]
-    np.testing.assert_array_equal(np.round(py["n_mv"], 3), shown)
-    # The CSV columns are the per-channel arrays, printed with 10
-    # significant digits ({:.9e}): equal to half a unit in the last digit.
+    np.testing.assert_array_equal(np.round(py["comfort"]["n_mv"], 3), shown)
+    # The CSV columns are the channels in their shortest round-trip form:
+    # read back, they are the same doubles.
     table = read_csv(csv_path)
-    np.testing.assert_allclose(table["t"], py["t_s"], rtol=0, atol=5e-7)
-    for k, name in enumerate(py["channels"]):
-        col = name.replace(":", "_")
-        np.testing.assert_array_equal(py[col], py["history"][:, k])
-        np.testing.assert_allclose(table[col], py[col], rtol=5.1e-10, atol=0, err_msg=col)
+    np.testing.assert_array_equal(table["t"], py["t_s"])
+    for k, name in enumerate(channel_names(py)):
+        np.testing.assert_array_equal(table[name.replace(":", "_")], py["channels"]["values"][k], err_msg=name)
     # The RMS is the root mean square of the returned history.
-    np.testing.assert_allclose(py["rms"], np.sqrt((py["history"] ** 2).mean(axis=0)), rtol=1e-12)
+    v = py["channels"]["values"]
+    np.testing.assert_allclose(py["channels"]["rms"], np.sqrt((v ** 2).mean(axis=1)), rtol=1e-12)
 
 
 def test_builtin_coach_within_round_off_of_the_generated_path(tmp_path, emu17):
     cli, _, _ = cli_simulate(tmp_path, "emu17", "--speed", "100km/h", "--length", "400m", "--output", "c.y")
     py = emu17.simulate(100 * KMH, length=400.0, outputs="c.y")
-    np.testing.assert_array_equal(py["u"], cli["u"])  # the track does not depend on the stepping path
-    scale = np.abs(cli["history"]).max(axis=0)
-    assert (np.abs(py["history"] - cli["history"]) <= 1e-12 * scale).all()
-    np.testing.assert_allclose(py["rms"], cli["rms"], rtol=1e-12)
+    np.testing.assert_array_equal(py["inputs"]["u_m"], cli["inputs__u_m"])  # the track does not depend on the stepping path
+    got, want = py["channels"]["values"], cli["channels__values"]
+    scale = np.abs(want).max(axis=1, keepdims=True)
+    assert (np.abs(got - want) <= 1e-12 * scale).all()
+    np.testing.assert_allclose(py["channels"]["rms"], cli["channels__rms"], rtol=1e-12)
 
 
 def test_seed_and_amplitudes(emu17):
     a = emu17.simulate(60 * KMH, length=300.0, seed=3, amplitudes="rayleigh")
     b = emu17.simulate(60 * KMH, length=300.0, seed=3, amplitudes="rayleigh")
     c = emu17.simulate(60 * KMH, length=300.0, seed=4, amplitudes="rayleigh")
-    np.testing.assert_array_equal(a["history"], b["history"])
-    assert not np.array_equal(a["u"], c["u"])
+    np.testing.assert_array_equal(a["channels"]["values"], b["channels"]["values"])
+    assert not np.array_equal(a["inputs"]["u_m"], c["inputs"]["u_m"])
     # Deterministic amplitudes: the record's RMS is the spectrum's band RMS
     # over the whole period (synthesis by exact band power).
     d = emu17.simulate(60 * KMH, length=300.0)
@@ -106,30 +114,31 @@ def test_nonlinear_equals_the_cli_exactly(tmp_path, model_file):
         90 * KMH, length=120.0, nonlinear=True, mu=0.3, flange_clearance="9mm", flange_stiffness=5e7, outputs="w1.y"
     )
     assert py["path"] == "nonlinear"
-    for key in ["t_s", "history", "rms", "peak", "u"]:
-        np.testing.assert_array_equal(py[key], cli[key], err_msg=key)
+    np.testing.assert_array_equal(py["t_s"], cli["t_s"])
+    np.testing.assert_array_equal(py["channels"]["values"], cli["channels__values"])
+    np.testing.assert_array_equal(py["inputs"]["u_m"], cli["inputs__u_m"])
     steps = int(re.search(r"nonlinear: (\d+) steps", text).group(1))
-    assert py["nonlinear_steps"] == steps
+    assert py["nonlinear"]["steps"] == steps
     # The contact options as numbers in SI or parameter names: the same run.
     m = rail.Model.load(str(model_file))
     n_w = m.parameters["N_w"]["value"]
     again = m.simulate(90 * KMH, length=120.0, nonlinear=True, mu=0.3, flange_clearance="9mm",
                        flange_stiffness="50kN/mm", normal_load=n_w, contact_half_distance="l_0", outputs=["w1.y"])
-    np.testing.assert_array_equal(again["history"], py["history"])
+    np.testing.assert_array_equal(again["channels"]["values"], py["channels"]["values"])
     # 0.009 m is not bit-equal to "9mm" (9 x 0.001): the adaptive steps
     # differ, and the run agrees to the integrator's tolerance, not exactly.
     near = m.simulate(90 * KMH, length=120.0, nonlinear=True, mu=0.3, flange_clearance=0.009,
                       flange_stiffness=5e7, outputs="w1.y")
-    scale = np.abs(py["history"]).max(axis=0)
-    assert (np.abs(near["history"] - py["history"]) <= 1e-4 * scale).all()
+    scale = np.abs(py["channels"]["values"]).max(axis=1, keepdims=True)
+    assert (np.abs(near["channels"]["values"] - py["channels"]["values"]) <= 1e-4 * scale).all()
 
 
 def test_simulate_errors(emu17):
     with pytest.raises(rail.RailError, match="expected a finite speed > 0"):
         emu17.simulate(-10.0)
-    with pytest.raises(rail.RailError, match="expected a finite track length > 0"):
+    with pytest.raises(rail.RailError, match="expected a track length > 0"):
         emu17.simulate(20.0, length=0.0)
-    with pytest.raises(rail.RailError, match="needs mu="):
+    with pytest.raises(rail.RailError, match="needs --mu"):
         emu17.simulate(20.0, nonlinear=True)
     with pytest.raises(rail.RailError, match="go together"):
         emu17.simulate(20.0, nonlinear=True, mu=0.3, flange_clearance=0.009)
@@ -137,7 +146,7 @@ def test_simulate_errors(emu17):
         emu17.simulate(20.0, nonlinear=True, mu=0.3, contact_half_distance="N_w")
     with pytest.raises(rail.RailError, match="not asymptotically stable"):
         emu17.simulate(200 * KMH, length=100.0)
-    with pytest.raises(rail.RailError, match="psd 'no-such-psd'"):
+    with pytest.raises(rail.RailError, match="no-such-psd"):
         emu17.simulate(20.0, psd="no-such-psd")
     with pytest.raises(rail.RailError, match="no such DOF"):
         emu17.simulate(20.0, outputs="c.q")
@@ -145,16 +154,3 @@ def test_simulate_errors(emu17):
         emu17.simulate(20.0, start="later")
     with pytest.raises(rail.RailError, match="rate/2"):
         emu17.simulate(20.0, rate=80.0)
-
-
-def test_short_run_has_no_comfort_and_still_writes_files(tmp_path, emu17):
-    """Under one 5-s block there is no N_MV: the comfort arrays are empty,
-    and the .npz and .mat files still hold them (scipy reads the .mat)."""
-    sio = pytest.importorskip("scipy.io")
-    npz, mat = tmp_path / "s.npz", tmp_path / "s.mat"
-    run_cli("simulate", "emu17", "--speed", "80km/h", "--length", "80m", "--out", tmp_path, "--npz", npz, "--mat", mat)
-    z, m = np.load(npz), sio.loadmat(mat)
-    assert z["n_mv"].shape == (0,) and z["comfort_outputs"].shape == (0,)
-    assert m["n_mv"].size == 0 and m["record_rms_m"][0, 0] == z["record_rms_m"]
-    py = emu17.simulate(80 / 3.6, length=80.0)
-    assert py["n_mv"].shape == (0,) and py["comfort_outputs"] == []

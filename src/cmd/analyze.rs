@@ -23,6 +23,16 @@ use rail_core::units::{parse_speed, parse_speed_range};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
+/// The summary on stdout, or on stderr when stdout carries `--json`.
+macro_rules! say {
+    ($c:expr) => {
+        if $c.json { eprintln!() } else { println!() }
+    };
+    ($c:expr, $($t:tt)*) => {
+        if $c.json { eprintln!($($t)*) } else { println!($($t)*) }
+    };
+}
+
 #[derive(Args, Clone)]
 pub struct AnalyzeCmd {
     #[command(flatten)]
@@ -106,11 +116,11 @@ pub fn run(c: &AnalyzeCmd) -> anyhow::Result<()> {
         print_json(&r)?;
     }
     match r.stability.critical_speed_m_s {
-        Some(v) => println!("\ncritical speed: {:.1} km/h (least damping ratio = 0, as `rail stability`); above it the model hunts and has no stationary random response", v * 3.6),
-        None => println!("\nall speeds {:.0}-{:.0} km/h are stable", first(&r.stability.speeds_m_s) * 3.6, last(&r.stability.speeds_m_s) * 3.6),
+        Some(v) => say!(c, "\ncritical speed: {:.1} km/h (least damping ratio = 0, as `rail stability`); above it the model hunts and has no stationary random response", v * 3.6),
+        None => say!(c, "\nall speeds {:.0}-{:.0} km/h are stable", first(&r.stability.speeds_m_s) * 3.6, last(&r.stability.speeds_m_s) * 3.6),
     }
-    println!("PSDs are one-sided per Hz. Default spectra are FRA class 5 (the paper's Indian track data, Iyengar & Jaiswal, are not available); gauge enters through the same lateral input as alignment (the paper's assumption, docs/response.md).");
-    println!("wrote CSV and SVG files to {}; report: {}", c.out.display(), html_path.display());
+    say!(c, "PSDs are one-sided per Hz. Default spectra are FRA class 5 (the paper's Indian track data, Iyengar & Jaiswal, are not available); gauge enters through the same lateral input as alignment (the paper's assumption, docs/response.md).");
+    say!(c, "wrote CSV and SVG files to {}; report: {}", c.out.display(), html_path.display());
     Ok(())
 }
 
@@ -134,8 +144,8 @@ fn render(
     let fig = |n: u32| if seed { format!("Fig. {n}: ") } else { String::new() };
     // File names carry the paper's figure numbers for the seed model only.
     let fname = |n: u32, rest: &str| if seed { format!("fig{n}_{rest}") } else { rest.to_string() };
-    println!("== {}natural frequencies of (M, K_suspension) ==", if seed { "Table 1: " } else { "" });
-    print!("{}", super::modes::text(&r.modes, r.modes.dofs.len()));
+    say!(c, "== {}natural frequencies of (M, K_suspension) ==", if seed { "Table 1: " } else { "" });
+    say!(c, "{}", super::modes::text(&r.modes, r.modes.dofs.len()).trim_end());
     let mut t1 = if seed {
         csv::header(&[("mode", ""), ("frequency", "Hz"), ("rigid", ""), ("reference", "Hz"), ("label", "")])
     } else {
@@ -181,7 +191,7 @@ fn render(
             .map(|q| {
                 vec![
                     q.name.clone(),
-                    format!("{:.6e}", q.value),
+                    q.value.map(|v| format!("{v:.6e}")).unwrap_or_else(|| "inf".into()),
                     q.unit.clone(),
                     q.definition.clone(),
                     q.source.clone().unwrap_or_else(|| "(no source given)".into()),
@@ -264,14 +274,26 @@ fn render(
     let (du, df, au) = unit_words(shown.rotation);
     let (ag, a_scale) = if shown.rotation { (au, 1.0) } else { ("g", 1.0 / G) };
     let kmh_text = csv::display(r.speed_m_s * 3.6);
-    println!("\n== Random response of {what}, one-sided PSDs, band {}-{} Hz ==", c.band.f_min, c.band.f_max);
+    say!(c, "\n== Random response of {what}, one-sided PSDs, band {}-{} Hz ==", c.band.f_min, c.band.f_max);
+    if let Some(re) = r.inputs.iter().find_map(|p| p.at_speed.as_ref()) {
+        let lead = re.inputs.iter().position(|n| *n == re.leading_input).unwrap_or(0);
+        say!(
+            c,
+            "leading wheelset: {} (largest x = {:.3} m; x = direction of travel)",
+            re.leading_input,
+            re.input_x_m[lead]
+        );
+        let lags: Vec<String> =
+            re.inputs.iter().zip(&re.distance_behind_leader_m).map(|(n, d)| format!("{n} {d:.3} m")).collect();
+        say!(c, "distances behind the leader: {}", lags.join(", "));
+    }
     let figs = [(5, 6, 2), (7, 8, 3)];
     for (part, (fd, fa, ft)) in r.inputs.iter().zip(figs) {
         let input = part.input.as_str();
-        println!("{input}: PSD '{}', {}", part.sweep.psd, verified(part.sweep.psd_constants_verified));
+        say!(c, "{input}: PSD '{}', {}", part.sweep.psd, verified(part.sweep.psd_constants_verified));
         let Some(re) = &part.at_speed else {
             let msg = part.at_speed_message.clone().unwrap_or_default();
-            println!("{input}: no PSD figures at {kmh_text} km/h: {msg}");
+            say!(c, "{input}: no PSD figures at {kmh_text} km/h: {msg}");
             rep.section(&format!("psd_{input}"), format!("Track {input}: response PSDs at {kmh_text} km/h"))
                 .para(format!("No stationary random response at {kmh_text} km/h: {msg}"));
             continue;
@@ -335,7 +357,8 @@ fn render(
                 )
             })
             .unwrap_or_default();
-        println!(
+        say!(
+            c,
             "  {kmh_text} km/h: RMS displacement {:.3} {du}, acceleration {:.4} {ag}{paper_note}; {}",
             re.rms_displacement * df,
             re.rms_acceleration * a_scale,
@@ -401,7 +424,7 @@ fn render(
         rep.section("formula", "Exact formula versus the paper's eq (9)")
             .para(format!("At a car point above the leading wheelset ({spec}) car yaw enters, and the phases that eq (9) drops matter: RMS acceleration {:.4e} (exact) vs {:.4e} m/s^2 (eq 9), {:+.1} %.", re.rms_acceleration, rp.rms_acceleration, (rp.rms_acceleration / re.rms_acceleration - 1.0) * 100.0))
             .figure(svg, "formula_exact_vs_paper.svg");
-        println!(
+        say!(c,
             "exact vs paper eq (9) at {spec} (car above the leading wheelset), alignment, {kmh:.0} km/h: RMS acceleration {:.4e} vs {:.4e} m/s^2 ({:+.1} %), displacement {:.3} vs {:.3} mm",
             re.rms_acceleration,
             rp.rms_acceleration,
@@ -478,13 +501,15 @@ fn speed_section(
     let ncols = cells.len();
     let mut table = csv::header(&cells);
     table.push('\n');
-    println!(
+    say!(
+        c,
         "\n== {}RMS and ride indices versus speed (exact formula; band {}-{} Hz) ==",
         if seed { "Figs 9-10: " } else { "" },
         c.band.f_min,
         c.band.f_max
     );
-    println!(
+    say!(
+        c,
         "{:>7}  {:<9}  {:>10}  {:>10}  {:>10}  {:>10}  {:>10}  {:>6}",
         "km/h",
         "input",
@@ -550,7 +575,8 @@ fn speed_section(
                         opt(re.a_w_m_s2[j]),
                         opt(re.sperling_wz[j])
                     );
-                    println!(
+                    say!(
+                        c,
                         "{kmh:>7.1}  {input:<9}  {:>10.3}  {:>10.4}  {:>10}  {:>10}  {:>10}  {:>6}",
                         d * df,
                         a * a_scale,
@@ -574,7 +600,7 @@ fn speed_section(
                 }
                 _ => {
                     let _ = writeln!(table, "{kmh_text},{input},false{}", ",".repeat(ncols - 3));
-                    println!("{kmh:>7.1}  {input:<9}  unstable: no stationary response");
+                    say!(c, "{kmh:>7.1}  {input:<9}  unstable: no stationary response");
                 }
             }
         }
@@ -625,7 +651,7 @@ fn speed_section(
                 sec.figure(svg, name);
             }
             // No stable speed at all: say so instead of failing the analysis.
-            Err(x) => println!("note: {x}"),
+            Err(x) => say!(c, "note: {x}"),
         }
     }
     sec.links(vec![link("rms_vs_speed.csv")]);

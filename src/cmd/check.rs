@@ -40,8 +40,8 @@ pub fn run(a: &CheckArgs) -> anyhow::Result<()> {
                         n = m.dofs.len(),
                         ni = m.inputs.len()
                     );
-                    for (name, count) in &m.matrix_entries {
-                        println!("  {name:<13} {count} structurally non-zero entries");
+                    for e in &m.matrices {
+                        println!("  {:<13} {} structurally non-zero entries", e.name, e.entries);
                     }
                     println!("  creep terms: {}", if m.creep { "yes (speed-dependent)" } else { "none" });
                     for w in &m.warnings {

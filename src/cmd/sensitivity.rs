@@ -44,7 +44,7 @@ fn rows(
     what: &str,
 ) {
     for &j in ranking.iter().take(top) {
-        let (n, v, u) = (&p.parameters[j], p.values[j], &p.units[j]);
+        let (n, v, u) = (&p.parameters[j], p.values[j].unwrap_or(f64::INFINITY), &p.units[j]);
         println!(
             "  {:<12} {:>+10.4}   {what} = {:>+11.4e}   (value {v:.5e} {u})",
             n,

@@ -88,8 +88,8 @@ fn declared_outputs_match_their_specs() {
         assert_eq!(d[key], s[key], "{key}");
         assert_eq!(n[key], s[key], "{key}");
     }
-    assert_eq!(d["rms"], s["rms"]);
-    assert_eq!(d["ride"]["weighting"], "Wd");
+    assert_eq!(d["rms_acceleration"], s["rms_acceleration"]);
+    assert_eq!(d["weighting"], "Wd");
     // The velocity PSD is in the JSON as in the CSV: w^2 S_x.
     let f = d["f_hz"].as_array().expect("f");
     let (sx, sv) = (d["displacement_psd"].as_array().expect("x"), d["velocity_psd"].as_array().expect("v"));
@@ -110,14 +110,14 @@ fn declared_outputs_match_their_specs() {
 fn comfort_follows_the_output_axis() {
     let v =
         json(&["response", "emu17", "--speed", "30km/h", "--json", "--points", "300", "--output", "c.z@0,1.4,-1.5"]);
-    assert_eq!(v["ride"]["weighting"], "Wb");
-    assert_eq!(v["ride"]["axis"], "vertical");
-    assert!(v["ride"]["a_w_m_s2"].as_f64().is_some_and(|x| x > 0.0) && v["ride"]["sperling_wz"].is_number());
+    assert_eq!(v["weighting"], "Wb");
+    assert_eq!(v["ride_axis"], "vertical");
+    assert!(v["a_w_m_s2"].as_f64().is_some_and(|x| x > 0.0) && v["sperling_wz"].is_number());
     let text = ok(&["response", "emu17", "--speed", "30km/h", "--points", "300", "--output", "c.z@0,1.4,-1.5"]);
     assert!(text.contains("ride (vertical): Wb-weighted") && text.contains("vertical factor"), "{text}");
     let r = json(&["response", "emu17", "--speed", "30km/h", "--json", "--points", "300", "--output", "car_roll"]);
-    assert!(r["ride"]["a_w_m_s2"].is_null() && r["ride"]["note"].as_str().is_some_and(|s| s.contains("no ride index")));
-    assert!(r["rms"]["acceleration_g"].is_null());
+    assert!(r["a_w_m_s2"].is_null() && r["ride_note"].as_str().is_some_and(|s| s.contains("no ride index")));
+    assert!(r["rms_acceleration_g"].is_null());
     let text = ok(&["response", "emu17", "--speed", "30km/h", "--points", "300", "--output", "car_roll"]);
     assert!(text.contains("ride: no ride index for a roll output") && !text.contains(" g)"), "{text}");
 }

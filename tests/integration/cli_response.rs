@@ -67,7 +67,7 @@ fn response_json_geometry_and_rms() {
     }
     assert_eq!(j["psd"], "fra5-alignment");
     assert_eq!(j["psd_constants_verified"], false);
-    let rms = j["rms"]["displacement"].as_f64().expect("rms");
+    let rms = j["rms_displacement"].as_f64().expect("rms");
     assert!(rms.is_finite() && rms > 0.0);
     // --plot FILE writes the two PSD plots, FILE with _displacement and
     // _acceleration suffixes, both passing the layout checks.
@@ -97,7 +97,7 @@ fn exact_and_paper_formula_on_the_coach() {
             "--formula",
             formula,
         ]));
-        j["rms"]["acceleration"].as_f64().expect("rms")
+        j["rms_acceleration"].as_f64().expect("rms")
     };
     let (e, p) = (rms("c.y", "exact"), rms("c.y", "paper"));
     assert!((e / p - 1.0).abs() < 1e-7, "car cg: {e} vs {p}");

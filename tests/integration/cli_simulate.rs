@@ -49,7 +49,8 @@ fn simulate_linear_matches_response_and_writes_files() {
         "{header}"
     );
     let col: Vec<f64> = lines.map(|l| l.split(',').nth(6).and_then(|x| x.parse().ok()).expect("value")).collect();
-    assert_eq!(col.len(), 120_001);
+    // One period of the record: 1 km at 1/120 m is 120,000 samples (the FFT takes any length).
+    assert_eq!(col.len(), 120_000);
     let rms = (col.iter().map(|x| x * x).sum::<f64>() / col.len() as f64).sqrt();
     assert!((rms / d - 1.0).abs() < 1e-5, "CSV RMS {rms} vs printed {d}");
     for f in ["output1_displacement.svg", "output1_acceleration.svg", "track.svg"] {

@@ -51,27 +51,24 @@ fn stability_json() {
     assert!(lo < vc && vc < hi && hi - lo <= 0.001 / 3.6 + 1e-12, "0.001 km/h bracket (the default)");
     assert!(v["hunting_frequency_hz"].as_f64().unwrap_or(0.0) > 0.0);
     // One unstable interval, open at the top, starting at the critical speed.
-    let iv = v["unstable_intervals"].as_array().expect("intervals");
+    let iv = v["intervals"].as_array().expect("intervals");
     assert_eq!(iv.len(), 1, "{iv:?}");
-    assert_eq!(iv[0][0].as_f64(), Some(vc));
-    assert!(iv[0][1].is_null());
-    assert!(v["onsets"][0]["frequency_hz"].as_f64().unwrap_or(0.0) > 0.0);
-    // Rectangular tracked arrays: 40 speeds x 2n = 4 eigenvalues.
+    assert_eq!(iv[0]["from_m_s"].as_f64(), Some(vc));
+    assert!(iv[0]["to_m_s"].is_null() && iv[0]["offset"].is_null());
+    assert!(iv[0]["onset"]["mode"]["frequency_hz"].as_f64().unwrap_or(0.0) > 0.0);
+    assert_eq!(iv[0]["onset"]["mode"]["shape"].as_array().map(|a| a.len()), Some(2), "the onset's shape (2 DOFs)");
+    // Rectangular tracked arrays: 40 speeds x 2n = 4 eigenvalues [re, im].
     let t = &v["tracks"];
-    assert_eq!(t["speeds_m_s"].as_array().map(|a| a.len()), Some(40));
-    for key in ["eigenvalues_re", "eigenvalues_im", "frequency_hz", "damping_ratio"] {
-        let rows = t[key].as_array().expect(key);
-        assert_eq!(rows.len(), 40, "{key}");
-        assert!(rows.iter().all(|r| r.as_array().map(|a| a.len()) == Some(4)), "{key} is not 40 x 4");
-    }
+    assert_eq!(v["speeds_m_s"].as_array().map(|a| a.len()), Some(40));
+    let rows = t["eigenvalue"].as_array().expect("eigenvalue");
+    assert_eq!(rows.len(), 40);
+    assert!(rows.iter().all(|r| r.as_array().map(|a| a.len()) == Some(4)), "not 40 x 4");
     assert_eq!(t["label"].as_array().map(|a| a.len()), Some(4));
     // Tracking follows each branch continuously: from 100 km/h on, where a
     // 10 km/h step changes v by at most 10 % (the eigenvalues of this model
     // move at most about in proportion to v or 1/v), a branch moves by less
     // than half its magnitude and never jumps to its conjugate.
-    let re = t["eigenvalues_re"].as_array().expect("re");
-    let im = t["eigenvalues_im"].as_array().expect("im");
-    let at = |s: usize, b: usize| (re[s][b].as_f64().unwrap_or(0.0), im[s][b].as_f64().unwrap_or(0.0));
+    let at = |s: usize, b: usize| (rows[s][b][0].as_f64().unwrap_or(0.0), rows[s][b][1].as_f64().unwrap_or(0.0));
     for s in 10..40 {
         for b in 0..4 {
             let (x0, y0) = at(s - 1, b);
@@ -138,10 +135,10 @@ fn sensitivity_ranks_parameters() {
     let (so, se) = text(&o);
     assert!(o.status.success(), "{se}");
     let v: serde_json::Value = serde_json::from_str(&so).expect("json");
-    let s = v["sensitivities"].as_array().expect("list");
-    assert!(s.len() > 10);
-    let first = s[0]["normalized"].as_f64().unwrap_or(0.0).abs();
-    let last = s[s.len() - 1]["normalized"].as_f64().unwrap_or(0.0).abs();
+    let rank = v["ranking"].as_array().expect("ranking");
+    assert!(rank.len() > 10);
+    let at = |k: usize| v["normalized"][rank[k].as_u64().unwrap_or(0) as usize].as_f64().unwrap_or(0.0).abs();
+    let (first, last) = (at(0), at(rank.len() - 1));
     assert!(first >= last && first > 0.01, "ranked by |normalized|");
     let o = rail(&["sensitivity", "emu17_paper", "--of", "modes"]);
     let (so, se) = text(&o);
@@ -228,7 +225,7 @@ fn damped_modes_at_one_speed() {
     let modes = v["modes"].as_array().expect("modes");
     assert!((17..=34).contains(&modes.len()), "{} modes", modes.len());
     for m in modes {
-        assert_eq!(m["shape_magnitude_phase_deg"].as_array().map(|a| a.len()), Some(17));
+        assert_eq!(m["shape"].as_array().map(|a| a.len()), Some(17));
         assert!(m["label"].as_str().is_some_and(|l| !l.is_empty()));
         let (re, im) = (m["eigenvalue"][0].as_f64().unwrap_or(f64::NAN), m["eigenvalue"][1].as_f64().unwrap_or(-1.0));
         assert!(im >= 0.0 && re.is_finite());

@@ -14,25 +14,25 @@ fn contact_json_has_jumps_conicity_parameters_and_plots() {
     let dir = tmp("contact-json");
     let out = dir.to_string_lossy().into_owned();
     let v = json(&["contact", "s1002", "uic60", "--json", "--out", &out]);
-    let jumps: Vec<f64> = v["jumps"].as_array().expect("jumps").iter().filter_map(|j| j["y_mm"].as_f64()).collect();
+    let jumps: Vec<f64> =
+        v["jumps"].as_array().expect("jumps").iter().filter_map(|j| j["y_m"].as_f64().map(|y| y * 1e3)).collect();
     assert_eq!(jumps.len(), 6, "{jumps:?}");
     assert!((jumps[3] - 0.2080).abs() < 1e-3 && (jumps[5] - 6.2504).abs() < 1e-3, "{jumps:?}");
     let c3 =
-        v["conicity"].as_array().expect("conicity").iter().find(|c| c["amplitude_mm"] == 3.0).expect("3 mm").clone();
+        v["conicity"].as_array().expect("conicity").iter().find(|c| c["amplitude_m"] == 0.003).expect("3 mm").clone();
     assert!((c3["en15302"].as_f64().expect("en15302") - LAMBDA_3MM).abs() < 5e-4, "{c3}");
     let p = &v["parameters"];
     assert_eq!(p["lambda_e"], c3["en15302"]);
     assert!(p["sigma"].as_f64().expect("sigma") > 0.0 && p["epsilon"].as_f64().expect("epsilon") > 0.0);
     // The shifts: y from -12 to 12 mm, Delta r odd.
-    let y = v["shifts"]["y_mm"].as_array().expect("y");
-    let dr = v["shifts"]["delta_r_mm"].as_array().expect("dr");
+    let y = v["y_m"].as_array().expect("y");
+    let dr = v["delta_r_m"].as_array().expect("dr");
     assert_eq!(y.len(), dr.len());
     let (first, last) = (dr[0].as_f64().expect("dr"), dr[dr.len() - 1].as_f64().expect("dr"));
-    assert!((first + last).abs() < 1e-9 && last > 20.0, "{first} {last}");
-    for f in v["plots"].as_array().expect("plots") {
-        let path = f.as_str().expect("path");
-        let svg = std::fs::read_to_string(path).expect("plot written");
-        assert!(svg.starts_with("<svg"), "{path}");
+    assert!((first + last).abs() < 1e-12 && last > 0.020, "{first} {last}");
+    for f in ["delta_r.svg", "contact_angles.svg", "roll.svg", "profiles.svg"] {
+        let svg = std::fs::read_to_string(dir.join(f)).expect("plot written");
+        assert!(svg.starts_with("<svg"), "{f}");
     }
     assert!(dir.join("contact.csv").exists() && dir.join("delta_r.svg").exists());
     assert!(assert_layout_ok(&[&dir]) >= 3, "the contact plots pass the layout checks");

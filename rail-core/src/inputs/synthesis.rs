@@ -3,8 +3,9 @@
 //!
 //! # Method: sum of harmonics on the record's Fourier grid
 //!
-//! The record over one period `L = N ds` (`N` a power of two, `ds` the
-//! spatial step) is
+//! The record over one period `L = N ds` (`N = ceil(length / ds)`, at
+//! least 8: the period is the length asked for to within one step; `ds`
+//! the spatial step) is
 //!
 //! ```text
 //! r(s) = Re sum_m c_m e^{i 2 pi n_m s},   n_m = m / L  [cycles/m],   n1 <= n_m-cell <= n2
@@ -152,7 +153,7 @@ impl Amplitudes {
 pub struct SynthesisSpec {
     /// Wavenumber band `(n1, n2)` [cycles/m], `0 < n1 < n2 < 1 / (2 step)`.
     pub band: (f64, f64),
-    /// Minimum track length [m]; the period is the next `2^k step` above it.
+    /// Minimum track length [m]; the period is the next whole number of steps above it.
     pub length_m: f64,
     /// Spatial step [m].
     pub step_m: f64,
@@ -169,7 +170,7 @@ pub struct TrackRecord {
     pub spectrum: String,
     /// What was synthesized.
     pub spec: SynthesisSpec,
-    /// Number of samples in one period (a power of two).
+    /// Number of samples in one period.
     pub samples: usize,
     /// Harmonic index `m` (wavenumber `m / period`) and coefficient `c_m` [m].
     harmonics: Vec<(usize, Complex64)>,
@@ -210,7 +211,9 @@ impl TrackRecord {
                 spec.length_m, spec.step_m
             )));
         }
-        let samples = (want as usize).max(8).next_power_of_two();
+        // Any N: the FFT is mixed-radix (linalg::fft), so the period is the
+        // requested length rounded up to a whole step, not to a power of two.
+        let samples = (want as usize).max(8);
         let period = samples as f64 * spec.step_m;
         if n1 * period < 1.0 {
             return Err(err(format!(
@@ -438,7 +441,7 @@ mod tests {
             table,
         ] {
             let rec = TrackRecord::synthesize(&s, &spec(Amplitudes::Deterministic, 3, 2000.0, 0.25)).expect("record");
-            assert_eq!(rec.samples, 8192);
+            assert_eq!(rec.samples, 8000);
             let (r, _) = rec.sample(0.0, rec.samples).expect("samples");
             let ms = r.iter().map(|x| x * x).sum::<f64>() / r.len() as f64;
             let want = s.band_variance(0.01, 1.0).expect("band");
@@ -498,7 +501,7 @@ mod tests {
         let s = TrackSpectrum::by_name("erri-high-alignment").expect("spectrum");
         for amplitudes in [Amplitudes::Deterministic, Amplitudes::Rayleigh] {
             let rec = TrackRecord::synthesize(&s, &spec(amplitudes, 11, 26000.0, 0.1)).expect("record");
-            assert_eq!(rec.samples, 1 << 18);
+            assert_eq!(rec.samples, 260_000);
             let (r, _) = rec.sample(0.0, rec.samples).expect("samples");
             let w = welch(&r, 1.0 / 0.1, 1024).expect("welch");
             let (lo, hi) = (chi_square_quantile(w.dof, -Z_975) / w.dof, chi_square_quantile(w.dof, Z_975) / w.dof);

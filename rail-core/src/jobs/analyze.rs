@@ -36,8 +36,8 @@ pub struct Request {
 pub struct Parameter {
     /// Name.
     pub name: String,
-    /// Value [SI].
-    pub value: f64,
+    /// Value [SI]; `None` where it is not finite (`R_w = inf`: JSON has no infinity).
+    pub value: Option<f64>,
     /// SI unit.
     pub unit: String,
     /// Its definition in the file.
@@ -191,7 +191,7 @@ pub fn run(asm: &Assembler, p: &[f64], req: &Request, progress: &dyn Fn()) -> Re
         .enumerate()
         .map(|(j, q)| Parameter {
             name: q.name.clone(),
-            value: p[j],
+            value: super::finite(p[j]),
             unit: q.si_unit().unwrap_or_default(),
             definition: q.text.clone(),
             source: q.source.clone(),

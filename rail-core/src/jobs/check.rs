@@ -17,12 +17,21 @@ pub struct CheckedModel {
     pub inputs: Vec<String>,
     /// Number of parameters.
     pub parameters: usize,
-    /// Structurally non-zero entries per matrix (name, count).
-    pub matrix_entries: Vec<(String, usize)>,
+    /// Structurally non-zero entries per matrix.
+    pub matrices: Vec<MatrixEntries>,
     /// Whether some contact force depends on the speed (creep).
     pub creep: bool,
     /// The model's warnings.
     pub warnings: Vec<String>,
+}
+
+/// The structurally non-zero entries of one matrix.
+#[derive(Clone, Debug, Serialize)]
+pub struct MatrixEntries {
+    /// Matrix name (`M`, `K_contact`, ...).
+    pub name: String,
+    /// Number of structurally non-zero entries.
+    pub entries: usize,
 }
 
 /// One model of `rail check`: loaded, or why not.
@@ -62,11 +71,14 @@ pub fn run(specs: &[String]) -> Result<Check, JobError> {
                             dofs: m.dof_names(),
                             inputs: m.inputs.iter().map(|i| i.name.clone()).collect(),
                             parameters: m.parameters.len(),
-                            matrix_entries: asm
+                            matrices: asm
                                 .system
                                 .matrices()
                                 .into_iter()
-                                .map(|(k, mat)| (k.name().to_string(), mat.entries.len()))
+                                .map(|(k, mat)| MatrixEntries {
+                                    name: k.name().to_string(),
+                                    entries: mat.entries.len(),
+                                })
                                 .collect(),
                             creep: m.has_creep(),
                             warnings: m.warnings.clone(),

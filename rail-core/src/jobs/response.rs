@@ -232,6 +232,8 @@ pub struct Response {
     pub leading_input: String,
     /// Every input.
     pub inputs: Vec<String>,
+    /// Each input's position x [m] (x = direction of travel).
+    pub input_x_m: Vec<f64>,
     /// Each input's distance behind the leader [m].
     pub distance_behind_leader_m: Vec<f64>,
     /// Each input's time lag [s].
@@ -310,6 +312,7 @@ pub fn of(asm: &Assembler, problem: &Problem, r: &SpeedResponse) -> Result<Respo
             method: format!("{:?}", r.method).to_lowercase(),
             leading_input: g.names[g.lead].clone(),
             inputs: g.names.clone(),
+            input_x_m: g.x.clone(),
             distance_behind_leader_m: g.behind.clone(),
             lags_s: r.lags_s.clone(),
             band_hz: [r.rms.band_hz.0, r.rms.band_hz.1],

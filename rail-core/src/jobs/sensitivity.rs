@@ -14,15 +14,16 @@ pub struct Parameters {
     pub parameters: Vec<String>,
     /// SI units ("-" where the model declares none).
     pub units: Vec<String>,
-    /// Values as used [SI].
-    pub values: Vec<f64>,
+    /// Values as used [SI]; `None` where a value is not finite (JSON has
+    /// no infinity: `R_w = inf`, the straight generator of a coned tread).
+    pub values: Vec<Option<f64>>,
 }
 
 fn parameters(asm: &Assembler, p: &[f64]) -> Parameters {
     Parameters {
         parameters: asm.model.parameters.iter().map(|q| q.name.clone()).collect(),
         units: asm.model.parameters.iter().map(|q| q.si_unit().unwrap_or_else(|| "-".into())).collect(),
-        values: p.to_vec(),
+        values: p.iter().copied().map(finite).collect(),
     }
 }
 

@@ -1,5 +1,6 @@
-//! Radix-2 fast Fourier transform and Welch's averaged-periodogram PSD
-//! estimate, for synthesizing track records and analysing time records.
+//! The fast Fourier transform (any length, by `rustfft`) and Welch's
+//! averaged-periodogram PSD estimate, for synthesizing track records and
+//! analysing time records.
 //!
 //! # Transform convention
 //!
@@ -8,10 +9,12 @@
 //! inverse:  x_j = sum_{k=0}^{N-1} X_k e^{+2 pi i j k / N}     (no 1/N factor)
 //! ```
 //!
-//! `N` must be a power of two (iterative Cooley-Tukey, decimation in time,
-//! bit-reversed input order; Cooley & Tukey, Math. Comp. 19 (1965) 297-301).
-//! The twiddle factors are computed directly with `sin_cos` (not by
-//! recurrence), so the rounding error grows like `log2 N` ulps.
+//! Any `N >= 1`: `rustfft` plans a mixed-radix (and Bluestein for large
+//! prime factors) transform, so a synthesized track's period is the length
+//! asked for, not the next power of two of samples (a radix-2 transform
+//! written here until issue 20 forced a 1456.4 m request to a 2912.7 m
+//! period; the record then held half of it and its RMS missed the band's by
+//! 9 %).
 //!
 //! # Welch PSD
 //!
@@ -47,8 +50,8 @@ use std::f64::consts::PI;
 /// Errors of the transform and the estimate; every message says what was expected.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum FftError {
-    #[error("FFT length {0}: expected a power of two >= 1")]
-    /// A transform length that is not a power of two.
+    #[error("FFT length {0}: expected at least one sample")]
+    /// An empty transform.
     Length(usize),
     #[error("Welch segment length {segment}: expected a power of two >= 8 and <= the record length {len}")]
     /// A Welch segment length that is not a power of two in range.
@@ -66,46 +69,16 @@ pub enum FftError {
     NonFinite(usize),
 }
 
-/// In-place FFT of `x` (length a power of two); `inverse` selects the sign
-/// `+` of the exponent (no `1/N` scaling, see the module docs).
+/// In-place FFT of `x` (any length >= 1); `inverse` selects the sign `+`
+/// of the exponent (no `1/N` scaling, see the module docs).
 pub fn fft_in_place(x: &mut [Complex64], inverse: bool) -> Result<(), FftError> {
     let n = x.len();
-    if n == 0 || !n.is_power_of_two() {
+    if n == 0 {
         return Err(FftError::Length(n));
     }
-    let bits = n.trailing_zeros();
-    if bits > 0 {
-        for i in 0..n {
-            let j = i.reverse_bits() >> (usize::BITS - bits);
-            if j > i {
-                x.swap(i, j);
-            }
-        }
-    }
-    let sign = if inverse { 1.0 } else { -1.0 };
-    // Twiddles of the largest stage, reused by the smaller ones with a stride.
-    let half = n / 2;
-    let tw: Vec<Complex64> = (0..half)
-        .map(|k| {
-            let (s, c) = (sign * 2.0 * PI * k as f64 / n as f64).sin_cos();
-            Complex64::new(c, s)
-        })
-        .collect();
-    let mut len = 2;
-    while len <= n {
-        let stride = n / len;
-        let h = len / 2;
-        for start in (0..n).step_by(len) {
-            for k in 0..h {
-                let w = tw[k * stride];
-                let a = x[start + k];
-                let b = x[start + k + h] * w;
-                x[start + k] = a + b;
-                x[start + k + h] = a - b;
-            }
-        }
-        len *= 2;
-    }
+    let mut planner = rustfft::FftPlanner::<f64>::new();
+    let plan = if inverse { planner.plan_fft_inverse(n) } else { planner.plan_fft_forward(n) };
+    plan.process(x);
     Ok(())
 }
 
@@ -202,11 +175,11 @@ pub fn chi_square_quantile(nu: f64, z: f64) -> f64 {
 mod tests {
     use super::*;
 
-    /// Against the O(N^2) definition, forward and inverse, N = 1 .. 256.
+    /// Against the O(N^2) definition, forward and inverse, powers of two
+    /// and mixed radices (6, 12, 100, 97 prime, 257 prime, 1000).
     #[test]
     fn matches_the_direct_dft() {
-        for bits in 0..=8 {
-            let n = 1usize << bits;
+        for n in [1usize, 2, 4, 8, 6, 12, 97, 100, 256, 257, 1000] {
             let x: Vec<Complex64> =
                 (0..n).map(|j| Complex64::new((j as f64 * 0.37).sin() + 0.1, (j as f64 * 1.3).cos())).collect();
             for inverse in [false, true] {
@@ -223,7 +196,7 @@ mod tests {
                 }
             }
         }
-        assert_eq!(fft_in_place(&mut [Complex64::new(0.0, 0.0); 6], false), Err(FftError::Length(6)));
+        assert_eq!(fft_in_place(&mut [], false), Err(FftError::Length(0)));
     }
 
     /// A sinusoid of amplitude A at a bin centre: its PSD integrates to the

@@ -2,9 +2,9 @@
 //! interval shaded on the damping and frequency plots, speeds marked along
 //! the root-locus branches.
 
+use rail_core::jobs::stability;
 use rail_core::report::check::check_svg;
 use rail_core::report::figures::{locus_marks, stability_figures};
-use rail_core::stability::{root_locus, StabilityCriterion};
 
 /// wagon2 with the override of `eigen_models::two_unstable_intervals_on_the_wagon`
 /// (k_px = 0.8 MN/m, lambda_e = 0.1) on 10:400:10 km/h has two unstable
@@ -17,9 +17,14 @@ use rail_core::stability::{root_locus, StabilityCriterion};
 #[test]
 fn every_unstable_interval_is_shaded() {
     let (asm, p, grid) = crate::util::wagon2_two_intervals();
-    let r = root_locus(&asm, &p, &grid, &StabilityCriterion::default(), &mut |_, _| {}).expect("sweep");
+    let req = stability::Request {
+        speeds_m_s: grid,
+        tolerance_m_s: rail_core::stability::DEFAULT_SPEED_TOLERANCE,
+        shapes_at_m_s: Vec::new(),
+    };
+    let (r, _) = stability::run(&asm, &p, &req, &mut |_, _| {}).expect("sweep");
     assert_eq!(r.intervals.len(), 2, "{:?}", r.intervals);
-    let figs = stability_figures("wagon2", &r);
+    let figs = stability_figures(&r);
     for (stem, plot) in &figs {
         let svg = plot.to_svg().expect("svg");
         let found = check_svg(&svg).expect("parses");

@@ -71,8 +71,8 @@ pub struct SimulateJob<'a> {
     pub spectrum: &'a TrackSpectrum,
     /// Speed [m/s].
     pub speed_m_s: f64,
-    /// Track length [m] to simulate (the record's period is the next power
-    /// of two of samples above it and above the longest wavelength `v / f1`).
+    /// Track length [m] to simulate (the record's period is this length,
+    /// rounded up to a whole step, and at least the longest wavelength `v / f1`).
     pub length_m: f64,
     /// Output rate [Hz]: the time step is `1 / rate`, the spatial step `v / rate`.
     pub rate_hz: f64,
