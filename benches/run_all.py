@@ -51,6 +51,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 RESULTS = ROOT / "benches" / "results"
+TARGET = Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
@@ -227,7 +228,7 @@ def bench_decomposition(rail, note):
     lb = load()
     subprocess.run(["cargo", "bench", "--bench", "eigen", "--", "--warm-up-time", "1", "--measurement-time", "3",
                     "new_decompose"], cwd=ROOT, check=True, capture_output=True)
-    est = next((ROOT / "target" / "criterion").rglob("new_decompose/new/estimates.json"))
+    est = next((TARGET / "criterion").rglob("new_decompose/new/estimates.json"))
     rail_us = json.loads(est.read_text())["median"]["point_estimate"] / 1e3
     a = eigen_peer.Peer(eigen_peer.matrices(str(rail), ROOT / "models" / "emu17.toml", 1.0)).a(100 / 3.6)
     best = float("inf")
@@ -263,7 +264,7 @@ def bench_assembly(rail, note):
     lb = load()
     subprocess.run(["cargo", "bench", "--bench", "assembly", "--", "--warm-up-time", "1", "--measurement-time", "2"],
                    cwd=ROOT, check=True, capture_output=True)
-    crit = ROOT / "target" / "criterion"
+    crit = TARGET / "criterion"
 
     def us(group, name):
         return json.loads((crit / group / name / "new" / "estimates.json").read_text())["median"]["point_estimate"] / 1e3
@@ -291,7 +292,7 @@ BENCHES = {
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("--rail", default=str(ROOT / "target" / "release" / "rail"))
+    ap.add_argument("--rail", default=str(TARGET / "release" / "rail"))
     ap.add_argument("--only", default=",".join(BENCHES))
     ap.add_argument("--skip-slow", action="store_true", help="leave out stability_fine (minutes)")
     ap.add_argument("--note", default="", help="recorded in every results file (e.g. 'machine loaded by builds')")

@@ -204,7 +204,10 @@ impl TrackRecord {
                 0.5 / n2
             )));
         }
-        let want = (spec.length_m / spec.step_m).ceil();
+        // Whole steps to the length, rounding up; a ratio within round-off
+        // of a whole number (1000 m at 1/120 m) is that number.
+        let q = spec.length_m / spec.step_m;
+        let want = if (q - q.round()).abs() <= 1e-9 * q.max(1.0) { q.round() } else { q.ceil() };
         if want > (1u64 << 26) as f64 {
             return Err(err(format!(
                 "{want} samples (length {} m at {} m): expected at most 2^26 = 67108864",

@@ -234,7 +234,9 @@ mod tests {
         let spectrum = TrackSpectrum::by_name("erri-high-alignment").expect("spectrum");
         let spec = SynthesisSpec {
             band: (0.05, 0.3),
-            length_m: 100.0,
+            // 16384 samples: the period any FFT length allows, kept from
+            // the radix-2 days so that the expected values stay those measured.
+            length_m: 16384.0 * v * 1e-3,
             step_m: v * 1e-3,
             amplitudes: Amplitudes::Deterministic,
             seed: 4,
@@ -337,7 +339,8 @@ mod monte_carlo {
         let h = 1e-3;
         let spec = |amplitudes, seed| SynthesisSpec {
             band: (grid.start_hz / v, grid.stop_hz / v),
-            length_m: 60.0 * v,
+            // T = 65.536 s (2^16 steps), the period of the documented measurements.
+            length_m: 65_536.0 * v * h,
             step_m: v * h,
             amplitudes,
             seed,
