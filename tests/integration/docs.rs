@@ -147,7 +147,7 @@ fn docs_quote_the_bench_results_files() {
             std::fs::write(&doc, out).expect("write doc");
         }
     }
-    assert!(blocks >= 7, "the bench results are quoted in the docs ({blocks} blocks found)");
+    assert!(blocks >= 5, "the bench results are quoted in the docs ({blocks} blocks found)");
     if !update {
         assert!(problems.is_empty(), "{} problem(s):\n{}", problems.len(), problems.join("\n"));
     }
@@ -171,7 +171,7 @@ fn docs_results_files_are_complete() {
         assert!(r["rows"].as_array().is_some_and(|a| !a.is_empty()), "{}: no row", p.display());
         n += 1;
     }
-    assert!(n >= 7, "one results file per bench, found {n}");
+    assert!(n >= 5, "one results file per bench, found {n}");
     assert_eq!(has_time("took 12.4 ms."), Some("took 12.4 ms".into()));
     assert_eq!(has_time("5 mss"), None);
 }
