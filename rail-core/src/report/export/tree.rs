@@ -104,32 +104,244 @@ pub fn to_arrays<T: Serialize + ?Sized>(value: &T) -> Result<Arrays, ExportError
 
 /// The first number in `value` that is not finite, as its path
 /// (`modes[3].shape[2]`) and value; `None` when every number is finite.
+/// The check walks the value without allocating ([`FiniteSer`]); only a
+/// value that fails it is serialized again into a tree to name the place.
 pub fn first_non_finite<T: Serialize + ?Sized>(value: &T) -> Result<Option<(String, f64)>, ExportError> {
-    fn walk(n: &Node, path: &mut String) -> Option<(String, f64)> {
-        let len = path.len();
-        let found = match n {
-            Node::Num(x) if !x.is_finite() => Some((path.clone(), *x)),
-            Node::Cx(z) if !z.re.is_finite() => Some((path.clone(), z.re)),
-            Node::Cx(z) if !z.im.is_finite() => Some((path.clone(), z.im)),
+    if value.serialize(FiniteSer).is_ok() {
+        return Ok(None);
+    }
+    enum Seg<'a> {
+        Index(usize),
+        Key(&'a str),
+    }
+    fn walk<'a>(n: &'a Node, path: &mut Vec<Seg<'a>>) -> Option<f64> {
+        match n {
+            Node::Num(x) if !x.is_finite() => Some(*x),
+            Node::Cx(z) if !z.re.is_finite() => Some(z.re),
+            Node::Cx(z) if !z.im.is_finite() => Some(z.im),
             Node::Seq(items) => items.iter().enumerate().find_map(|(i, x)| {
-                path.truncate(len);
-                path.push_str(&format!("[{i}]"));
-                walk(x, path)
+                path.push(Seg::Index(i));
+                let r = walk(x, path);
+                if r.is_none() {
+                    path.pop();
+                }
+                r
             }),
             Node::Map(fields) => fields.iter().find_map(|(k, x)| {
-                path.truncate(len);
-                if !path.is_empty() {
-                    path.push('.');
+                path.push(Seg::Key(k));
+                let r = walk(x, path);
+                if r.is_none() {
+                    path.pop();
                 }
-                path.push_str(k);
-                walk(x, path)
+                r
             }),
             _ => None,
-        };
-        path.truncate(len);
-        found
+        }
     }
-    Ok(walk(&to_node(value)?, &mut String::new()))
+    let tree = to_node(value)?;
+    let mut path = Vec::new();
+    Ok(walk(&tree, &mut path).map(|x| {
+        let mut text = String::new();
+        for seg in &path {
+            match seg {
+                Seg::Index(i) => text.push_str(&format!("[{i}]")),
+                Seg::Key(k) if text.is_empty() => text.push_str(k),
+                Seg::Key(k) => {
+                    text.push('.');
+                    text.push_str(k);
+                }
+            }
+        }
+        (text, x)
+    }))
+}
+
+/// A serializer that only checks that every float is finite (no
+/// allocation): `Err` at the first that is not.
+struct FiniteSer;
+
+fn non_finite() -> ExportError {
+    ExportError::Value("a number is not finite".into())
+}
+
+impl ser::Serializer for FiniteSer {
+    type Ok = ();
+    type Error = ExportError;
+    type SerializeSeq = FiniteSer;
+    type SerializeTuple = FiniteSer;
+    type SerializeTupleStruct = FiniteSer;
+    type SerializeTupleVariant = FiniteSer;
+    type SerializeMap = FiniteSer;
+    type SerializeStruct = FiniteSer;
+    type SerializeStructVariant = FiniteSer;
+
+    fn serialize_bool(self, _: bool) -> Result<(), ExportError> {
+        Ok(())
+    }
+    fn serialize_i8(self, _: i8) -> Result<(), ExportError> {
+        Ok(())
+    }
+    fn serialize_i16(self, _: i16) -> Result<(), ExportError> {
+        Ok(())
+    }
+    fn serialize_i32(self, _: i32) -> Result<(), ExportError> {
+        Ok(())
+    }
+    fn serialize_i64(self, _: i64) -> Result<(), ExportError> {
+        Ok(())
+    }
+    fn serialize_u8(self, _: u8) -> Result<(), ExportError> {
+        Ok(())
+    }
+    fn serialize_u16(self, _: u16) -> Result<(), ExportError> {
+        Ok(())
+    }
+    fn serialize_u32(self, _: u32) -> Result<(), ExportError> {
+        Ok(())
+    }
+    fn serialize_u64(self, _: u64) -> Result<(), ExportError> {
+        Ok(())
+    }
+    fn serialize_f32(self, v: f32) -> Result<(), ExportError> {
+        if v.is_finite() {
+            Ok(())
+        } else {
+            Err(non_finite())
+        }
+    }
+    fn serialize_f64(self, v: f64) -> Result<(), ExportError> {
+        if v.is_finite() {
+            Ok(())
+        } else {
+            Err(non_finite())
+        }
+    }
+    fn serialize_char(self, _: char) -> Result<(), ExportError> {
+        Ok(())
+    }
+    fn serialize_str(self, _: &str) -> Result<(), ExportError> {
+        Ok(())
+    }
+    fn serialize_bytes(self, _: &[u8]) -> Result<(), ExportError> {
+        Ok(())
+    }
+    fn serialize_none(self) -> Result<(), ExportError> {
+        Ok(())
+    }
+    fn serialize_some<T: Serialize + ?Sized>(self, value: &T) -> Result<(), ExportError> {
+        value.serialize(self)
+    }
+    fn serialize_unit(self) -> Result<(), ExportError> {
+        Ok(())
+    }
+    fn serialize_unit_struct(self, _: &'static str) -> Result<(), ExportError> {
+        Ok(())
+    }
+    fn serialize_unit_variant(self, _: &'static str, _: u32, _: &'static str) -> Result<(), ExportError> {
+        Ok(())
+    }
+    fn serialize_newtype_struct<T: Serialize + ?Sized>(self, _: &'static str, value: &T) -> Result<(), ExportError> {
+        value.serialize(self)
+    }
+    fn serialize_newtype_variant<T: Serialize + ?Sized>(
+        self,
+        _: &'static str,
+        _: u32,
+        _: &'static str,
+        value: &T,
+    ) -> Result<(), ExportError> {
+        value.serialize(self)
+    }
+    fn serialize_seq(self, _: Option<usize>) -> Result<FiniteSer, ExportError> {
+        Ok(FiniteSer)
+    }
+    fn serialize_tuple(self, _: usize) -> Result<FiniteSer, ExportError> {
+        Ok(FiniteSer)
+    }
+    fn serialize_tuple_struct(self, _: &'static str, _: usize) -> Result<FiniteSer, ExportError> {
+        Ok(FiniteSer)
+    }
+    fn serialize_tuple_variant(
+        self,
+        _: &'static str,
+        _: u32,
+        _: &'static str,
+        _: usize,
+    ) -> Result<FiniteSer, ExportError> {
+        Ok(FiniteSer)
+    }
+    fn serialize_map(self, _: Option<usize>) -> Result<FiniteSer, ExportError> {
+        Ok(FiniteSer)
+    }
+    fn serialize_struct(self, _: &'static str, _: usize) -> Result<FiniteSer, ExportError> {
+        Ok(FiniteSer)
+    }
+    fn serialize_struct_variant(
+        self,
+        _: &'static str,
+        _: u32,
+        _: &'static str,
+        _: usize,
+    ) -> Result<FiniteSer, ExportError> {
+        Ok(FiniteSer)
+    }
+}
+
+macro_rules! finite_compound {
+    ($($tr:ident :: $m:ident),*) => {$(
+        impl ser::$tr for FiniteSer {
+            type Ok = ();
+            type Error = ExportError;
+            fn $m<T: Serialize + ?Sized>(&mut self, value: &T) -> Result<(), ExportError> {
+                value.serialize(FiniteSer)
+            }
+            fn end(self) -> Result<(), ExportError> {
+                Ok(())
+            }
+        }
+    )*};
+}
+finite_compound!(
+    SerializeSeq::serialize_element,
+    SerializeTuple::serialize_element,
+    SerializeTupleStruct::serialize_field,
+    SerializeTupleVariant::serialize_field
+);
+
+impl ser::SerializeMap for FiniteSer {
+    type Ok = ();
+    type Error = ExportError;
+    fn serialize_key<T: Serialize + ?Sized>(&mut self, key: &T) -> Result<(), ExportError> {
+        key.serialize(FiniteSer)
+    }
+    fn serialize_value<T: Serialize + ?Sized>(&mut self, value: &T) -> Result<(), ExportError> {
+        value.serialize(FiniteSer)
+    }
+    fn end(self) -> Result<(), ExportError> {
+        Ok(())
+    }
+}
+
+impl ser::SerializeStruct for FiniteSer {
+    type Ok = ();
+    type Error = ExportError;
+    fn serialize_field<T: Serialize + ?Sized>(&mut self, _: &'static str, value: &T) -> Result<(), ExportError> {
+        value.serialize(FiniteSer)
+    }
+    fn end(self) -> Result<(), ExportError> {
+        Ok(())
+    }
+}
+
+impl ser::SerializeStructVariant for FiniteSer {
+    type Ok = ();
+    type Error = ExportError;
+    fn serialize_field<T: Serialize + ?Sized>(&mut self, _: &'static str, value: &T) -> Result<(), ExportError> {
+        value.serialize(FiniteSer)
+    }
+    fn end(self) -> Result<(), ExportError> {
+        Ok(())
+    }
 }
 
 /// Sequences of maps become maps of sequences (struct of arrays), bottom up.
