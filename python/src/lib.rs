@@ -150,7 +150,7 @@ fn arrays_dict<'py>(py: Python<'py>, arrays: &Arrays) -> PyResult<Bound<'py, PyD
         let mut d = top.clone();
         for part in parts {
             let next = match d.get_item(part)? {
-                Some(x) => x.downcast_into::<PyDict>()?,
+                Some(x) => x.cast_into::<PyDict>()?,
                 None => {
                     let n = PyDict::new(py);
                     d.set_item(part, &n)?;
