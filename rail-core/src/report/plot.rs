@@ -1277,7 +1277,7 @@ mod tests {
                     .split('"')
                     .next()
                     .unwrap_or("")
-                    .split(|c: char| c == ' ' || c == 'M' || c == 'L')
+                    .split([' ', 'M', 'L'])
                     .filter_map(|t| t.parse().ok())
                     .collect();
                 nums.chunks(2).filter(|c| c.len() == 2).map(|c| (c[0], c[1])).collect::<Vec<_>>()
