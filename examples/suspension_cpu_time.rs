@@ -54,8 +54,6 @@ fn run(file: &str, kmh: f64) -> (f64, SimulateReport) {
             },
             integrator: Rosenbrock23 { rtol: 1e-4, atol: 1e-7, h_max: 1.0 / 500.0 },
         }),
-        out_dir: None,
-        png: false,
         path_name: "dynamic",
     };
     let mut best = f64::INFINITY;

@@ -29,35 +29,6 @@ use super::DofKind;
 use crate::symbolic::Expr;
 use std::f64::consts::PI;
 
-/// Lines for `rail check`: the internal states and the nonlinear
-/// elements of `model` (none for a model with neither).
-pub fn summary(model: &super::Model) -> Vec<String> {
-    let mut out = Vec::new();
-    let names = model.internal_names();
-    if !names.is_empty() {
-        out.push(format!(
-            "internal states: {} (x = [q; q'; z], {} states): {}",
-            names.len(),
-            model.nstate(),
-            names.join(" ")
-        ));
-    }
-    let mut seen: Vec<&str> = Vec::new();
-    for e in model.elements.iter().filter(|e| e.equivalent().is_some()) {
-        if !seen.contains(&e.name.as_str()) {
-            seen.push(&e.name);
-            let copies = model.elements.iter().filter(|o| o.name == e.name).count();
-            out.push(format!(
-                "nonlinear: {} '{}' ({copies} cop{})",
-                e.kind_word(),
-                e.name,
-                if copies == 1 { "y" } else { "ies" }
-            ));
-        }
-    }
-    out
-}
-
 /// Which side of a bump stop acts (a stop on one side of the clearance).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Sides {
