@@ -23,10 +23,16 @@ pub(crate) struct ModelArgs {
 }
 
 /// The assembler of `model` with `--linearize`; says on stderr how the
-/// model's nonlinear elements are linearised, if it has any.
+/// model's nonlinear elements are linearised, if it has any (the results
+/// carry the same note, `rail_core::jobs::About::linear`).
 pub(crate) fn assembler(model: Model, m: &ModelArgs) -> anyhow::Result<Assembler> {
-    let rule = rail_core::model::elements::Linearization::parse(&m.linearize)
-        .map_err(|e| anyhow::anyhow!("--linearize: {e}"))?;
+    linearized(model, &m.linearize)
+}
+
+/// The assembler of `model` with the `--linearize` rule `rule`.
+pub(crate) fn linearized(model: Model, rule: &str) -> anyhow::Result<Assembler> {
+    let rule =
+        rail_core::model::elements::Linearization::parse(rule).map_err(|e| anyhow::anyhow!("--linearize: {e}"))?;
     let asm = Assembler::new(model)?.with_linearization(rule);
     if let Some(note) = asm.linearization_note() {
         eprintln!(

@@ -1,13 +1,12 @@
 //! `rail fit`: update a model's parameters from measured modes, receptances
 //! or a measured critical speed (`rail_core::jobs::fit`, docs/fit.md), with
-//! the identifiability report, the rewritten model and two plots.
+//! the identifiability report, the rewritten model and two plots
+//! (`rail_core::report::figures::fit`).
 
-use super::common::{load, parse_sets};
+use super::common::{linearized, load, parse_sets, print_json, ExportArgs};
 use clap::Args;
 use rail_core::analysis::fit::data::MeasuredData;
-use rail_core::assemble::Assembler;
 use rail_core::jobs::fit::{self, FitOptions, FitResult};
-use rail_core::plot::{Along, Marker, Plot, Series};
 use std::path::{Path, PathBuf};
 
 /// Arguments of `rail fit`.
@@ -33,6 +32,11 @@ pub struct FitArgs {
     /// Override a parameter that is not fitted, NAME=VALUE (repeatable).
     #[arg(long = "set", value_name = "NAME=VALUE")]
     set: Vec<String>,
+    /// How nonlinear suspension elements enter the fitted linear model:
+    /// `tangent` or `amplitude=5mm[,angle=2mrad][,frequency=1.5Hz]`
+    /// (docs/suspension.md); the updated model is checked with the same rule.
+    #[arg(long, default_value = "tangent", value_name = "RULE")]
+    linearize: String,
     /// A parameter (or combination) counts as identified when its 95 %
     /// half-width is at most this share of its start value: 100%, 0.5.
     #[arg(long, default_value = "100%")]
@@ -62,6 +66,8 @@ pub struct FitArgs {
     /// Print the result as JSON instead of tables.
     #[arg(long)]
     json: bool,
+    #[command(flatten)]
+    export: ExportArgs,
 }
 
 /// `100%`, `50 %` or `0.5` -> 1.0, 0.5, 0.5.
@@ -95,7 +101,7 @@ pub fn run(a: &FitArgs) -> anyhow::Result<()> {
         bounds.push((name.to_string(), v(lo)?, v(hi)?));
     }
     let data = MeasuredData::from_path(&a.data)?;
-    let asm = Assembler::new(model)?;
+    let asm = linearized(model, &a.linearize)?;
     let options = FitOptions {
         vary: a.vary.iter().map(|s| s.trim().to_string()).collect(),
         bounds,
@@ -137,20 +143,14 @@ pub fn run(a: &FitArgs) -> anyhow::Result<()> {
             );
         }
     }
-    std::fs::create_dir_all(&a.plots).map_err(|e| anyhow::anyhow!("cannot create '{}': {e}", a.plots.display()))?;
-    for (name, plot) in [("residuals.svg", residual_plot(&result)), ("singular_values.svg", singular_plot(&result))] {
-        let path = a.plots.join(name);
-        match plot.write(&path, a.png) {
-            Ok(()) => eprintln!("wrote {}", path.display()),
-            Err(rail_core::plot::PlotError::NoData(_)) => eprintln!("no plot {name}: nothing finite to draw"),
-            Err(e) => return Err(e.into()),
-        }
+    for f in rail_core::report::figures::write_all(&a.plots, rail_core::report::figures::fit(&result), a.png)? {
+        eprintln!("wrote {}", f.display());
     }
+    a.export.write(&result)?;
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&result)?);
-    } else {
-        print!("{}", render(&result));
+        return print_json(&result);
     }
+    print!("{}", render(&result));
     Ok(())
 }
 
@@ -159,49 +159,6 @@ fn create_parent(path: &Path) -> anyhow::Result<()> {
         std::fs::create_dir_all(dir).map_err(|e| anyhow::anyhow!("cannot create '{}': {e}", dir.display()))?;
     }
     Ok(())
-}
-
-/// The normalized residuals before and after, one point per measured value.
-fn residual_plot(r: &FitResult) -> Plot {
-    let pts = |f: &dyn Fn(&fit::ResidualRow) -> f64| -> Vec<(f64, f64)> {
-        r.residuals.iter().enumerate().map(|(i, x)| ((i + 1) as f64, f(x))).collect()
-    };
-    Plot::new(
-        format!("{}: residuals before and after the fit to {}", r.model, r.data_name),
-        "measured value (data-file order)",
-        "residual [standard deviations]",
-    )
-    .with(Series::scatter("before", pts(&|x| x.normalized_before)).marker(Marker::Circle))
-    .with(Series::scatter("after", pts(&|x| x.normalized_after)).marker(Marker::Diamond))
-    .rule(Along::Y, 2.0, "+2", "#888888")
-    .rule(Along::Y, -2.0, "-2", "#888888")
-    .x_range(0.5, r.residuals.len() as f64 + 0.5)
-}
-
-/// The singular values of the weighted, scaled sensitivity matrix.
-fn singular_plot(r: &FitResult) -> Plot {
-    let pts = |s: &[f64]| -> Vec<(f64, f64)> {
-        s.iter().enumerate().filter(|(_, x)| **x > 0.0).map(|(i, x)| ((i + 1) as f64, *x)).collect()
-    };
-    let threshold = rail_core::analysis::fit::identify::Z95 / r.identifiability_after.within;
-    let k = r.parameters.len() as f64;
-    Plot::new(
-        format!("{}: singular values of the weighted sensitivity matrix", r.model),
-        "singular direction",
-        "singular value [sigma per 100 % change]",
-    )
-    .log_y()
-    .with(Series::line("at the start", pts(&r.identifiability_before.singular_values)).marker(Marker::Circle))
-    .with(Series::line("at the optimum", pts(&r.identifiability_after.singular_values)).marker(Marker::Diamond))
-    .with(
-        Series::line(
-            format!("determined above 1.96/{}", r.identifiability_after.within),
-            vec![(0.5, threshold), (k + 0.5, threshold)],
-        )
-        .dashed()
-        .color("#888888"),
-    )
-    .x_range(0.5, k + 0.5)
 }
 
 /// `f(x)`, or `-` for a missing value.
@@ -218,7 +175,7 @@ fn or_nothing(x: Option<f64>, f: impl Fn(f64) -> String) -> String {
 fn render(r: &FitResult) -> String {
     use std::fmt::Write as _;
     let mut s = String::new();
-    let _ = writeln!(s, "model {} fitted to {} ({})", r.model, r.data_file, r.data_name);
+    let _ = writeln!(s, "model {} fitted to {} ({})", r.about.model, r.data_file, r.data_name);
     let _ = writeln!(s, "data source: {}", r.data_source);
     let _ = writeln!(
         s,
@@ -349,13 +306,13 @@ fn render(r: &FitResult) -> String {
             opt(p.interval_95_si[1], |x| format!("{x:.6e}"))
         );
     }
-    if !r.notes.is_empty() || !r.warnings.is_empty() {
+    if !r.about.notes.is_empty() || !r.about.warnings.is_empty() {
         let _ = writeln!(s);
     }
-    for n in &r.notes {
+    for n in &r.about.notes {
         let _ = writeln!(s, "note: {n}");
     }
-    for w in &r.warnings {
+    for w in &r.about.warnings {
         let _ = writeln!(s, "warning: {w}");
     }
     s

@@ -1,8 +1,11 @@
 //! `rail fit`: model updating (docs/fit.md). One library function,
 //! [`run`], returns one result, [`FitResult`], that every view renders
-//! (the CLI's tables, `--json`, the plots); [`updated_model`] writes the
-//! model file with the fitted values and their sources.
+//! (the CLI's tables, `--json`, `--npz`/`--mat`, the plots of
+//! `report::figures::fit`, the Python dict of `Model.fit`);
+//! [`updated_model`] writes the model file with the fitted values and
+//! their sources.
 
+use super::{finish, About, JobError};
 use crate::analysis::fit::identify::{self, Identifiability, Z95};
 use crate::analysis::fit::lm::{self, LeastSquares};
 use crate::analysis::fit::rewrite::{self, Update};
@@ -180,25 +183,34 @@ pub struct Profile {
     pub interval_95_si: [Option<f64>; 2],
 }
 
+/// A `--set` override of a parameter that is not fitted.
+#[derive(Clone, Debug, Serialize)]
+pub struct Override {
+    /// The parameter.
+    pub name: String,
+    /// Its value [SI].
+    pub value_si: f64,
+}
+
 /// The result of `rail fit`.
 #[derive(Clone, Debug, Serialize)]
 pub struct FitResult {
-    /// Model name.
-    pub model: String,
-    /// The model file as named in messages.
-    pub model_file: String,
+    /// Model name and file, provenance (the method: least squares,
+    /// Levenberg-Marquardt, Jacobian, scaling, pairing, intervals), notes
+    /// (undetermined combinations, the linearisation of nonlinear
+    /// elements) and warnings (no convergence, poor fit, weak pairing).
+    #[serde(flatten)]
+    pub about: About,
     /// `[data] name`.
     pub data_name: String,
     /// `[data] source`.
     pub data_source: String,
     /// The data file.
     pub data_file: String,
-    /// How it was computed (method, scaling, pairing, intervals).
-    pub method: Vec<String>,
     /// The prior weight, if any.
     pub prior_weight: Option<f64>,
-    /// The `--set` overrides (not fitted) [SI].
-    pub overrides: Vec<(String, f64)>,
+    /// The `--set` overrides (not fitted).
+    pub overrides: Vec<Override>,
     /// Whether the iteration converged.
     pub converged: bool,
     /// Why it stopped.
@@ -240,10 +252,6 @@ pub struct FitResult {
     pub history: Vec<IterationRecord>,
     /// The profile, if asked for.
     pub profile: Option<Profile>,
-    /// Remarks.
-    pub notes: Vec<String>,
-    /// Things to look at.
-    pub warnings: Vec<String>,
 }
 
 /// The problem as the LM sees it, recording the pairing as it changes.
@@ -314,10 +322,11 @@ fn chi2(r: &DVector<f64>, m: usize) -> f64 {
 }
 
 /// Fits the parameters `options.vary` of `asm` to `data` (docs/fit.md).
-pub fn run(asm: &Assembler, data: &MeasuredData, options: &FitOptions) -> Result<FitResult, FitError> {
+/// Nonlinear suspension elements enter by `asm`'s linearisation rule.
+pub fn run(asm: &Assembler, data: &MeasuredData, options: &FitOptions) -> Result<FitResult, JobError> {
     let problem = Problem::new(asm, data, &options.vary, &options.bounds, &options.overrides, options.prior_weight)?;
     if !(options.identified_within.is_finite() && options.identified_within > 0.0) {
-        return Err(FitError::Spec(format!(
+        return Err(JobError::Spec(format!(
             "the identification threshold must be finite and > 0, got {}",
             options.identified_within
         )));
@@ -534,15 +543,17 @@ pub fn run(asm: &Assembler, data: &MeasuredData, options: &FitOptions) -> Result
             100.0 * within
         ),
     ];
+    let mut about = About::linear(asm);
+    about.provenance.extend(method);
+    about.notes.extend(notes);
+    about.warnings.extend(warnings);
     let result = FitResult {
-        model: model.name.clone(),
-        model_file: model.file.clone(),
+        about,
         data_name: data.name.clone(),
         data_source: data.source.clone(),
         data_file: data.file.clone(),
-        method,
         prior_weight: options.prior_weight,
-        overrides: options.overrides.clone(),
+        overrides: options.overrides.iter().map(|(name, v)| Override { name: name.clone(), value_si: *v }).collect(),
         converged: out.stop.converged(),
         stop_reason: out.stop.describe().to_string(),
         iterations: out.history.len(),
@@ -574,11 +585,8 @@ pub fn run(asm: &Assembler, data: &MeasuredData, options: &FitOptions) -> Result
             })
             .collect(),
         profile,
-        notes,
-        warnings,
     };
-    result.check_finite()?;
-    Ok(result)
+    finish("fit", result)
 }
 
 /// The profile of the cost over one varied parameter (module `Profile`).
@@ -636,64 +644,6 @@ fn profile(
     Ok(Profile { parameter: name.to_string(), unit: v.unit.clone(), values_si, delta_cost, interval_95_si: interval })
 }
 
-impl FitResult {
-    /// Every number must be finite (a missing one is an `Option`).
-    fn check_finite(&self) -> Result<(), FitError> {
-        let bad = |what: &str| Err(FitError::Numeric(format!("the fit result holds a non-finite {what}")));
-        let fin = |x: f64| x.is_finite();
-        let ofin = |x: Option<f64>| x.is_none_or(f64::is_finite);
-        if ![self.cost_before, self.cost_after, self.data_chi2_before, self.data_chi2_after].into_iter().all(fin)
-            || !ofin(self.reduced_chi2_after)
-        {
-            return bad("cost");
-        }
-        for p in &self.parameters {
-            let i = p.interval_95_si.map(|[a, b]| a.is_finite() && b.is_finite()).unwrap_or(true);
-            if ![p.start_value_si, p.fitted_value_si, p.scale_si].into_iter().all(fin)
-                || ![p.change_ratio, p.std_dev_si, p.data_std_dev_relative, p.lower_bound_si, p.upper_bound_si]
-                    .into_iter()
-                    .all(ofin)
-                || !i
-                || !p.moved_by.iter().all(|m| fin(m.change_si) && fin(m.share))
-            {
-                return bad(&format!("value of parameter {}", p.name));
-            }
-        }
-        for r in &self.residuals {
-            if ![r.measured, r.sigma, r.model_before, r.model_after, r.normalized_before, r.normalized_after]
-                .into_iter()
-                .all(fin)
-            {
-                return bad(&format!("residual of {}", r.name));
-            }
-        }
-        for id in [&self.identifiability_before, &self.identifiability_after] {
-            if !id.singular_values.iter().copied().all(fin)
-                || !id.std_dev_relative.iter().copied().all(ofin)
-                || !id.correlation.iter().flatten().copied().all(ofin)
-                || !id.combinations.iter().all(|c| c.coefficients.iter().copied().all(fin) && ofin(c.std_dev_relative))
-                || !ofin(id.condition_number)
-            {
-                return bad("identifiability figure");
-            }
-        }
-        for p in self.pairing_before.iter().chain(&self.pairing_after) {
-            if !fin(p.frequency_hz) || !ofin(p.damping_ratio) || !ofin(p.mac) {
-                return bad("paired mode");
-            }
-        }
-        if !self.history.iter().all(|h| fin(h.cost) && fin(h.mu) && fin(h.step_relative)) {
-            return bad("iteration record");
-        }
-        if let Some(p) = &self.profile {
-            if !p.values_si.iter().copied().all(fin) || !p.delta_cost.iter().copied().all(ofin) {
-                return bad("profile value");
-            }
-        }
-        Ok(())
-    }
-}
-
 /// The model file rewritten with the fitted values.
 #[derive(Clone, Debug)]
 pub struct UpdatedModel {
@@ -710,7 +660,11 @@ pub struct UpdatedModel {
 /// fitted value and a `source` citing the fit (docs/fit.md), every other
 /// byte unchanged; then loaded again and checked to reproduce the fitted
 /// values.
-pub fn updated_model(asm: &Assembler, data: &MeasuredData, result: &FitResult) -> Result<UpdatedModel, FitError> {
+pub fn updated_model(asm: &Assembler, data: &MeasuredData, result: &FitResult) -> Result<UpdatedModel, JobError> {
+    Ok(updated(asm, data, result)?)
+}
+
+fn updated(asm: &Assembler, data: &MeasuredData, result: &FitResult) -> Result<UpdatedModel, FitError> {
     let model = &asm.model;
     let updates: Vec<Update> = result
         .parameters
@@ -721,9 +675,11 @@ pub fn updated_model(asm: &Assembler, data: &MeasuredData, result: &FitResult) -
     let base = std::path::Path::new(&model.file).parent();
     let reloaded = Model::from_str_in(&text, &model.file, base)
         .map_err(|e| FitError::Numeric(format!("the rewritten model does not load: {e}")))?;
-    let asm2 = Assembler::new(reloaded)?;
+    // The same linearisation of nonlinear elements as the fit's.
+    let asm2 = Assembler::new(reloaded)?.with_linearization(asm.linearization().clone());
     let vary: Vec<String> = result.parameters.iter().map(|p| p.name.clone()).collect();
-    let prob = Problem::new(&asm2, data, &vary, &[], &result.overrides, None)?;
+    let overrides: Vec<(String, f64)> = result.overrides.iter().map(|o| (o.name.clone(), o.value_si)).collect();
+    let prob = Problem::new(&asm2, data, &vary, &[], &overrides, None)?;
     let e = prob.evaluate(&vec![0.0; vary.len()])?;
     let reproduction_sigma = result
         .residuals

@@ -118,6 +118,18 @@ impl From<crate::stability::StabilityError> for JobError {
     }
 }
 
+impl From<crate::analysis::fit::FitError> for JobError {
+    fn from(e: crate::analysis::fit::FitError) -> JobError {
+        use crate::analysis::fit::FitError;
+        match e {
+            // A data-file error has its place in the data file.
+            FitError::Model(m) | FitError::Data(m) => JobError::Model(m),
+            FitError::Spec(s) => JobError::Spec(s),
+            other => analysis(other),
+        }
+    }
+}
+
 impl From<crate::simulate::SimulationError> for JobError {
     fn from(e: crate::simulate::SimulationError) -> JobError {
         match e {

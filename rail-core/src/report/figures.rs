@@ -425,6 +425,49 @@ pub fn simulation(r: &crate::jobs::simulate::Simulation) -> Vec<(String, Plot)> 
     plots
 }
 
+/// The plots of a fit: the normalized residuals before and after, one
+/// point per measured value (`residuals.svg`), and the singular values of
+/// the weighted, scaled sensitivity matrix at the start and at the optimum
+/// with the threshold of a determined combination (`singular_values.svg`).
+pub fn fit(r: &crate::jobs::fit::FitResult) -> Vec<(String, Plot)> {
+    let pts = |f: &dyn Fn(&crate::jobs::fit::ResidualRow) -> f64| -> Vec<(f64, f64)> {
+        r.residuals.iter().enumerate().map(|(i, x)| ((i + 1) as f64, f(x))).collect()
+    };
+    let residuals = Plot::new(
+        format!("{}: residuals before and after the fit to {}", r.about.model, r.data_name),
+        "measured value (data-file order)",
+        "residual [standard deviations]",
+    )
+    .with(Series::scatter("before", pts(&|x| x.normalized_before)).marker(Marker::Circle))
+    .with(Series::scatter("after", pts(&|x| x.normalized_after)).marker(Marker::Diamond))
+    .rule(Along::Y, 2.0, "+2", "#888888")
+    .rule(Along::Y, -2.0, "-2", "#888888")
+    .x_range(0.5, r.residuals.len() as f64 + 0.5);
+    let sv = |s: &[f64]| -> Vec<(f64, f64)> {
+        s.iter().enumerate().filter(|(_, x)| **x > 0.0).map(|(i, x)| ((i + 1) as f64, *x)).collect()
+    };
+    let threshold = crate::analysis::fit::identify::Z95 / r.identifiability_after.within;
+    let k = r.parameters.len() as f64;
+    let singular = Plot::new(
+        format!("{}: singular values of the weighted sensitivity matrix", r.about.model),
+        "singular direction",
+        "singular value [sigma per 100 % change]",
+    )
+    .log_y()
+    .with(Series::line("at the start", sv(&r.identifiability_before.singular_values)).marker(Marker::Circle))
+    .with(Series::line("at the optimum", sv(&r.identifiability_after.singular_values)).marker(Marker::Diamond))
+    .with(
+        Series::line(
+            format!("determined above 1.96/{}", r.identifiability_after.within),
+            vec![(0.5, threshold), (k + 0.5, threshold)],
+        )
+        .dashed()
+        .color("#888888"),
+    )
+    .x_range(0.5, k + 0.5);
+    vec![("residuals.svg".into(), residuals), ("singular_values.svg".into(), singular)]
+}
+
 /// The bifurcation diagram of a ramp, with the linear and nonlinear critical speeds.
 pub fn bifurcation(r: &crate::jobs::hunting::Hunting) -> Plot {
     let pts: Vec<(f64, f64)> = r.points.iter().map(|p| (p.speed_m_s * 3.6, p.amplitude_m * 1e3)).collect();

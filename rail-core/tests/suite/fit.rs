@@ -354,7 +354,7 @@ fn a_parameter_the_data_cannot_see_is_unidentifiable() {
     assert_eq!(r.identifiability_after.rank, 1);
     assert_eq!(r.identifiability_after.combinations[1].text, "k_psi");
     assert!(!r.identifiability_after.combinations[1].determined);
-    assert!(r.warnings.iter().any(|w| w.starts_with("k_psi: not identified")), "{:?}", r.warnings);
+    assert!(r.about.warnings.iter().any(|w| w.starts_with("k_psi: not identified")), "{:?}", r.about.warnings);
 }
 
 /// A pair that enters only as a product: the yaw stiffness 2 k_px l_p^2 of
