@@ -85,6 +85,22 @@ fn critical_speeds_equal_the_pinned_ones() {
     }
 }
 
+/// A model with internal states (the Maxwell yaw dampers of
+/// models/emu17_yaw_dampers.toml: x = [q; q'; z], A of order 2n + m): the
+/// crossing is still followed by Newton on its eigenpair (the velocity
+/// elimination needs only A's kinematic rows [0 I 0]), to docs/suspension.md's
+/// 114.5 km/h (the root locus's value, quoted to 0.1 km/h), and the fast
+/// path equals the root locus on the same grid to the bit.
+#[test]
+fn a_model_with_internal_states_is_followed_too() {
+    let (asm, p) = load("emu17_yaw_dampers", &[]);
+    let grid = kmh_grid(20.0, 400.0, 5.0);
+    let got = same_as_root_locus(&asm, &p, &grid);
+    let v = got.speed().unwrap_or_else(|| panic!("{:?}", got.verdict)) * 3.6;
+    assert!((v - 114.5).abs() <= 0.05, "{v} km/h against docs/suspension.md's 114.5 km/h");
+    assert!(matches!(got.narrowing, Some(Narrowing::Tracked { .. })), "fell back: {:?}", got.narrowing);
+}
+
 /// The trains of benches/make_train.py: eight coaches (models/emu17_x8.toml,
 /// 272 states; pinned 30.684594150147785 m/s on the default grid) on the
 /// two grid speeds around its onset only, and two unstable intervals of
