@@ -237,7 +237,7 @@ impl Model {
             params: &self.params,
             geometry: &geometry,
             output,
-            spectrum: &o.spectrum,
+            excitation: &response::Excitation::alignment(o.spectrum.clone()),
             grid: o.grid,
             formula: o.formula,
             method: o.method,

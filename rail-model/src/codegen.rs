@@ -375,14 +375,24 @@ impl<'m> Generator<'m> {
             );
         }
         for (k, inp) in m.inputs.iter().enumerate() {
-            let c = format!("U_{}", ident_upper(&m.bodies[inp.body].name));
+            // The alignment keeps the name it always had (U_W1); the other
+            // channels are U_G_W1, U_Z_W1, U_C_W1.
+            let c = match inp.channel {
+                crate::model::TrackChannel::Alignment => format!("U_{}", ident_upper(&m.bodies[inp.body].name)),
+                ch => format!("{}_{}", ch.symbol().to_ascii_uppercase(), ident_upper(&m.bodies[inp.body].name)),
+            };
             if let Some(other) = seen.insert(c.clone(), inp.name.clone()) {
                 return Err(self.err(format!(
                     "'{other}' and input '{}' both map to the constant {ty}::{c}; rename a body",
                     inp.name
                 )));
             }
-            let _ = writeln!(w, "    /// Column of input `{}` (track lateral irregularity at that body) in B.\n    pub const {c}: usize = {k};", inp.name);
+            let _ = writeln!(
+                w,
+                "    /// Column of input `{}` (track {} at that body) in B.\n    pub const {c}: usize = {k};",
+                inp.name,
+                inp.channel.word()
+            );
         }
         let names = |v: Vec<String>| v.iter().map(|s| strlit(s)).collect::<Vec<_>>().join(", ");
         let _ = writeln!(

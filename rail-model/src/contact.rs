@@ -616,6 +616,15 @@ pub fn kalker_f23(n: f64, r_w: f64, r_wt: f64, r_r: f64, e: f64, nu: f64) -> Res
     creep_coefficients(n, r_w, r_wt, r_r, e, nu).map(|c| c.f23)
 }
 
+/// Linearised normal contact stiffness of one wheel on its rail \[N/m\]:
+/// `k = dN/d(delta) = 3 N / (2 delta)`, with `delta` the Hertz elastic
+/// approach at the load `n` ([`hertz_contact`]; `delta` grows as `N^(2/3)`,
+/// Johnson 1985 eq. 4.22). Arguments as [`kalker_f11`].
+pub fn hertz_stiffness(n: f64, r_w: f64, r_wt: f64, r_r: f64, e: f64, nu: f64) -> Result<f64, ContactError> {
+    let h = hertz_contact(n, r_w, r_wt, r_r, e, nu)?;
+    Ok(1.5 * n / h.approach)
+}
+
 // ---------------------------------------------------------------------------
 // The creep coefficients as functions of the model language
 // ---------------------------------------------------------------------------
@@ -673,12 +682,34 @@ pub const KALKER_F23: FuncSpec = kalker_spec(
     Dimension::MOMENT,
 );
 
+/// `hertz_stiffness(N, r_w, R_w, R_r, E, nu)` [N/m] in the expression language.
+pub const HERTZ_STIFFNESS: FuncSpec = kalker_spec(
+    "hertz_stiffness",
+    |a| hertz_stiffness(a[0], a[1], a[2], a[3], a[4], a[5]).map_err(|e| e.to_string()),
+    "contact::hertz_stiffness",
+    Dimension::STIFFNESS,
+);
+
 // ---------------------------------------------------------------------------
 // Tests
 // ---------------------------------------------------------------------------
 
 #[cfg(test)]
 mod tests {
+    /// The linearised Hertz stiffness is dN/d(delta): a central difference of
+    /// the approach over +-1e-4 of the load (the coach's wheel, 63.7 kN) within
+    /// 1e-7 (the difference's truncation error, (1e-4)^2 / 6 of the curvature).
+    #[test]
+    fn hertz_stiffness_is_the_derivative_of_the_load() {
+        let (n, r, rr) = (63_743.225, 0.476, 0.3);
+        let k = hertz_stiffness(n, r, f64::INFINITY, rr, STEEL_E, STEEL_NU).expect("k");
+        let d = |n: f64| hertz_contact(n, r, f64::INFINITY, rr, STEEL_E, STEEL_NU).expect("hertz").approach;
+        let e = 1e-4 * n;
+        let fd = 2.0 * e / (d(n + e) - d(n - e));
+        assert!((k / fd - 1.0).abs() < 1e-7, "{k} vs {fd}");
+        assert!(k > 5e8 && k < 5e9, "{k} N/m");
+    }
+
     use super::*;
 
     /// |actual − expected| ≤ rel · |expected|

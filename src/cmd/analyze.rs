@@ -233,7 +233,11 @@ pub fn run(c: &AnalyzeCmd) -> anyhow::Result<()> {
         m: c.m.clone(),
         psd: Some(psd.to_string()),
         input: input.to_string(),
-        output: c.output.clone(),
+        track_class: None,
+        gauge_psd: None,
+        vertical_psd: None,
+        cross_level_psd: None,
+        output: c.output.clone().into_iter().collect(),
         formula: formula.into(),
         band: c.band,
         spacing: "log".into(),
@@ -431,7 +435,7 @@ pub fn run(c: &AnalyzeCmd) -> anyhow::Result<()> {
         let zc = asm.model.bodies[ci].cg[2].eval(&lookup).map_err(anyhow::Error::msg)?;
         let spec = format!("c.y@{},0,{}", geo.x[geo.lead], zc);
         let mut a = base("alignment", &c.alignment_psd, "exact");
-        a.output = Some(spec.clone());
+        a.output = vec![spec.clone()];
         let ex = prepare_response(&a)?;
         a.formula = "paper".into();
         let pa = prepare_response(&a)?;

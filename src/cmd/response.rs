@@ -7,8 +7,10 @@ use anyhow::Context as _;
 use clap::Args;
 use rail_core::assemble::Assembler;
 use rail_core::comfort::{self, RideAxis, RideIndices};
+use rail_core::model::TrackChannel;
 use rail_core::plot::{Plot, Series};
 use rail_core::report::csv;
+use rail_core::response::Excitation;
 use rail_core::response::{
     self, Formula, GridSpec, InputGeometry, Method, Output, ResponseError, Spacing, SpeedResponse, G,
 };
@@ -45,15 +47,32 @@ pub struct ResponseArgs {
     /// Default: fra5-alignment for --input alignment, fra5-gauge for gauge.
     #[arg(long)]
     pub(crate) psd: Option<String>,
-    /// Which irregularity the spectrum describes: alignment or gauge. Both
-    /// enter through the model's lateral input u (see docs/response.md).
+    /// Which irregularity --psd describes: alignment (the model's inputs u),
+    /// or gauge in the seed paper's reading (the gauge spectrum fed into the
+    /// same lateral input u, see docs/response.md).
     #[arg(long, default_value = "alignment")]
     pub(crate) input: String,
-    /// Output: a declared [[output]] name, a DOF (c.y) or a point
-    /// BODY.AXIS@X,Y,Z [m, model frame]. Default: the model's default output
-    /// (docs/model-format.md, "Outputs").
+    /// All four irregularities of a track class (fra5, fra6): alignment,
+    /// gauge, vertical profile and cross-level, independent processes
+    /// driving the model's inputs u, u_g, u_z, u_c (--psd and the options
+    /// below replace one of them).
     #[arg(long)]
-    pub(crate) output: Option<String>,
+    pub(crate) track_class: Option<String>,
+    /// Spectrum of the gauge irregularity driving the model's gauge inputs u_g.
+    #[arg(long)]
+    pub(crate) gauge_psd: Option<String>,
+    /// Spectrum of the vertical profile driving the model's inputs u_z.
+    #[arg(long)]
+    pub(crate) vertical_psd: Option<String>,
+    /// Spectrum of the cross-level driving the model's inputs u_c.
+    #[arg(long)]
+    pub(crate) cross_level_psd: Option<String>,
+    /// Output: a declared [[output]] name, a DOF (c.y) or a point
+    /// BODY.AXIS@X,Y,Z [m, model frame]; repeatable (one decomposition for
+    /// all: e.g. c.y and c.z for lateral Wd and vertical Wb ride). Default:
+    /// the model's default output (docs/model-format.md, "Outputs").
+    #[arg(long = "output")]
+    pub(crate) output: Vec<String>,
     /// exact (default) or paper (eq 9, drops the receptances' phases).
     #[arg(long, default_value = "exact")]
     pub(crate) formula: String,
@@ -75,7 +94,10 @@ pub(crate) struct Prepared {
     pub(crate) p: Vec<f64>,
     pub(crate) geometry: InputGeometry,
     pub(crate) output: Output,
+    /// Every output asked for (the first is `output`).
+    pub(crate) outputs: Vec<Output>,
     pub(crate) spectrum: TrackSpectrum,
+    pub(crate) excitation: Excitation,
     pub(crate) input: &'static str,
     pub(crate) grid: GridSpec,
     pub(crate) formula: Formula,
@@ -102,15 +124,23 @@ pub(crate) fn prepare_response(a: &ResponseArgs) -> anyhow::Result<Prepared> {
         .clone()
         .unwrap_or_else(|| if input == "gauge" { DEFAULT_GAUGE_PSD } else { DEFAULT_ALIGNMENT_PSD }.to_string());
     let spectrum = load_psd(&name)?;
+    let excitation = excitation(a, input, &spectrum)?;
     let (asm, p) = prepare(&a.m)?;
     let geometry = InputGeometry::from_model(&asm.model, &p)?;
-    let output = Output::resolve(&asm.model, &p, a.output.as_deref())?;
+    let outputs = if a.output.is_empty() {
+        vec![Output::resolve(&asm.model, &p, None)?]
+    } else {
+        a.output.iter().map(|o| Output::resolve(&asm.model, &p, Some(o))).collect::<Result<_, _>>()?
+    };
+    let output = outputs[0].clone();
     Ok(Prepared {
         asm,
         p,
         geometry,
         output,
+        outputs,
         spectrum,
+        excitation,
         input,
         grid,
         formula,
@@ -118,9 +148,40 @@ pub(crate) fn prepare_response(a: &ResponseArgs) -> anyhow::Result<Prepared> {
     })
 }
 
+/// The irregularity processes of the options: `--psd` as the alignment
+/// (or, with `--input gauge`, the paper's gauge-as-alignment), a track
+/// class's four spectra, and the per-channel spectra.
+fn excitation(a: &ResponseArgs, input: &str, spectrum: &TrackSpectrum) -> anyhow::Result<Excitation> {
+    let mut e = match &a.track_class {
+        Some(c) => Excitation::class(c)?,
+        None => Excitation::new(),
+    };
+    if a.track_class.is_none() || a.psd.is_some() || input == "gauge" {
+        e.set(TrackChannel::Alignment, spectrum.clone());
+    }
+    for (opt, channel) in [
+        (&a.gauge_psd, TrackChannel::Gauge),
+        (&a.vertical_psd, TrackChannel::VerticalProfile),
+        (&a.cross_level_psd, TrackChannel::CrossLevel),
+    ] {
+        if let Some(name) = opt {
+            if input == "gauge" {
+                anyhow::bail!("--input gauge (the paper's gauge spectrum in the alignment input) goes with --psd only, not with --{}-psd", channel.key().replace('_', "-"));
+            }
+            e.set(channel, load_psd(name)?);
+        }
+    }
+    Ok(e)
+}
+
 impl Prepared {
     pub(crate) fn run(&self, v: f64) -> Result<SpeedResponse, ResponseError> {
         response::analyze_model(&self.setup(), v)
+    }
+
+    /// Every output at speed `v`, from one decomposition.
+    pub(crate) fn run_all(&self, v: f64) -> Result<Vec<SpeedResponse>, ResponseError> {
+        response::analyze_model_outputs(&self.setup(), &self.outputs, v)
     }
 
     /// The library's view of this problem.
@@ -130,7 +191,7 @@ impl Prepared {
             params: &self.p,
             geometry: &self.geometry,
             output: &self.output,
-            spectrum: &self.spectrum,
+            excitation: &self.excitation,
             grid: self.grid,
             formula: self.formula,
             method: self.method,
@@ -158,6 +219,21 @@ impl Prepared {
         );
         if self.input == "gauge" {
             let _ = writeln!(s, "  gauge: the paper's assumption, the gauge spectrum fed into the same lateral input u as alignment (docs/response.md)");
+        }
+        if self.excitation.processes().len() > 1 || self.excitation.get(TrackChannel::Alignment).is_none() {
+            let _ = writeln!(s, "irregularities (independent processes): {}", self.excitation.describe().join("; "));
+        }
+        for (channel, sp) in self.excitation.processes() {
+            if self.geometry.of_channel(*channel).is_empty() {
+                let _ = writeln!(
+                    s,
+                    "  the model has no {} input ({}): the {} spectrum '{}' excites nothing",
+                    channel.word(),
+                    channel.symbol(),
+                    channel.word(),
+                    sp.name()
+                );
+            }
         }
         let _ = writeln!(
             s,
@@ -284,7 +360,8 @@ pub fn run(c: &ResponseCmd) -> anyhow::Result<()> {
         anyhow::bail!("--speed {}: the speed must be > 0", c.speed);
     }
     let pr = prepare_response(&c.a)?;
-    let r = pr.run(v)?;
+    let all = pr.run_all(v)?;
+    let r = all[0].clone();
     let ri = ride(&pr.output, &r)?;
     if c.export.any() {
         let mut arrays = rail_core::export::of::response(&pr.asm.model, &pr.output.name, pr.output.unit(), &r);
@@ -312,6 +389,10 @@ pub fn run(c: &ResponseCmd) -> anyhow::Result<()> {
             "ride": ride_json(&pr.output, &ri),
             "psd_convention": "one-sided, per Hz; SI units",
             "f_hz": r.psd.f_hz, "input_psd": r.psd.input, "displacement_psd": r.psd.displacement, "velocity_psd": r.psd.velocity(), "acceleration_psd": r.psd.acceleration(),
+            "irregularities": pr.excitation.processes().iter().map(|(c, s)| json!({"channel": c.key(), "psd": s.name(), "inputs": pr.geometry.of_channel(*c).len()})).collect::<Vec<_>>(),
+            "outputs": pr.outputs.iter().zip(&all).map(|(o, r)| Ok(json!({"output": o.name, "output_unit": o.unit(), "output_direction": o.direction.key(),
+                "rms": {"displacement": r.rms.displacement, "velocity": r.rms.velocity, "acceleration": r.rms.acceleration},
+                "ride": ride_json(o, &ride(o, r)?)}))).collect::<anyhow::Result<Vec<_>>>()?,
         });
         println!("{}", serde_json::to_string_pretty(&out)?);
         return Ok(());
@@ -331,6 +412,18 @@ pub fn run(c: &ResponseCmd) -> anyhow::Result<()> {
         r.rms.acceleration,
     );
     println!("{}", ride_text(&pr.output, &ri));
+    for (o, r) in pr.outputs.iter().zip(&all).skip(1) {
+        let (du, df, au) = unit_words(o);
+        println!(
+            "output {} = {} [{}]: RMS displacement {:.4} {du}, acceleration {:.4e} {au}",
+            o.name,
+            o.description,
+            o.unit(),
+            r.rms.displacement * df,
+            r.rms.acceleration
+        );
+        println!("  {}", ride_text(o, &ride(o, r)?));
+    }
     Ok(())
 }
 

@@ -371,7 +371,7 @@ mod tests {
                 params: &p,
                 geometry: &geometry,
                 output: o,
-                spectrum: &spectrum,
+                excitation: &crate::response::Excitation::alignment(spectrum.clone()),
                 grid,
                 formula: response::Formula::Exact,
                 method: Method::Modal,

@@ -52,7 +52,9 @@
 use crate::assemble::{input_positions, Assembler};
 use crate::damped::{self, DampedError, Decomposition};
 use crate::frf;
+pub use crate::inputs::excitation::Excitation;
 pub use crate::linalg::quadrature::{integrate, trapezoid};
+use crate::model::TrackChannel;
 use crate::model::{Model, ModelError};
 use crate::stability::StabilityCriterion;
 use crate::track::TrackSpectrum;
@@ -193,10 +195,11 @@ pub use super::output::Output;
 // Geometry: time lags
 // ---------------------------------------------------------------------------
 
-/// Where each input acts along the vehicle, from the model geometry.
+/// Where each input acts along the vehicle, from the model geometry, and
+/// which irregularity channel it carries.
 #[derive(Clone, Debug, PartialEq)]
 pub struct InputGeometry {
-    /// Input names `body.u`, in column order of B.
+    /// Input names `body.u`, `body.u_z`, ..., in column order of B.
     pub names: Vec<String>,
     /// x of each input's body [m] (model frame, x = direction of travel).
     pub x: Vec<f64>,
@@ -204,6 +207,9 @@ pub struct InputGeometry {
     pub lead: usize,
     /// Distance of each input behind the leading one [m] (>= 0).
     pub behind: Vec<f64>,
+    /// The irregularity channel of each input (alignment, gauge, vertical
+    /// profile, cross-level).
+    pub channels: Vec<TrackChannel>,
 }
 
 impl InputGeometry {
@@ -217,11 +223,19 @@ impl InputGeometry {
             return Err(ResponseError::InputPosition(model.inputs[i].name.clone()));
         }
         let names = model.inputs.iter().map(|i| i.name.clone()).collect();
-        Ok(Self::from_positions(names, x))
+        let channels = model.inputs.iter().map(|i| i.channel).collect();
+        Ok(Self::from_channels(names, x, channels))
     }
 
-    /// From explicit positions (e.g. for a hand-built system).
+    /// From explicit positions (e.g. for a hand-built system), every input
+    /// an alignment input.
     pub fn from_positions(names: Vec<String>, x: Vec<f64>) -> InputGeometry {
+        let channels = vec![TrackChannel::Alignment; x.len()];
+        Self::from_channels(names, x, channels)
+    }
+
+    /// From explicit positions and channels.
+    pub fn from_channels(names: Vec<String>, x: Vec<f64>, channels: Vec<TrackChannel>) -> InputGeometry {
         let mut lead = 0;
         for (i, &xi) in x.iter().enumerate() {
             if xi > x[lead] {
@@ -229,7 +243,12 @@ impl InputGeometry {
             }
         }
         let behind = x.iter().map(|&xi| x[lead] - xi).collect();
-        InputGeometry { names, x, lead, behind }
+        InputGeometry { names, x, lead, behind, channels }
+    }
+
+    /// The inputs of `channel`, in column order.
+    pub fn of_channel(&self, channel: TrackChannel) -> Vec<usize> {
+        (0..self.channels.len()).filter(|&i| self.channels[i] == channel).collect()
     }
 
     /// Time lags `tau_i = d_i / v` [s] at speed `v` [m/s].
@@ -628,17 +647,39 @@ pub fn state_eigenvalues(sys: &System) -> Result<Vec<Complex64>, ResponseError> 
 // Response PSDs
 // ---------------------------------------------------------------------------
 
+/// The part of a response due to one irregularity process.
+#[derive(Clone, Debug)]
+pub struct ProcessPsd {
+    /// The irregularity channel.
+    pub channel: TrackChannel,
+    /// The name of its spectrum.
+    pub spectrum: String,
+    /// How many of the model's inputs carry this channel (0: the process
+    /// excites nothing).
+    pub inputs: usize,
+    /// Its temporal PSD `S_k` [m^2/Hz].
+    pub input: Vec<f64>,
+    /// `|sum over its inputs of alpha_i e^{-i w tau_i}|^2` [(unit/m)^2].
+    pub gain: Vec<f64>,
+}
+
 /// Response PSDs of one output on a frequency grid (one-sided, per Hz).
 #[derive(Clone, Debug)]
 pub struct ResponsePsd {
     /// Grid frequencies [Hz], ascending.
     pub f_hz: Vec<f64>,
-    /// Input (track) temporal PSD `S_u` [m^2/Hz].
+    /// Input (track) temporal PSD `S_u` [m^2/Hz] of the first process
+    /// (the only one in a single-irregularity analysis; all of them in
+    /// [`ResponsePsd::processes`]).
     pub input: Vec<f64>,
-    /// `|combined receptance|^2` [(unit/m)^2]: `S_x / S_u`.
+    /// `|combined receptance|^2` [(unit/m)^2] of the first process: `S_x / S_u`
+    /// when it is the only one.
     pub gain: Vec<f64>,
-    /// Displacement PSD `S_x` [unit^2/Hz] (unit = m or rad).
+    /// Displacement PSD `S_x` [unit^2/Hz] (unit = m or rad), the sum over
+    /// the independent processes `sum_k gain_k S_k`.
     pub displacement: Vec<f64>,
+    /// Each irregularity process's share.
+    pub processes: Vec<ProcessPsd>,
 }
 
 impl ResponsePsd {
@@ -706,8 +747,8 @@ pub struct Setup<'a> {
     /// The output's direct feedthrough `d` of the track inputs (one entry
     /// per input; empty for none): outputs relative to the track.
     pub feedthrough: &'a [f64],
-    /// The track irregularity spectrum.
-    pub spectrum: &'a TrackSpectrum,
+    /// The track irregularity processes (one spectrum per channel).
+    pub excitation: &'a Excitation,
     /// The frequency grid.
     pub grid: GridSpec,
     /// How the inputs' contributions are combined.
@@ -734,59 +775,130 @@ pub fn input_psd(spectrum: &TrackSpectrum, f: &[f64], v: f64) -> Result<Vec<f64>
 /// matrix once (stability check, grid refinement, modal route), builds the
 /// grid, and evaluates the PSDs and RMS values.
 pub fn analyze_speed(setup: &Setup, v: f64) -> Result<SpeedResponse, ResponseError> {
+    let mut r = analyze_rows(setup, &[(setup.output, setup.feedthrough)], v)?;
+    r.pop().ok_or_else(|| ResponseError::Dimension("no output".into()))
+}
+
+/// The responses of several outputs `(c, d)` at speed `v` [m/s] from one
+/// decomposition and one grid (the output of `setup` is not used): e.g. the
+/// lateral (Wd) and vertical (Wb) car-body accelerations of one run.
+pub fn analyze_rows(
+    setup: &Setup,
+    rows: &[(&DVector<f64>, &[f64])],
+    v: f64,
+) -> Result<Vec<SpeedResponse>, ResponseError> {
     if !(v.is_finite() && v > 0.0) {
         return Err(ResponseError::Speed(v));
     }
     let sys = (setup.system_at)(v)?;
-    if setup.output.len() != sys.ndof()
-        || setup.geometry.behind.len() != sys.ninput()
-        || !(setup.feedthrough.is_empty() || setup.feedthrough.len() == sys.ninput())
+    let ni = sys.ninput();
+    if setup.geometry.behind.len() != ni
+        || setup.geometry.channels.len() != ni
+        || rows.iter().any(|(c, d)| c.len() != sys.ndof() || !(d.is_empty() || d.len() == ni))
     {
         return Err(ResponseError::Dimension("output or geometry does not match the system".into()));
+    }
+    if setup.excitation.is_empty() {
+        return Err(ResponseError::Dimension("no irregularity process to excite the model".into()));
     }
     let dec = decompose(&sys.m, &sys.c, &sys.k);
     let base = setup.grid.base()?;
     let tau = setup.geometry.lags(v);
-    let (values, method, modal) = match (&dec, setup.method) {
-        (Ok(d), Method::Modal) => (d.values.clone(), Method::Modal, Some(ModalTransfer::new(&sys, setup.output, d)?)),
-        (Ok(d), Method::Dense) => (d.values.clone(), Method::Dense, None),
+    let (values, method) = match (&dec, setup.method) {
+        (Ok(d), m) => (d.values.clone(), m),
         // No eigenvector basis (e.g. a defective rigid-body pair): take the
         // eigenvalues from the real Schur form for the stability check and
         // the grid, and the receptances from the dense route.
-        (Err(_), _) => (state_eigenvalues(&sys)?, Method::Dense, None),
+        (Err(_), _) => (state_eigenvalues(&sys)?, Method::Dense),
     };
     check_stable(&values, v)?;
     let f = refine_grid(&base, &values, setup.grid.refine);
-    let input = input_psd(setup.spectrum, &f, v)?;
-    // A chunk of the grid at a time: the receptance block stays small
-    // (a 1e7-point grid would otherwise hold 2 x inputs x 1e7 values).
-    const CHUNK: usize = 4096;
-    let mut blk = ReceptanceBlock::new();
-    let mut gain = Vec::with_capacity(f.len());
-    for fc in f.chunks(CHUNK) {
-        match &modal {
-            Some(mt) => mt.receptances_block(fc, &mut blk),
-            None => {
-                blk.reset(sys.ninput(), fc.len());
-                for (k, &fi) in fc.iter().enumerate() {
-                    blk.set(k, &sys.receptances_dense(setup.output, fi)?);
+    // Each process drives its own input columns, with their lags.
+    let mut procs = Vec::with_capacity(setup.excitation.processes().len());
+    for (channel, spectrum) in setup.excitation.processes() {
+        let cols = setup.geometry.of_channel(*channel);
+        let input = input_psd(spectrum, &f, v)?;
+        procs.push((*channel, spectrum, cols, input));
+    }
+    let all: Vec<usize> = (0..ni).collect();
+    let mut out = Vec::with_capacity(rows.len());
+    for (c, d) in rows {
+        let modal = match (&dec, method) {
+            (Ok(dd), Method::Modal) => Some(ModalTransfer::new(&sys, c, dd)?),
+            _ => None,
+        };
+        // A chunk of the grid at a time: the receptance block stays small
+        // (a 1e7-point grid would otherwise hold 2 x inputs x 1e7 values).
+        const CHUNK: usize = 4096;
+        let mut blk = ReceptanceBlock::new();
+        let mut sub = ReceptanceBlock::new();
+        let mut gains: Vec<Vec<f64>> = vec![Vec::with_capacity(f.len()); procs.len()];
+        for fc in f.chunks(CHUNK) {
+            match &modal {
+                Some(mt) => mt.receptances_block(fc, &mut blk),
+                None => {
+                    blk.reset(ni, fc.len());
+                    for (k, &fi) in fc.iter().enumerate() {
+                        blk.set(k, &sys.receptances_dense(c, fi)?);
+                    }
+                }
+            }
+            blk.add_feedthrough(d);
+            for ((_, _, cols, _), g) in procs.iter().zip(gains.iter_mut()) {
+                if *cols == all {
+                    blk.gain(fc, &tau, setup.formula, g);
+                } else if cols.is_empty() {
+                    g.extend(std::iter::repeat_n(0.0, fc.len()));
+                } else {
+                    blk.select(cols, &mut sub);
+                    let t: Vec<f64> = cols.iter().map(|&i| tau[i]).collect();
+                    sub.gain(fc, &t, setup.formula, g);
                 }
             }
         }
-        blk.add_feedthrough(setup.feedthrough);
-        blk.gain(fc, &tau, setup.formula, &mut gain);
-    }
-    let displacement = gain.iter().zip(&input).map(|(g, s)| g * s).collect();
-    let psd = ResponsePsd { f_hz: f, input, gain, displacement };
-    let rms = psd.rms();
-    for (quantity, value) in
-        [("displacement", rms.displacement), ("velocity", rms.velocity), ("acceleration", rms.acceleration)]
-    {
-        if !value.is_finite() {
-            return Err(ResponseError::NonFinite { quantity, value, speed_m_s: v, band_hz: rms.band_hz });
+        let mut displacement = vec![0.0; f.len()];
+        for ((_, _, _, input), g) in procs.iter().zip(&gains) {
+            for ((x, gk), sk) in displacement.iter_mut().zip(g).zip(input) {
+                *x += gk * sk;
+            }
         }
+        let processes: Vec<ProcessPsd> = procs
+            .iter()
+            .zip(&gains)
+            .map(|((channel, spectrum, cols, input), g)| ProcessPsd {
+                channel: *channel,
+                spectrum: spectrum.name().to_string(),
+                inputs: cols.len(),
+                input: input.clone(),
+                gain: g.clone(),
+            })
+            .collect();
+        let psd = ResponsePsd {
+            f_hz: f.clone(),
+            input: processes[0].input.clone(),
+            gain: processes[0].gain.clone(),
+            displacement,
+            processes,
+        };
+        let rms = psd.rms();
+        for (quantity, value) in
+            [("displacement", rms.displacement), ("velocity", rms.velocity), ("acceleration", rms.acceleration)]
+        {
+            if !value.is_finite() {
+                return Err(ResponseError::NonFinite { quantity, value, speed_m_s: v, band_hz: rms.band_hz });
+            }
+        }
+        let used = if modal.is_some() { Method::Modal } else { Method::Dense };
+        out.push(SpeedResponse {
+            speed_m_s: v,
+            psd,
+            rms,
+            modes: mode_table(&values),
+            method: used,
+            lags_s: tau.clone(),
+        });
     }
-    Ok(SpeedResponse { speed_m_s: v, psd, rms, modes: mode_table(&values), method, lags_s: tau })
+    Ok(out)
 }
 
 /// A response problem over an assembled model: what [`analyze_model`]
@@ -801,8 +913,8 @@ pub struct ModelSetup<'a> {
     pub geometry: &'a InputGeometry,
     /// The response output `x = c^T q`.
     pub output: &'a Output,
-    /// The track irregularity spectrum fed into every input.
-    pub spectrum: &'a TrackSpectrum,
+    /// The track irregularity processes (one spectrum per channel).
+    pub excitation: &'a Excitation,
     /// Frequency grid.
     pub grid: GridSpec,
     /// Exact or the paper's combination over the inputs.
@@ -822,12 +934,36 @@ pub fn analyze_model(s: &ModelSetup, v: f64) -> Result<SpeedResponse, ResponseEr
         geometry: s.geometry,
         output: &c,
         feedthrough: &d,
-        spectrum: s.spectrum,
+        excitation: s.excitation,
         grid: s.grid,
         formula: s.formula,
         method: s.method,
     };
     analyze_speed(&setup, v)
+}
+
+/// The responses of several outputs of a model at speed `v` [m/s] from one
+/// decomposition ([`analyze_rows`]); the output of `s` is not used.
+pub fn analyze_model_outputs(s: &ModelSetup, outputs: &[Output], v: f64) -> Result<Vec<SpeedResponse>, ResponseError> {
+    if outputs.is_empty() {
+        return Ok(Vec::new());
+    }
+    let sys_at = |v: f64| s.asm.system_at(s.params, v).map_err(ResponseError::from);
+    let (n, ni) = (s.asm.model.ndof(), s.asm.model.ninput());
+    let cs: Vec<DVector<f64>> = outputs.iter().map(|o| o.dense(n)).collect();
+    let ds: Vec<Vec<f64>> = outputs.iter().map(|o| o.dense_inputs(ni)).collect();
+    let rows: Vec<(&DVector<f64>, &[f64])> = cs.iter().zip(&ds).map(|(c, d)| (c, d.as_slice())).collect();
+    let setup = Setup {
+        system_at: &sys_at,
+        geometry: s.geometry,
+        output: &cs[0],
+        feedthrough: &[],
+        excitation: s.excitation,
+        grid: s.grid,
+        formula: s.formula,
+        method: s.method,
+    };
+    analyze_rows(&setup, &rows, v)
 }
 
 #[cfg(test)]
@@ -891,7 +1027,7 @@ mod tests {
             geometry: &geo,
             output: &out,
             feedthrough: &[],
-            spectrum: &spec,
+            excitation: &Excitation::alignment(spec.clone()),
             grid,
             formula: Formula::Exact,
             method: Method::Modal,
@@ -1213,7 +1349,7 @@ mod tests {
                     geometry: &geo,
                     output: &out,
                     feedthrough: &[],
-                    spectrum: &spec,
+                    excitation: &Excitation::alignment(spec.clone()),
                     grid,
                     formula: Formula::Exact,
                     method: Method::Modal,
@@ -1241,7 +1377,7 @@ mod tests {
             geometry: &geo,
             output: &out,
             feedthrough: &[],
-            spectrum: &spec,
+            excitation: &Excitation::alignment(spec.clone()),
             grid: GridSpec::default_analysis(),
             formula: Formula::Exact,
             method: Method::Modal,
@@ -1299,7 +1435,7 @@ mod tests {
             geometry: &geo,
             output: &out,
             feedthrough: &[],
-            spectrum: &spec,
+            excitation: &Excitation::alignment(spec.clone()),
             grid,
             formula: Formula::Exact,
             method: Method::Modal,

@@ -3,6 +3,7 @@
 //! they give (and, through `rail_model::contact`, the wheel-rail contact
 //! coefficients).
 
+pub mod excitation;
 pub mod profile;
 pub mod synthesis;
 pub mod track;

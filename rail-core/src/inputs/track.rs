@@ -428,6 +428,8 @@ pub const SPECTRUM_NAMES: &[&str] = &[
     "fra6-alignment",
     "fra5-gauge",
     "fra6-gauge",
+    "fra5-cross-level",
+    "fra6-cross-level",
     "erri-low-alignment",
     "erri-high-alignment",
     "german-low-alignment",
@@ -531,6 +533,8 @@ impl TrackSpectrum {
             "fra6-alignment" => Self::fra_alignment(6, FRA_AA_6, &key),
             "fra5-gauge" => Self::fra_gauge(5, FRA_OMEGA_S_5, &key),
             "fra6-gauge" => Self::fra_gauge(6, FRA_OMEGA_S_6, &key),
+            "fra5-cross-level" => Self::fra_cross_level(5, FRA_OMEGA_S_5, &key),
+            "fra6-cross-level" => Self::fra_cross_level(6, FRA_OMEGA_S_6, &key),
             "erri-low-alignment" => TrackSpectrum {
                 name: key.clone(),
                 description: "ERRI B176 low irregularity level, alignment (lateral)".into(),
@@ -617,6 +621,17 @@ impl TrackSpectrum {
                 omega_c: FRA_OMEGA_C,
                 omega_s,
             },
+        }
+    }
+
+    /// FRA cross-level: the same form (F2) and constants as the gauge, the
+    /// usual reproduction in which cross-level and gauge share one formula
+    /// (docs/track-spectra.md); the PSD is of the height difference of the
+    /// two rails [m^2/(rad/m)].
+    fn fra_cross_level(class: usize, omega_s: f64, key: &str) -> Self {
+        TrackSpectrum {
+            description: format!("FRA track class {class}, cross-level (cross-level/gauge form 4 k A_v ...)"),
+            ..Self::fra_gauge(class, omega_s, key)
         }
     }
 

@@ -247,7 +247,7 @@ fn exercise(text: &str) -> Result<(), String> {
             system_at: &sys_at,
             geometry: &geometry,
             output: &c,
-            spectrum: &spectrum,
+            excitation: &rail_core::response::Excitation::alignment(spectrum.clone()),
             grid: GridSpec { start_hz: 0.1, stop_hz: 50.0, points: 60, spacing: Spacing::Log, refine: 0.0 },
             formula: Formula::Exact,
             method: Method::Modal,

@@ -15,5 +15,7 @@ mod properties;
 mod robustness;
 mod stability_checks;
 mod stability_figures;
+mod track_inputs;
+mod unchanged;
 mod units;
 mod util;

@@ -15,14 +15,15 @@ use toml::Spanned;
 
 mod wheelset;
 
-/// The track input `u` (or its rate `du`, `rate`) of body `bi`, named
-/// `name`: its column, made on the body's first use (in order of first
-/// use; sorted into body order once every contact term is read).
-fn input_ref(inputs: &mut Vec<Input>, bi: usize, name: &str, rate: bool) -> StateRef {
-    let ii = match inputs.iter().position(|inp| inp.body == bi) {
+/// The track input of channel `channel` (or its rate, `rate`) of body
+/// `bi`, named `name`: its column, made on the body's first use of that
+/// channel (in order of first use; sorted into body and channel order once
+/// every contact term is read).
+fn input_ref(inputs: &mut Vec<Input>, bi: usize, name: &str, channel: TrackChannel, rate: bool) -> StateRef {
+    let ii = match inputs.iter().position(|inp| inp.body == bi && inp.channel == channel) {
         Some(ii) => ii,
         None => {
-            inputs.push(Input { name: format!("{name}.u"), body: bi });
+            inputs.push(Input { name: format!("{name}.{}", channel.symbol()), body: bi, channel });
             inputs.len() - 1
         }
     };
@@ -97,7 +98,7 @@ impl Builder<'_> {
                 return Ok(NameKind::Symbol);
             }
             if let Scope::Contact(_, dofs) = scope {
-                if name == "v" || name == "u" || name == "du" {
+                if name == "v" || TrackChannel::of_symbol(name).is_some() {
                     return Ok(NameKind::Symbol);
                 }
                 for d in DofKind::ALL {
@@ -442,7 +443,8 @@ impl Builder<'_> {
         // Contact terms: forces linear in the body's states and its input.
         let mut inputs: Vec<Input> = Vec::new();
         let mut contacts = Vec::new();
-        self.wheelsets(&raw.wheelsets, &pindex, &bindex, &bodies, &dofs, &mut inputs, &mut contacts)?;
+        let mut wheelsets = Vec::new();
+        self.wheelsets(&raw.wheelsets, &pindex, &bindex, &bodies, &dofs, &mut inputs, &mut contacts, &mut wheelsets)?;
         for rc in &raw.contacts {
             let mut seen = BTreeSet::new();
             for bname in rc.bodies.get_ref() {
@@ -479,8 +481,7 @@ impl Builder<'_> {
                     let what = format!("the contact force on {}.{}", b.name, kind.key());
                     let e = self.expr(value, Scope::Contact(&pindex, &b.dofs), &what)?;
                     let mut names: Vec<&str> = vars.iter().map(|(n, _)| n.as_str()).collect();
-                    names.push("u");
-                    names.push("du");
+                    names.extend(TrackChannel::all_symbols());
                     let lin = linear_in(&e, &names).map_err(|nl| {
                         src.error(
                             value.span(),
@@ -499,8 +500,8 @@ impl Builder<'_> {
                     self.check_contact_terms(&lin.terms, value.span(), &what, kind)?;
                     let mut terms = Vec::new();
                     for (var, coeff) in lin.terms {
-                        let r = if var == "u" || var == "du" {
-                            input_ref(&mut inputs, bi, &b.name, var == "du")
+                        let r = if let Some((channel, rate)) = TrackChannel::of_symbol(&var) {
+                            input_ref(&mut inputs, bi, &b.name, channel, rate)
                         } else {
                             match vars.iter().find(|(n, _)| *n == var) {
                                 Some((_, r)) => *r,
@@ -529,12 +530,15 @@ impl Builder<'_> {
             v.input_offset = inputs.len();
             inputs.extend(v.inputs());
             contacts.extend(v.contacts(&dof_of)?);
+            wheelsets.extend(v.wheelsets());
             warnings.extend(v.model.warnings.iter().cloned());
         }
-        // Inputs in body order, as docs/model-format.md says (they were
-        // made in order of first use above).
+        // Inputs in body order, and within a body in channel order, as
+        // docs/model-format.md says (they were made in order of first use
+        // above). The sort is stable: a model with one input per body (the
+        // alignment `u`) keeps the order it always had.
         let mut order: Vec<usize> = (0..inputs.len()).collect();
-        order.sort_by_key(|&i| inputs[i].body);
+        order.sort_by_key(|&i| (inputs[i].body, inputs[i].channel));
         let mut new_index = vec![0; inputs.len()];
         for (new, &old) in order.iter().enumerate() {
             new_index[old] = new;
@@ -571,6 +575,7 @@ impl Builder<'_> {
             bodies,
             dofs,
             inputs,
+            wheelsets,
             springs,
             dampers,
             contacts,

@@ -237,7 +237,9 @@ impl Role {
 /// The dimension of a contact expression's variable: displacements of
 /// translations and the input `u` in m, rotations in rad (1), rates per s.
 pub(crate) fn state_dimension(var: &str) -> Dimension {
-    let base = var.strip_prefix('d').filter(|b| super::DofKind::ALL.iter().any(|k| k.symbol() == *b) || *b == "u");
+    let base = var.strip_prefix('d').filter(|b| {
+        super::DofKind::ALL.iter().any(|k| k.symbol() == *b) || super::TrackChannel::of_symbol(b).is_some()
+    });
     let (name, rate) = match base {
         Some(b) => (b, true),
         None => (var, false),

@@ -182,13 +182,178 @@ pub struct ContactForce {
     pub location: Location,
 }
 
-/// A track input: the lateral irregularity `u` seen by one body.
+/// Which irregularity of the two rails a track input carries
+/// (docs/model-format.md, "Track inputs"). The four are the usual
+/// independent processes of track geometry, each the combination of the
+/// two rails' displacements that `rail_core::analysis::wheelrail::RailPositions`
+/// defines (lateral positive towards +y, vertical positive downwards,
+/// `[left, right]` = `[-y, +y]` rail):
+///
+/// | channel | symbol (rate) | from the rails |
+/// |---|---|---|
+/// | alignment | `u` (`du`) | `(y_L + y_R) / 2` |
+/// | gauge | `u_g` (`du_g`) | `y_R - y_L` (wider than designed: > 0) |
+/// | vertical profile | `u_z` (`du_z`) | `(z_L + z_R) / 2` (down: > 0) |
+/// | cross-level | `u_c` (`du_c`) | `z_R - z_L` (right rail lower: > 0, the sign of a positive roll) |
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum TrackChannel {
+    /// The mean lateral position of the two rails, `u` [m].
+    Alignment,
+    /// The gauge deviation `u_g` [m].
+    Gauge,
+    /// The mean vertical position of the two rails, `u_z` [m] (down).
+    VerticalProfile,
+    /// The cross-level deviation `u_c` [m], right rail minus left rail (down).
+    CrossLevel,
+}
+
+impl TrackChannel {
+    /// Every channel, in input-column order within a body.
+    pub const ALL: [TrackChannel; 4] =
+        [TrackChannel::Alignment, TrackChannel::Gauge, TrackChannel::VerticalProfile, TrackChannel::CrossLevel];
+
+    /// The symbol in contact expressions (`u`, `u_g`, `u_z`, `u_c`) and in
+    /// input names (`w1.u_z`).
+    pub fn symbol(self) -> &'static str {
+        match self {
+            TrackChannel::Alignment => "u",
+            TrackChannel::Gauge => "u_g",
+            TrackChannel::VerticalProfile => "u_z",
+            TrackChannel::CrossLevel => "u_c",
+        }
+    }
+
+    /// The symbol of its rate (`du`, `du_g`, `du_z`, `du_c`) [m/s].
+    pub fn rate_symbol(self) -> &'static str {
+        match self {
+            TrackChannel::Alignment => "du",
+            TrackChannel::Gauge => "du_g",
+            TrackChannel::VerticalProfile => "du_z",
+            TrackChannel::CrossLevel => "du_c",
+        }
+    }
+
+    /// The name in files and options (`alignment`, `gauge`,
+    /// `vertical_profile`, `cross_level`).
+    pub fn key(self) -> &'static str {
+        match self {
+            TrackChannel::Alignment => "alignment",
+            TrackChannel::Gauge => "gauge",
+            TrackChannel::VerticalProfile => "vertical_profile",
+            TrackChannel::CrossLevel => "cross_level",
+        }
+    }
+
+    /// Words for reports.
+    pub fn word(self) -> &'static str {
+        match self {
+            TrackChannel::Alignment => "alignment",
+            TrackChannel::Gauge => "gauge",
+            TrackChannel::VerticalProfile => "vertical profile",
+            TrackChannel::CrossLevel => "cross-level",
+        }
+    }
+
+    /// The channel of a key (`alignment`, `gauge`, `vertical_profile` or
+    /// `vertical`, `cross_level` or `crosslevel`; case and `-` ignored).
+    pub fn from_key(s: &str) -> Option<TrackChannel> {
+        match s.trim().to_ascii_lowercase().replace('-', "_").as_str() {
+            "alignment" => Some(TrackChannel::Alignment),
+            "gauge" => Some(TrackChannel::Gauge),
+            "vertical_profile" | "vertical" | "profile" => Some(TrackChannel::VerticalProfile),
+            "cross_level" | "crosslevel" => Some(TrackChannel::CrossLevel),
+            _ => None,
+        }
+    }
+
+    /// The channel and whether it is the rate, of an expression symbol
+    /// (`u` -> (alignment, false), `du_c` -> (cross-level, true)).
+    pub fn of_symbol(s: &str) -> Option<(TrackChannel, bool)> {
+        Self::ALL.into_iter().find_map(|c| {
+            if s == c.symbol() {
+                Some((c, false))
+            } else if s == c.rate_symbol() {
+                Some((c, true))
+            } else {
+                None
+            }
+        })
+    }
+
+    /// The four input symbols and their rates.
+    pub fn all_symbols() -> [&'static str; 8] {
+        ["u", "du", "u_g", "du_g", "u_z", "du_z", "u_c", "du_c"]
+    }
+}
+
+/// A track input: one irregularity channel of the two rails seen by one body.
 #[derive(Clone, Debug)]
 pub struct Input {
-    /// Input name `body.u`, e.g. `w1.u` (one column of B).
+    /// Input name `body.symbol`, e.g. `w1.u`, `w1.u_z` (one column of B).
     pub name: String,
     /// Index of the body in [`Model::bodies`] that sees the irregularity.
     pub body: usize,
+    /// Which irregularity it is.
+    pub channel: TrackChannel,
+}
+
+/// The flange of a linear `[[wheelset]]` element (`flange = { ... }`):
+/// what the curving and nonlinear analyses need where no wheel and rail
+/// profiles give the flange contact from the geometry.
+#[derive(Clone, Debug)]
+pub struct FlangeData {
+    /// Flangeway clearance: lateral displacement relative to the track at
+    /// which a flange touches its rail [m].
+    pub clearance: Expr,
+    /// Flange angle, the largest contact angle on the flange [rad] (Nadal's limit).
+    pub angle: Expr,
+    /// Lateral contact stiffness of the flange against the rail [N/m].
+    pub stiffness: Expr,
+}
+
+/// One body of a `[[wheelset]]` table, with the table's contact data as
+/// expressions in the parameters (docs/model-format.md, "Wheelset element";
+/// the forces are derived in docs/theory-contact.md section 7).
+#[derive(Clone, Debug)]
+pub struct WheelsetElement {
+    /// The table's `name`, for messages.
+    pub name: String,
+    /// Index of the wheelset body in [`Model::bodies`].
+    pub body: usize,
+    /// Equivalent conicity lambda_e [-].
+    pub lambda_e: Expr,
+    /// Half the lateral distance between the contact points l_0 [m].
+    pub l_0: Expr,
+    /// Centred rolling radius r0 [m].
+    pub r0: Expr,
+    /// Kalker coefficients per wheel: f11, f22 [N], f23 [N m], f33 [N m^2].
+    pub f11: Expr,
+    /// See `f11`.
+    pub f22: Expr,
+    /// See `f11`.
+    pub f23: Expr,
+    /// See `f11`.
+    pub f33: Expr,
+    /// Roll coefficient sigma [-].
+    pub sigma: Expr,
+    /// Contact-angle parameter epsilon [-].
+    pub epsilon: Expr,
+    /// Centred contact angle delta_0 [rad].
+    pub delta_0: Expr,
+    /// Axle load W [N], if given.
+    pub axle_load: Option<Expr>,
+    /// Whether the lateral gravitational stiffness is written.
+    pub gravitational_lateral: bool,
+    /// Whether the yaw gravitational stiffness is written.
+    pub gravitational_yaw: bool,
+    /// Vertical contact stiffness per wheel [N/m] (wheelsets with z or roll DOFs).
+    pub vertical_stiffness: Option<Expr>,
+    /// Vertical contact damping per wheel [N s/m] (0 when not given).
+    pub vertical_damping: Option<Expr>,
+    /// The flange, if described.
+    pub flange: Option<FlangeData>,
+    /// Where the body is named in the table.
+    pub location: Location,
 }
 
 /// A validated model.
@@ -214,8 +379,13 @@ pub struct Model {
     pub bodies: Vec<Body>,
     /// Matrix rows/columns: one entry per DOF, in `dof_order` or file order.
     pub dofs: Vec<Dof>,
-    /// Track inputs, one column of B each, in body order.
+    /// Track inputs, one column of B each, in body order (within a body,
+    /// in [`TrackChannel::ALL`] order).
     pub inputs: Vec<Input>,
+    /// The `[[wheelset]]` elements, for the analyses that ask for the
+    /// wheel-rail forces of a wheelset rather than its matrices (curving,
+    /// `rail_core::analysis::wheelrail::linear`).
+    pub wheelsets: Vec<WheelsetElement>,
     /// Springs after `mirror` expansion (coefficients in N/m or N m/rad).
     pub springs: Vec<Element>,
     /// Dampers after `mirror` expansion (coefficients in N s/m or N m s/rad).
@@ -230,9 +400,9 @@ pub struct Model {
 }
 
 /// Names with a fixed meaning that a parameter may not take.
-pub const RESERVED: [&str; 18] = [
+pub const RESERVED: [&str; 24] = [
     "v", "u", "du", "pi", "inf", "ground", "x", "y", "z", "phi", "theta", "psi", "dx", "dy", "dz", "dphi", "dtheta",
-    "dpsi",
+    "dpsi", "u_g", "du_g", "u_z", "du_z", "u_c", "du_c",
 ];
 
 /// The highest speed any analysis accepts [m/s]: 1000 m/s (3600 km/h),

@@ -11,7 +11,7 @@
 //! displacement relative to the rails, `w1.y - u`).
 
 use super::build::{Builder, Scope};
-use super::ir::{Body, DofKind, Input};
+use super::ir::{Body, DofKind, Input, TrackChannel};
 use super::schema::RawOutput;
 use super::ModelError;
 use crate::symbolic::Expr;
@@ -140,18 +140,28 @@ pub(crate) fn build(
         let relative = match &r.relative_to {
             None => Relative::Absolute,
             Some(rel) if rel.get_ref() == "track" => {
-                if direction != DofKind::Y {
+                // y: minus the alignment u the body sees; z: minus its
+                // vertical profile u_z.
+                let channel = match direction {
+                    DofKind::Y => TrackChannel::Alignment,
+                    DofKind::Z => TrackChannel::VerticalProfile,
+                    _ => {
+                        return Err(src.error(
+                            rel.span(),
+                            format!(
+                                "output '{name}': relative_to = \"track\" subtracts the lateral irregularity u (direction y) or the vertical profile u_z (direction z), not a {dir} motion"
+                            ),
+                        ))
+                    }
+                };
+                let Some(ii) = inputs.iter().position(|i| i.body == bi && i.channel == channel) else {
                     return Err(src.error(
                         rel.span(),
                         format!(
-                            "output '{name}': relative_to = \"track\" subtracts the lateral irregularity u, so the direction must be y, not {dir}"
+                            "output '{name}': body '{bname}' sees no track input {} (no contact term of it uses {})",
+                            channel.symbol(),
+                            channel.symbol()
                         ),
-                    ));
-                }
-                let Some(ii) = inputs.iter().position(|i| i.body == bi) else {
-                    return Err(src.error(
-                        rel.span(),
-                        format!("output '{name}': body '{bname}' sees no track input u (no contact term of it uses u)"),
                     ));
                 };
                 Relative::Track(ii)
@@ -338,7 +348,7 @@ direction = "yaw"
         let track = "[[output]]\nname = \"t\"\nbody = \"c\"\nrelative_to = \"track\"\ndirection = \"y\"\n";
         err_at(track, "\"track\"", "sees no track input");
         let track_yaw = "[[output]]\nname = \"t\"\nbody = \"c\"\nrelative_to = \"track\"\ndirection = \"yaw\"\n";
-        err_at(track_yaw, "\"track\"", "the direction must be y");
+        err_at(track_yaw, "\"track\"", "(direction y) or the vertical profile u_z (direction z), not a yaw motion");
         let at_rot = "[[output]]\nname = \"t\"\nbody = \"c\"\ndirection = \"yaw\"\nat = { x = 1 }\n";
         err_at(at_rot, "{ x = 1 }", "`at` gives a point");
         let own = "[[output]]\nname = \"t\"\nbody = \"c\"\nrelative_to = \"c\"\ndirection = \"y\"\n";

@@ -330,12 +330,31 @@ pub(crate) struct RawWheelset {
     pub(crate) gravitational_lateral: Option<bool>,
     #[serde(default)]
     pub(crate) gravitational_yaw: Option<bool>,
+    /// Vertical contact stiffness per wheel [N/m], for bodies with z or roll.
+    #[serde(default)]
+    pub(crate) vertical_stiffness: Option<SExpr>,
+    /// Vertical contact damping per wheel [N s/m].
+    #[serde(default)]
+    pub(crate) vertical_damping: Option<SExpr>,
+    /// The flange (clearance, angle, stiffness) for curving and the
+    /// nonlinear analyses.
+    #[serde(default)]
+    pub(crate) flange: Option<Spanned<RawFlange>>,
     #[serde(default)]
     pub(crate) source: Option<String>,
     /// Free text for the reader; not used.
     #[serde(default)]
     #[allow(dead_code)]
     pub(crate) note: Option<String>,
+}
+
+/// `flange = { clearance, angle, stiffness }` of a `[[wheelset]]`.
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawFlange {
+    pub(crate) clearance: SExpr,
+    pub(crate) angle: SExpr,
+    pub(crate) stiffness: SExpr,
 }
 
 /// `hertz = { R_w, R_r, E, nu }` of a `[[wheelset]]`: the inputs of

@@ -205,7 +205,46 @@ impl Vehicle {
 
     /// The vehicle's track inputs, renamed, on the train's body indices.
     pub(crate) fn inputs(&self) -> Vec<Input> {
-        self.model.inputs.iter().map(|i| Input { name: self.name(&i.name), body: i.body + self.body_offset }).collect()
+        self.model
+            .inputs
+            .iter()
+            .map(|i| Input { name: self.name(&i.name), body: i.body + self.body_offset, channel: i.channel })
+            .collect()
+    }
+
+    /// The vehicle's `[[wheelset]]` elements, on the train's body indices,
+    /// their expressions in the prefixed parameters.
+    pub(crate) fn wheelsets(&self) -> Vec<WheelsetElement> {
+        let e = |x: &Expr| self.expr(x);
+        self.model
+            .wheelsets
+            .iter()
+            .map(|w| WheelsetElement {
+                name: format!("{}: {}", self.prefix.trim_end_matches('_'), w.name),
+                body: w.body + self.body_offset,
+                lambda_e: e(&w.lambda_e),
+                l_0: e(&w.l_0),
+                r0: e(&w.r0),
+                f11: e(&w.f11),
+                f22: e(&w.f22),
+                f23: e(&w.f23),
+                f33: e(&w.f33),
+                sigma: e(&w.sigma),
+                epsilon: e(&w.epsilon),
+                delta_0: e(&w.delta_0),
+                axle_load: w.axle_load.as_ref().map(e),
+                gravitational_lateral: w.gravitational_lateral,
+                gravitational_yaw: w.gravitational_yaw,
+                vertical_stiffness: w.vertical_stiffness.as_ref().map(e),
+                vertical_damping: w.vertical_damping.as_ref().map(e),
+                flange: w.flange.as_ref().map(|f| FlangeData {
+                    clearance: e(&f.clearance),
+                    angle: e(&f.angle),
+                    stiffness: e(&f.stiffness),
+                }),
+                location: w.location.clone(),
+            })
+            .collect()
     }
 
     /// The vehicle's declared outputs, renamed (`c1_car_lateral`), on the

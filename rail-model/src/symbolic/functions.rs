@@ -216,6 +216,8 @@ define_functions! {
     KalkerF23 => crate::contact::KALKER_F23,
     /// `conicity(wheel, rail, gauge, inclination, amplitude)`, evaluated at load.
     Conicity => crate::profile::model_function::CONICITY,
+    /// `hertz_stiffness(N, r_w, R_w, R_r, E, nu)`: linearised Hertz normal contact stiffness [N/m].
+    HertzStiffness => crate::contact::HERTZ_STIFFNESS,
 }
 
 /// The largest arity in the table (the evaluator's argument buffer).

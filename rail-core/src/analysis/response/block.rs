@@ -94,6 +94,16 @@ impl ReceptanceBlock {
         }
     }
 
+    /// The receptances of the inputs `cols` (in that order) into `out`: the
+    /// columns one irregularity process drives.
+    pub fn select(&self, cols: &[usize], out: &mut ReceptanceBlock) {
+        out.reset(cols.len(), self.nf);
+        for (j, &i) in cols.iter().enumerate() {
+            out.re[j * self.nf..(j + 1) * self.nf].copy_from_slice(self.re(i));
+            out.im[j * self.nf..(j + 1) * self.nf].copy_from_slice(self.im(i));
+        }
+    }
+
     /// Adds a real direct feedthrough `d_i` to every input's receptance
     /// (outputs relative to the track); an empty `d` adds nothing.
     pub fn add_feedthrough(&mut self, d: &[f64]) {

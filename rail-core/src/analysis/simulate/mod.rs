@@ -326,7 +326,7 @@ mod monte_carlo {
             geometry: &geo,
             output: &c,
             feedthrough: &[],
-            spectrum: &spectrum,
+            excitation: &crate::response::Excitation::alignment(spectrum.clone()),
             grid,
             formula: Formula::Exact,
             method: Method::Modal,

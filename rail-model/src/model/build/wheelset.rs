@@ -22,16 +22,31 @@
 //! F_y [N] and M_z [N m] act on the wheelset from both rails; f11, f22 [N],
 //! f23 [N m], f33 [N m^2] per wheel; W [N] the axle load; lambda_e, sigma,
 //! epsilon, delta_0 dimensionless; l_0, r0 [m]; v [m/s].
+//!
+//! A wheelset body with the `z` or `roll` DOF stands on its rails through
+//! the vertical contact stiffness `k_v` (and damping `c_v`) of each wheel,
+//! excited by the vertical profile `u_z` and the cross-level `u_c` of its
+//! rails (docs/theory-contact.md section 7.7):
+//!
+//! ```text
+//! F_z = -2 k_v (z - u_z) - 2 c_v (dz - du_z)
+//! M_x = -2 k_v l_0^2 (phi - u_c/(2 l_0)) - 2 c_v l_0^2 (dphi - du_c/(2 l_0))
+//! F_y += W u_c / (2 l_0)                     (roll DOF, gravitational_lateral)
+//! ```
+//!
+//! The last term is the lateral part of the normal forces on rails tilted by
+//! the cross-level. Wheelsets with neither DOF get no vertical input: the
+//! lateral models keep the one input `u` they always had.
 
 use super::super::diagnostics::ModelError;
-use super::super::ir::{Body, ContactForce, Dof, DofKind, Input, StateRef};
+use super::super::ir::{Body, ContactForce, Dof, DofKind, FlangeData, Input, StateRef, TrackChannel, WheelsetElement};
 use super::super::schema::{RawWheelset, SExpr};
 use super::{Builder, Scope};
 use crate::symbolic::{linear_in, Expr, Func};
 use indexmap::IndexMap;
 
 /// The state and input symbols a wheelset force is written in.
-const VARS: [&str; 6] = ["y", "psi", "dy", "dpsi", "u", "du"];
+const VARS: [&str; 14] = ["y", "psi", "dy", "dpsi", "z", "dz", "phi", "dphi", "u", "du", "u_z", "du_z", "u_c", "du_c"];
 
 /// The contact data of one `[[wheelset]]` table, as expressions in the parameters.
 struct Data {
@@ -49,6 +64,10 @@ struct Data {
     axle_load: Option<Expr>,
     lateral: bool,
     yaw: bool,
+    /// Vertical contact stiffness and damping per wheel, where given.
+    vertical_stiffness: Option<Expr>,
+    vertical_damping: Option<Expr>,
+    flange: Option<FlangeData>,
 }
 
 impl Data {
@@ -99,6 +118,31 @@ impl Data {
         }
         (Expr::add(fy), Expr::add(mz))
     }
+
+    /// The vertical force F_z and the roll moment M_x from the vertical
+    /// contact (module docs), and the cross-level's lateral term (added to
+    /// F_y when the body has the roll DOF).
+    fn vertical(&self) -> (Expr, Expr, Expr) {
+        let s = Expr::sym;
+        let n = Expr::Num;
+        let k = self.vertical_stiffness.clone().unwrap_or(n(0.0));
+        let c = self.vertical_damping.clone().unwrap_or(n(0.0));
+        let fz = Expr::add(vec![
+            Expr::mul(vec![n(-2.0), k.clone(), Expr::sub(s("z"), s("u_z"))]),
+            Expr::mul(vec![n(-2.0), c.clone(), Expr::sub(s("dz"), s("du_z"))]),
+        ]);
+        let two_l = || Expr::mul(vec![n(2.0), self.l_0.clone()]);
+        let l2 = Expr::pow(self.l_0.clone(), n(2.0));
+        let mx = Expr::add(vec![
+            Expr::mul(vec![n(-2.0), k, l2.clone(), Expr::sub(s("phi"), Expr::div(s("u_c"), two_l()))]),
+            Expr::mul(vec![n(-2.0), c, l2, Expr::sub(s("dphi"), Expr::div(s("du_c"), two_l()))]),
+        ]);
+        let fy_c = match (&self.axle_load, self.lateral) {
+            (Some(w), true) => Expr::div(Expr::mul(vec![w.clone(), s("u_c")]), two_l()),
+            _ => n(0.0),
+        };
+        (fz, mx, fy_c)
+    }
 }
 
 impl Builder<'_> {
@@ -115,12 +159,14 @@ impl Builder<'_> {
         dofs: &[Dof],
         inputs: &mut Vec<Input>,
         contacts: &mut Vec<ContactForce>,
+        elements: &mut Vec<WheelsetElement>,
     ) -> Result<(), ModelError> {
         let src = self.src;
         let mut used: Vec<usize> = Vec::new();
         for rw in raws {
             let data = self.wheelset_data(rw, pindex)?;
-            let (fy, mz) = data.forces();
+            let (fy_plane, mz) = data.forces();
+            let (fz, mx, fy_c) = data.vertical();
             let name = rw.name.clone().unwrap_or_else(|| "wheelset".into());
             if rw.bodies.get_ref().is_empty() {
                 return Err(src.error(rw.bodies.span(), "a [[wheelset]] lists no bodies"));
@@ -148,7 +194,48 @@ impl Builder<'_> {
                         ),
                     ));
                 };
-                for (target, kind, e) in [(y, DofKind::Y, &fy), (yaw, DofKind::Yaw, &mz)] {
+                let (z, roll) = (dof_of(DofKind::Z), dof_of(DofKind::Roll));
+                if (z.is_some() || roll.is_some()) && data.vertical_stiffness.is_none() {
+                    return Err(src.error(
+                        bname.span(),
+                        format!(
+                            "wheelset body '{}' has the {} DOF: give its vertical contact stiffness per wheel, `vertical_stiffness` (N/m), or the Hertz inputs `hertz = {{ R_w, R_r, E, nu }}` and a load, which compute it (hertz_stiffness)",
+                            b.name,
+                            if z.is_some() { "z" } else { "roll" }
+                        ),
+                    ));
+                }
+                let fy =
+                    if roll.is_some() { Expr::add(vec![fy_plane.clone(), fy_c.clone()]) } else { fy_plane.clone() };
+                let mut forces = vec![(y, DofKind::Y, &fy), (yaw, DofKind::Yaw, &mz)];
+                if let Some(z) = z {
+                    forces.push((z, DofKind::Z, &fz));
+                }
+                if let Some(r) = roll {
+                    forces.push((r, DofKind::Roll, &mx));
+                }
+                elements.push(WheelsetElement {
+                    name: name.clone(),
+                    body: bi,
+                    lambda_e: data.lambda_e.clone(),
+                    l_0: data.l_0.clone(),
+                    r0: data.r0.clone(),
+                    f11: data.f11.clone(),
+                    f22: data.f22.clone(),
+                    f23: data.f23.clone(),
+                    f33: data.f33.clone(),
+                    sigma: data.sigma.clone(),
+                    epsilon: data.epsilon.clone(),
+                    delta_0: data.delta_0.clone(),
+                    axle_load: data.axle_load.clone(),
+                    gravitational_lateral: data.lateral,
+                    gravitational_yaw: data.yaw,
+                    vertical_stiffness: data.vertical_stiffness.clone(),
+                    vertical_damping: data.vertical_damping.clone(),
+                    flange: data.flange.clone(),
+                    location: src.location(bname.span().start),
+                });
+                for (target, kind, e) in forces {
                     let lin = linear_in(e, &VARS).map_err(|nl| {
                         src.error(
                             bname.span(),
@@ -163,12 +250,19 @@ impl Builder<'_> {
                     })?;
                     let mut terms = Vec::new();
                     for (var, coeff) in lin.terms {
-                        let r = match var.as_str() {
-                            "y" => StateRef::Displacement(y),
-                            "psi" => StateRef::Displacement(yaw),
-                            "dy" => StateRef::Rate(y),
-                            "dpsi" => StateRef::Rate(yaw),
-                            _ => super::input_ref(inputs, bi, &b.name, var != "u"),
+                        let r = match (var.as_str(), z, roll) {
+                            ("y", _, _) => StateRef::Displacement(y),
+                            ("psi", _, _) => StateRef::Displacement(yaw),
+                            ("dy", _, _) => StateRef::Rate(y),
+                            ("dpsi", _, _) => StateRef::Rate(yaw),
+                            ("z", Some(z), _) => StateRef::Displacement(z),
+                            ("dz", Some(z), _) => StateRef::Rate(z),
+                            ("phi", _, Some(r)) => StateRef::Displacement(r),
+                            ("dphi", _, Some(r)) => StateRef::Rate(r),
+                            (other, _, _) => match TrackChannel::of_symbol(other) {
+                                Some((channel, rate)) => super::input_ref(inputs, bi, &b.name, channel, rate),
+                                None => continue,
+                            },
                         };
                         terms.push((r, coeff));
                     }
@@ -252,6 +346,65 @@ impl Builder<'_> {
             }
         };
         let f33 = opt(&rw.f33, "f33")?.unwrap_or(Expr::Num(0.0));
+        let vertical_stiffness = match (opt(&rw.vertical_stiffness, "vertical_stiffness")?, &rw.hertz, &wheel_load) {
+            (Some(k), _, _) => Some(k),
+            (None, Some(h), Some(n)) => {
+                let h = h.get_ref();
+                Some(Expr::call(
+                    Func::HertzStiffness,
+                    vec![
+                        n.clone(),
+                        r0.clone(),
+                        key(&h.R_w, "hertz.R_w")?,
+                        key(&h.R_r, "hertz.R_r")?,
+                        key(&h.E, "hertz.E")?,
+                        key(&h.nu, "hertz.nu")?,
+                    ],
+                ))
+            }
+            _ => None,
+        };
+        if let (Some(k), Some(raw)) = (&vertical_stiffness, &rw.vertical_stiffness) {
+            self.check_role(
+                k,
+                raw.span(),
+                "wheelset key `vertical_stiffness`",
+                &super::super::dims::Role::new(crate::units::Dimension::STIFFNESS, "a stiffness", "N/m"),
+            )?;
+        }
+        let vertical_damping = opt(&rw.vertical_damping, "vertical_damping")?;
+        if let (Some(c), Some(raw)) = (&vertical_damping, &rw.vertical_damping) {
+            self.check_role(
+                c,
+                raw.span(),
+                "wheelset key `vertical_damping`",
+                &super::super::dims::Role::new(crate::units::Dimension::DAMPING, "a damping coefficient", "N s/m"),
+            )?;
+        }
+        let flange = match &rw.flange {
+            None => None,
+            Some(f) => {
+                let f = f.get_ref();
+                let length = super::super::dims::Role::position();
+                let clearance = key(&f.clearance, "flange.clearance")?;
+                self.check_role(&clearance, f.clearance.span(), "wheelset key `flange.clearance`", &length)?;
+                let angle = key(&f.angle, "flange.angle")?;
+                self.check_role(
+                    &angle,
+                    f.angle.span(),
+                    "wheelset key `flange.angle`",
+                    &super::super::dims::Role::new(crate::units::Dimension::NONE, "an angle", "rad"),
+                )?;
+                let stiffness = key(&f.stiffness, "flange.stiffness")?;
+                self.check_role(
+                    &stiffness,
+                    f.stiffness.span(),
+                    "wheelset key `flange.stiffness`",
+                    &super::super::dims::Role::new(crate::units::Dimension::STIFFNESS, "a stiffness", "N/m"),
+                )?;
+                Some(FlangeData { clearance, angle, stiffness })
+            }
+        };
         let lateral = rw.gravitational_lateral.unwrap_or(true);
         let yaw = rw.gravitational_yaw.unwrap_or(true);
         if (lateral || yaw) && axle_load.is_none() {
@@ -274,6 +427,9 @@ impl Builder<'_> {
             axle_load,
             lateral,
             yaw,
+            vertical_stiffness,
+            vertical_damping,
+            flange,
         })
     }
 }
@@ -374,6 +530,54 @@ delta_0 = "d0"
         }
         assert_eq!(m.inputs.len(), 1);
         assert_eq!(m.inputs[0].name, "w.u");
+    }
+
+    /// A wheelset with the z and roll DOFs stands on its vertical contact
+    /// springs: entries by hand from the module docs (rows y, yaw, z, roll;
+    /// inputs u, u_z, u_c in that order, the wheelset's alignment first).
+    #[test]
+    fn vertical_contact_entries_by_hand() {
+        let text = format!("{HEAD}{ELEMENT}vertical_stiffness = \"kv\"\nvertical_damping = \"cv\"\n")
+            .replace("dofs = [\"y\", \"yaw\"]", "dofs = [\"y\", \"yaw\", \"z\", \"roll\"]")
+            .replace("inertia = { yaw = \"J\" }", "inertia = { yaw = \"J\", roll = \"J\" }")
+            .replace(
+                "[[body]]",
+                "kv = { value = 1.2e9, source = \"test\" }\ncv = { value = 3.0e4, source = \"test\" }\n[[body]]",
+            );
+        let m = Model::from_str(&text, "t.toml").unwrap_or_else(|e| panic!("{e}"));
+        let names: Vec<&str> = m.inputs.iter().map(|i| i.name.as_str()).collect();
+        assert_eq!(names, ["w.u", "w.u_z", "w.u_c"]);
+        let (l0, w, kv, cv) = (0.75, 1.2e5, 1.2e9, 3.0e4);
+        use MatrixKind::*;
+        let want = [
+            (StiffnessContact, 2, 2, 2.0 * kv),
+            (DampingContact, 2, 2, 2.0 * cv),
+            (StiffnessContact, 3, 3, 2.0 * kv * l0 * l0),
+            (DampingContact, 3, 3, 2.0 * cv * l0 * l0),
+            (Input, 2, 1, 2.0 * kv),
+            (InputRate, 2, 1, 2.0 * cv),
+            (Input, 3, 2, kv * l0),
+            (InputRate, 3, 2, cv * l0),
+            // The cross-level tilts the normal forces: W u_c / (2 l_0) on y.
+            (Input, 0, 2, w / (2.0 * l0)),
+            (Input, 2, 0, 0.0),
+            (Input, 0, 1, 0.0),
+        ];
+        for (kind, i, j, x) in want {
+            let got = value(&m, kind, i, j, 20.0);
+            assert!(close(got, x), "{kind} ({i}, {j}): element {got} vs hand {x}");
+        }
+        // The lateral and yaw entries are those of the lateral-only element.
+        let lateral = model(ELEMENT);
+        for kind in [StiffnessContact, DampingContact] {
+            for (i, j) in [(0, 0), (0, 1), (1, 0), (1, 1)] {
+                assert!(close(value(&m, kind, i, j, 20.0), value(&lateral, kind, i, j, 20.0)), "{kind} ({i}, {j})");
+            }
+        }
+        // Without a vertical stiffness a z DOF is a located error.
+        let bad = format!("{HEAD}{ELEMENT}").replace("dofs = [\"y\", \"yaw\"]", "dofs = [\"y\", \"yaw\", \"z\"]");
+        let e = Model::from_str(&bad, "t.toml").expect_err("no stiffness");
+        assert!(e.message().contains("vertical_stiffness") && e.location().is_some(), "{e}");
     }
 
     fn all_entries_equal(a: &Model, b: &Model, v: f64) {

@@ -1,0 +1,119 @@
+//! The per-rail track inputs (issue 24): alignment, gauge, vertical profile
+//! and cross-level as independent processes, each driving its own input
+//! columns with the lags of the geometry.
+
+use rail_core::assemble::Assembler;
+use rail_core::model::{Model, TrackChannel};
+use rail_core::response::{self, Excitation, Formula, GridSpec, InputGeometry, Method, ModelSetup, Output, Spacing};
+use rail_core::track::TrackSpectrum;
+
+/// A restrained wheelset (emu17's primary springs to ground) whose contact
+/// is written rail by rail: each wheel's rolling radius and contact angle
+/// follow its own rail, `rel_R = y - u - u_g/2`, `rel_L = y - u + u_g/2`,
+/// with its own conicity `lam_R`, `lam_L`. Values for the test only, of
+/// the coach's magnitude (models/emu17.toml).
+fn per_rail_wheelset(lam_r: f64) -> (Assembler, Vec<f64>) {
+    let text = format!(
+        r#"
+[model]
+name = "per-rail wheelset"
+[parameters]
+m = {{ value = 1600, source = "test" }}
+J = {{ value = 1000, source = "test" }}
+lam_L = {{ value = 0.05, source = "test" }}
+lam_R = {{ value = {lam_r}, source = "test" }}
+l0 = {{ value = 0.874, source = "test" }}
+r0 = {{ value = 0.476, source = "test" }}
+W = {{ value = 1.27e5, source = "test" }}
+f11 = {{ value = 8.0e6, source = "test" }}
+f22 = {{ value = 7.0e6, source = "test" }}
+ky = {{ value = 1.8e6, source = "test" }}
+kpsi = {{ value = 4.0e6, source = "test" }}
+[[body]]
+name = "w"
+mass = "m"
+inertia = {{ yaw = "J" }}
+dofs = ["y", "yaw"]
+[[spring]]
+bodies = ["w", "ground"]
+direction = "y"
+at = {{ x = 0 }}
+k = "ky"
+[[spring]]
+bodies = ["w", "ground"]
+direction = "yaw"
+k = "kpsi"
+[[contact]]
+bodies = ["w"]
+[contact.forces]
+y = "-2*f22*(dy/v - psi) - W*(lam_R*(y - u - u_g/2) + lam_L*(y - u + u_g/2))/(2*l0)"
+yaw = "-2*f11*l0*(l0*dpsi/v + (lam_R*(y - u - u_g/2) + lam_L*(y - u + u_g/2))/(2*r0))"
+"#
+    );
+    let model = Model::from_str(&text, "per_rail.toml").unwrap_or_else(|e| panic!("{e}"));
+    let asm = Assembler::new(model).unwrap_or_else(|e| panic!("{e}"));
+    let p = asm.parameters(&[]).unwrap_or_else(|e| panic!("{e}"));
+    (asm, p)
+}
+
+fn run(asm: &Assembler, p: &[f64], excitation: &Excitation, out: &str) -> response::SpeedResponse {
+    let geometry = InputGeometry::from_model(&asm.model, p).expect("geometry");
+    let output = Output::parse(&asm.model, p, out).expect("output");
+    let setup = ModelSetup {
+        asm,
+        params: p,
+        geometry: &geometry,
+        output: &output,
+        excitation,
+        grid: GridSpec { start_hz: 0.5, stop_hz: 20.0, points: 400, spacing: Spacing::Log, refine: 1.0 },
+        formula: Formula::Exact,
+        method: Method::Modal,
+    };
+    response::analyze_model(&setup, 20.0).expect("response")
+}
+
+/// A symmetric gauge irregularity excites no lateral motion of a symmetric
+/// linear wheelset: the gauge terms of the two rails cancel (lam_L =
+/// lam_R), so the gauge column of B is zero and the response to the gauge
+/// process is exactly zero; with lam_R != lam_L (an asymmetric wheelset)
+/// it is not, so the check can fail.
+#[test]
+fn symmetric_gauge_excites_no_lateral_motion() {
+    let gauge = Excitation::new().with(TrackChannel::Gauge, TrackSpectrum::by_name("fra5-gauge").expect("s"));
+    let (asm, p) = per_rail_wheelset(0.05);
+    let names: Vec<&str> = asm.model.inputs.iter().map(|i| i.name.as_str()).collect();
+    assert_eq!(names, ["w.u", "w.u_g"]);
+    let mats = asm.evaluate(&p, Some(20.0)).expect("matrices");
+    assert_eq!((mats.b[(0, 1)], mats.b[(1, 1)]), (0.0, 0.0), "gauge column of a symmetric wheelset");
+    for out in ["w.y", "w.yaw"] {
+        let r = run(&asm, &p, &gauge, out);
+        assert_eq!(r.rms.displacement, 0.0, "{out}");
+        assert!(r.psd.displacement.iter().all(|x| *x == 0.0));
+    }
+    let (asm, p) = per_rail_wheelset(0.07);
+    let r = run(&asm, &p, &gauge, "w.y");
+    assert!(r.rms.displacement > 1e-5, "asymmetric wheelset: {}", r.rms.displacement);
+}
+
+/// Alignment and gauge are independent processes: the displacement PSD of
+/// both is the sum of each alone, frequency by frequency (to round-off of
+/// one addition, 1e-15), and the RMS^2 adds up to the quadrature of the
+/// log-log rule (which is not linear in its integrand: 1e-3).
+#[test]
+fn alignment_and_gauge_responses_add() {
+    let (asm, p) = per_rail_wheelset(0.07);
+    let a = TrackSpectrum::by_name("fra5-alignment").expect("s");
+    let g = TrackSpectrum::by_name("fra5-gauge").expect("s");
+    let both = Excitation::alignment(a.clone()).with(TrackChannel::Gauge, g.clone());
+    let ra = run(&asm, &p, &Excitation::alignment(a), "w.y");
+    let rg = run(&asm, &p, &Excitation::new().with(TrackChannel::Gauge, g), "w.y");
+    let rb = run(&asm, &p, &both, "w.y");
+    assert_eq!(rb.psd.f_hz, ra.psd.f_hz);
+    for ((b, a), g) in rb.psd.displacement.iter().zip(&ra.psd.displacement).zip(&rg.psd.displacement) {
+        assert!((b - (a + g)).abs() <= 1e-15 * b, "{b} vs {a} + {g}");
+    }
+    let sum = ra.rms.displacement.powi(2) + rg.rms.displacement.powi(2);
+    assert!((rb.rms.displacement.powi(2) / sum - 1.0).abs() < 1e-3);
+    assert_eq!(rb.psd.processes.len(), 2);
+    assert!(rg.rms.displacement > 0.05 * ra.rms.displacement, "the gauge matters here");
+}
