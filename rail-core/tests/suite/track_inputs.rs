@@ -69,7 +69,7 @@ fn run(asm: &Assembler, p: &[f64], excitation: &Excitation, out: &str) -> respon
         formula: Formula::Exact,
         method: Method::Modal,
     };
-    response::analyze_model(&setup, 20.0).expect("response")
+    response::analyze_model(&setup, 20.0).unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// A symmetric gauge irregularity excites no lateral motion of a symmetric
@@ -116,4 +116,43 @@ fn alignment_and_gauge_responses_add() {
     assert!((rb.rms.displacement.powi(2) / sum - 1.0).abs() < 1e-3);
     assert_eq!(rb.psd.processes.len(), 2);
     assert!(rg.rms.displacement > 0.05 * ra.rms.displacement, "the gauge matters here");
+}
+
+fn emu17_lv() -> (Assembler, Vec<f64>) {
+    let path = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../models/emu17_lv.toml");
+    let model = Model::from_path(&path).unwrap_or_else(|e| panic!("{e}"));
+    let asm = Assembler::new(model).unwrap_or_else(|e| panic!("{e}"));
+    let p = asm.parameters(&[]).unwrap_or_else(|e| panic!("{e}"));
+    (asm, p)
+}
+
+/// The lateral and vertical coach: each wheelset sees alignment, vertical
+/// profile and cross-level; the vertical profile drives the car body down
+/// with the track at low frequency (the receptance sum over the four
+/// wheelsets tends to 1: the whole vehicle follows a uniform settlement),
+/// and the symmetric vehicle keeps lateral and vertical apart (alignment
+/// gives no bounce, the vertical profile no lateral motion, to round-off:
+/// 1e-9 of the response in its own direction).
+#[test]
+fn lateral_and_vertical_coach_inputs() {
+    let (asm, p) = emu17_lv();
+    let names: Vec<&str> = asm.model.inputs.iter().map(|i| i.name.as_str()).collect();
+    assert_eq!(names.len(), 12);
+    assert_eq!(&names[..3], ["w1.u", "w1.u_z", "w1.u_c"]);
+    let v = 80.0 / 3.6;
+    let sys = asm.system_at(&p, v).expect("system");
+    let cz = Output::parse(&asm.model, &p, "c.z").expect("out").dense(asm.model.ndof());
+    let geo = InputGeometry::from_model(&asm.model, &p).expect("geometry");
+    let vertical = geo.of_channel(TrackChannel::VerticalProfile);
+    assert_eq!(vertical.len(), 4);
+    let alpha = sys.receptances_dense(&cz, 1e-3).expect("receptance");
+    let sum: num_complex::Complex64 = vertical.iter().map(|&i| alpha[i]).sum();
+    assert!((sum.re - 1.0).abs() < 1e-4 && sum.im.abs() < 1e-3, "static settlement: {sum}");
+    let lateral = Excitation::alignment(TrackSpectrum::by_name("fra5-alignment").expect("s"));
+    let profile = Excitation::new().with(TrackChannel::VerticalProfile, TrackSpectrum::by_name("fra5-vertical").expect("s"));
+    let (ly, lz) = (run(&asm, &p, &lateral, "c.y"), run(&asm, &p, &lateral, "c.z"));
+    let (vy, vz) = (run(&asm, &p, &profile, "c.y"), run(&asm, &p, &profile, "c.z"));
+    assert!(lz.rms.acceleration < 1e-9 * ly.rms.acceleration, "{} vs {}", lz.rms.acceleration, ly.rms.acceleration);
+    assert!(vy.rms.acceleration < 1e-9 * vz.rms.acceleration, "{} vs {}", vy.rms.acceleration, vz.rms.acceleration);
+    assert!(vz.rms.acceleration > 1e-3);
 }
