@@ -4,6 +4,8 @@
 //! coefficients).
 
 pub mod excitation;
+pub mod geometry;
 pub mod profile;
 pub mod synthesis;
 pub mod track;
+pub mod track_file;

@@ -252,6 +252,49 @@ impl TrackRecord {
         })
     }
 
+    /// The record of the samples `x` (one period, a power of two of them,
+    /// step `step_m` [m]) as its harmonics with wavenumbers in `band`
+    /// [cycles/m] (the same harmonic indices [`TrackRecord::synthesize`]
+    /// keeps for that band): the form a measured record takes
+    /// (`inputs::track_file`). `c_m = 2 X_m / N` from the FFT `X` of `x`.
+    pub fn from_samples(name: &str, x: &[f64], step_m: f64, band: (f64, f64)) -> Result<TrackRecord, SynthesisError> {
+        let n = x.len();
+        if n < 8 || !n.is_power_of_two() {
+            return Err(SynthesisError::Spec(format!("{n} samples: expected a power of two, at least 8")));
+        }
+        if !(step_m.is_finite() && step_m > 0.0) {
+            return Err(SynthesisError::Spec(format!("spatial step {step_m} m: expected a finite step > 0")));
+        }
+        let period = n as f64 * step_m;
+        let (n1, n2) = band;
+        if !(n1.is_finite() && n2.is_finite() && n1 > 0.0 && n2 > n1 && n2 < 0.5 / step_m) {
+            return Err(SynthesisError::Spec(format!(
+                "wavenumber band [{n1}, {n2}] cycles/m: expected 0 < n1 < n2 < 1/(2 step) = {}",
+                0.5 / step_m
+            )));
+        }
+        let mut z: Vec<Complex64> = x.iter().map(|v| Complex64::new(*v, 0.0)).collect();
+        fft_in_place(&mut z, false)?;
+        let m_lo = ((n1 * period).round() as usize).max(1);
+        let m_hi = ((n2 * period).round() as usize).min(n / 2 - 1);
+        let mut harmonics = Vec::new();
+        let mut cell_variance = Vec::new();
+        for (m, zm) in z.iter().enumerate().take(m_hi + 1).skip(m_lo) {
+            let c = zm * (2.0 / n as f64);
+            harmonics.push((m, c));
+            cell_variance.push(0.5 * c.norm_sqr());
+        }
+        let band_variance = cell_variance.iter().sum();
+        Ok(TrackRecord {
+            spectrum: name.to_string(),
+            spec: SynthesisSpec { band, length_m: period, step_m, amplitudes: Amplitudes::Deterministic, seed: 0 },
+            samples: n,
+            harmonics,
+            cell_variance,
+            band_variance,
+        })
+    }
+
     /// The period `L = samples x step` [m] (>= the requested length).
     pub fn period_m(&self) -> f64 {
         self.samples as f64 * self.spec.step_m

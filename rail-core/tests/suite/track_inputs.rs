@@ -149,7 +149,8 @@ fn lateral_and_vertical_coach_inputs() {
     let sum: num_complex::Complex64 = vertical.iter().map(|&i| alpha[i]).sum();
     assert!((sum.re - 1.0).abs() < 1e-4 && sum.im.abs() < 1e-3, "static settlement: {sum}");
     let lateral = Excitation::alignment(TrackSpectrum::by_name("fra5-alignment").expect("s"));
-    let profile = Excitation::new().with(TrackChannel::VerticalProfile, TrackSpectrum::by_name("fra5-vertical").expect("s"));
+    let profile =
+        Excitation::new().with(TrackChannel::VerticalProfile, TrackSpectrum::by_name("fra5-vertical").expect("s"));
     let (ly, lz) = (run(&asm, &p, &lateral, "c.y"), run(&asm, &p, &lateral, "c.z"));
     let (vy, vz) = (run(&asm, &p, &profile, "c.y"), run(&asm, &p, &profile, "c.z"));
     assert!(lz.rms.acceleration < 1e-9 * ly.rms.acceleration, "{} vs {}", lz.rms.acceleration, ly.rms.acceleration);
