@@ -35,9 +35,9 @@ pub mod report;
 pub mod system;
 
 pub use analysis::{
-    damped, frf, modal, output, response, sensitivity, simulate, stability, statespace, study, wheelrail,
+    curving, damped, frf, modal, output, response, sensitivity, simulate, stability, statespace, study, wheelrail,
 };
-pub use inputs::{synthesis, track};
+pub use inputs::{geometry, synthesis, track, track_file};
 pub use rail_model::{codegen, contact, files, model, models, symbolic, units};
 pub use report::{comfort, comfort_time, compare, export, plot};
 

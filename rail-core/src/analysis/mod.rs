@@ -3,6 +3,7 @@
 //! state-space form, the time-domain simulation and the wheel-rail force
 //! law of the nonlinear analyses.
 
+pub mod curving;
 pub mod damped;
 pub mod frf;
 pub mod modal;

@@ -33,6 +33,8 @@
 
 use rail_model::profile::Side;
 
+pub mod linear;
+
 /// Index of the left rail/wheel (negative y) in `[left, right]` arrays.
 pub const LEFT: usize = 0;
 /// Index of the right rail/wheel (positive y) in `[left, right]` arrays.
@@ -122,6 +124,24 @@ pub struct TrackLocal {
     /// Rate of change of the cant along the track, d(cant)/ds [rad/m]
     /// (non-zero in a transition).
     pub cant_gradient_rad_m: f64,
+}
+
+/// What the rest of the vehicle applies to a wheelset besides the rails
+/// (issue 24: the wheel loads of a wheelset without vertical DOFs follow
+/// from its vertical and roll equilibrium). Track-following frame, z down.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct WheelsetLoad {
+    /// The static vertical load on the wheelset [N] (down), its axle load
+    /// times the normal acceleration of the track plane over g
+    /// (`(g cos theta + v^2 kappa sin theta) / g`, docs/curving.md 3).
+    pub static_n: f64,
+    /// The change of the suspension's (and the wheelset's own inertial)
+    /// vertical force on it from its static value [N] (down). Not used by a
+    /// wheelset with the `z` DOF, whose equation carries it.
+    pub vertical_change_n: f64,
+    /// The roll moment on the wheelset about its centre from the suspension
+    /// [N m] (positive right side down). Not used with the `roll` DOF.
+    pub roll_moment_n_m: f64,
 }
 
 /// One wheel-rail contact point and what acts there.
@@ -216,6 +236,33 @@ pub trait WheelRail: Send + Sync {
         track: &TrackLocal,
         speed_m_s: f64,
     ) -> Result<WheelsetForces, WheelRailError>;
+
+    /// The forces when the rest of the vehicle applies `load` to the
+    /// wheelset (the normal forces and so Q of each wheel depend on it; a
+    /// law whose contact has its own vertical equilibrium ignores it). The
+    /// default ignores the load.
+    fn forces_loaded(
+        &self,
+        motion: &WheelsetMotion,
+        rails: &RailPositions,
+        track: &TrackLocal,
+        speed_m_s: f64,
+        load: &WheelsetLoad,
+    ) -> Result<WheelsetForces, WheelRailError> {
+        let _ = load;
+        self.forces(motion, rails, track, speed_m_s)
+    }
+
+    /// The largest contact angle on the flange [rad], for Nadal's limit;
+    /// `None` when the contact model has no flange.
+    fn flange_angle_rad(&self) -> Option<f64> {
+        None
+    }
+
+    /// The friction coefficient the creep forces saturate at, if they do.
+    fn friction(&self) -> Option<f64> {
+        None
+    }
 }
 
 #[cfg(test)]

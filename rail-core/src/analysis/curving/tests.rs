@@ -1,0 +1,250 @@
+//! Closed-form checks of the curving equilibrium (issue 24 item 7).
+
+use super::vehicle::{Vehicle, G};
+use super::*;
+use crate::assemble::Assembler;
+
+fn free_wheelset() -> (Assembler, Vec<f64>) {
+    let file = include_str!("../../../../models/wheelset_free.toml")
+        .replace("gravitational_yaw = false", "gravitational_yaw = false\naxle_load = \"m_axle*g\"");
+    crate::test_models::load(&file, "wheelset_free.toml")
+}
+
+const LIMITS: Limits = Limits { nadal_mu: 0.3, prudhomme_alpha: 0.85 };
+
+/// A free wheelset with linear creep (no gravitational stiffness) at the
+/// balance speed of a canted curve: it takes the radial position
+/// `y = -r0 l_0 / (lambda_e R)` with no yaw, where its rolling radii
+/// differ by `2 r0 l_0 / R` (each wheel `r0 -+ r0 l_0 / R`, the
+/// radial-steering closed form, Wickens 2003 ch. 2), and its two wheel
+/// loads are equal, `W / (2 cos theta)` (the normal acceleration of the
+/// track plane at balance is `g / cos theta`). Tolerance 1e-9 relative:
+/// Newton stops at residual forces of 1e-10 W, which against the yaw creep
+/// stiffness (1.5e6 N m per m) leaves about 1e-11 m of the 14 mm.
+#[test]
+fn free_wheelset_takes_the_radial_position_at_balance_speed() {
+    let (asm, p) = free_wheelset();
+    let veh = Vehicle::linear(&asm, &p, None).expect("vehicle");
+    let (r, base, h) = (600.0, 1.748f64, 0.1f64);
+    let theta = (h / base).asin();
+    let vb = (G * theta.tan() * r).sqrt();
+    let c = Conditions::curve(r, true, h, base, vb);
+    let eq = solve(&veh, &c, None, &Newton::default()).expect("equilibrium");
+    let st = state(&veh, &eq, h, base, &LIMITS).expect("state");
+    let w = &st.wheelsets[0];
+    let lin = super::super::wheelrail::linear::LinearWheelRail::from_element(&asm.model, &p, &asm.model.wheelsets[0])
+        .expect("law");
+    let y_radial = -lin.r0 * lin.l_0 / (lin.lambda_e * r);
+    assert!((w.lateral_position_m - y_radial).abs() < 1e-9 * y_radial.abs(), "{} vs {y_radial}", w.lateral_position_m);
+    assert!(w.angle_of_attack_rad.abs() < 1e-12, "yaw {}", w.angle_of_attack_rad);
+    let dr = w.wheels[0].rolling_radius_m - w.wheels[1].rolling_radius_m;
+    assert!((dr - 2.0 * lin.r0 * lin.l_0 / r).abs() < 1e-9 * dr, "radius difference {dr}");
+    let q0 = lin.axle_load_n / (2.0 * theta.cos());
+    for wheel in &w.wheels {
+        assert!((wheel.q_n - q0).abs() < 1e-9 * q0, "{}: Q {} vs {q0}", wheel.side, wheel.q_n);
+        assert!(wheel.creepage[0].abs() < 1e-9 * lin.l_0 / r, "pure rolling: xi_x {}", wheel.creepage[0]);
+    }
+    assert!(st.track_plane_acceleration_m_s2.abs() < 1e-12);
+}
+
+/// A rigid two-axle bogie (two wheelsets held to a frame by springs 1e12
+/// N/m stiff) with linear creep f11, f22 only in a right curve of radius R
+/// at balance speed. Its closed form (the rigid truck of Wickens 2003 ch. 8
+/// / Iwnicki 2006 ch. 8, pure creep, no lateral load): the frame does not
+/// yaw against the radial line through its centre, so each wheelset's
+/// angle of attack is `-+ a / R` (leading, nose outwards: -a/R), and both
+/// sit at `y = -(r0 / (lambda_e R)) (l_0 + f22 a^2 / (f11 l_0))` relative to
+/// their track: the yaw moment of the lateral creep forces `-4 f22 a^2 / R`
+/// balanced by the longitudinal creep of the rolling-radius difference.
+/// The springs' flexibility leaves 1e-6 of the forces over the stiffness
+/// (tolerance 1e-5). With a flange (clearance c) the bogie reaches its
+/// flanges below the radius where that displacement reaches c: at 10 %
+/// above it no flange touches, at 10 % below the leading outer wheel
+/// flanges (its flange force yaws the bogie and the trailing wheelset moves
+/// away from its flange, the usual picture of a rigid bogie in a curve).
+#[test]
+fn rigid_bogie_angle_of_attack_and_flange_contact() {
+    let a = 1.448;
+    let text = format!(
+        r#"
+[model]
+name = "rigid bogie"
+[parameters]
+g = {{ value = 9.80665, source = "standard gravity" }}
+m_w = {{ value = 1600, source = "emu17" }}
+J_w = {{ value = 900, source = "emu17, estimate" }}
+m_b = {{ value = 2400, source = "emu17" }}
+J_b = {{ value = 4100, source = "emu17, estimate" }}
+a = {{ value = {a}, source = "emu17: half wheelbase" }}
+k = {{ value = 1e12, source = "test: a rigid frame" }}
+W = {{ value = 127486, source = "emu17: 13 t axle load" }}
+f11 = {{ value = 8.0e6, source = "test, coach magnitude" }}
+f22 = {{ value = 7.0e6, source = "test, coach magnitude" }}
+lam = {{ value = 0.05, source = "emu17" }}
+l0 = {{ value = 0.874, source = "emu17" }}
+r0 = {{ value = 0.476, source = "emu17" }}
+[[body]]
+name = "b"
+mass = "m_b"
+inertia = {{ yaw = "J_b" }}
+dofs = ["y", "yaw"]
+cg = {{ z = -0.7 }}
+[[body]]
+name = "w1"
+mass = "m_w"
+inertia = {{ yaw = "J_w" }}
+dofs = ["y", "yaw"]
+cg = {{ x = "a", z = "-r0" }}
+[[body]]
+name = "w2"
+mass = "m_w"
+inertia = {{ yaw = "J_w" }}
+dofs = ["y", "yaw"]
+cg = {{ x = "-a", z = "-r0" }}
+[[spring]]
+bodies = ["b", "w1"]
+at = {{ x = "a", y = 1.0, z = "-r0" }}
+mirror = "y"
+direction = "x"
+k = "k"
+[[spring]]
+bodies = ["b", "w1"]
+at = {{ x = "a", z = "-r0" }}
+direction = "y"
+k = "k"
+[[spring]]
+bodies = ["b", "w2"]
+at = {{ x = "-a", y = 1.0, z = "-r0" }}
+mirror = "y"
+direction = "x"
+k = "k"
+[[spring]]
+bodies = ["b", "w2"]
+at = {{ x = "-a", z = "-r0" }}
+direction = "y"
+k = "k"
+[[wheelset]]
+bodies = ["w1", "w2"]
+lambda_e = "lam"
+l_0 = "l0"
+r0 = "r0"
+f11 = "f11"
+f22 = "f22"
+axle_load = "W"
+gravitational_lateral = false
+gravitational_yaw = false
+"#
+    );
+    let (asm, p) = crate::test_models::load(&text, "rigid_bogie.toml");
+    let veh = Vehicle::linear(&asm, &p, None).expect("vehicle");
+    let (f11, f22, lam, l0, r0) = (8.0e6, 7.0e6, 0.05, 0.874, 0.476);
+    let y_of = |r: f64| -(r0 / (lam * r)) * (l0 + f22 * a * a / (f11 * l0));
+    let (base, h) = (1.748f64, 0.05f64);
+    let at = |r: f64| {
+        let vb = (G * (h / base).asin().tan() * r).sqrt();
+        Conditions::curve(r, true, h, base, vb)
+    };
+    let r = 3000.0;
+    let eq = solve(&veh, &at(r), None, &Newton::default()).expect("equilibrium");
+    let st = state(&veh, &eq, h, base, &LIMITS).expect("state");
+    let (w1, w2) = (&st.wheelsets[0], &st.wheelsets[1]);
+    assert_eq!((w1.body.as_str(), w2.body.as_str()), ("w1", "w2"));
+    assert!((w1.angle_of_attack_rad + a / r).abs() < 1e-5 * a / r, "leading {}", w1.angle_of_attack_rad);
+    assert!((w2.angle_of_attack_rad - a / r).abs() < 1e-5 * a / r, "trailing {}", w2.angle_of_attack_rad);
+    for w in [w1, w2] {
+        assert!(
+            (w.lateral_position_m - y_of(r)).abs() < 1e-5 * y_of(r).abs(),
+            "{}: {} vs {}",
+            w.body,
+            w.lateral_position_m,
+            y_of(r)
+        );
+    }
+    // Flange contact from the geometry of the clearance: the radius at
+    // which the pure-creep displacement reaches it, with 10 % either side.
+    let c = 0.009;
+    let rc = (r0 / (lam * c)) * (l0 + f22 * a * a / (f11 * l0));
+    let fl = super::super::wheelrail::linear::LinearFlange {
+        clearance_m: c,
+        angle_rad: 70f64.to_radians(),
+        stiffness_n_m: 1e8,
+    };
+    let mut laws: Vec<(usize, Box<dyn super::super::wheelrail::WheelRail>)> = Vec::new();
+    for e in &asm.model.wheelsets {
+        let law = super::super::wheelrail::linear::LinearWheelRail::from_element(&asm.model, &p, e)
+            .expect("law")
+            .with_flange(Some(fl));
+        laws.push((e.body, Box::new(law)));
+    }
+    let veh = Vehicle::new(&asm, &p, laws).expect("vehicle");
+    for (r, flanging) in [(1.1 * rc, [false, false]), (0.9 * rc, [true, false]), (0.3 * rc, [true, false])] {
+        let eq = solve(&veh, &at(r), None, &Newton::default()).expect("equilibrium");
+        let st = state(&veh, &eq, h, base, &LIMITS).expect("state");
+        for (w, fl) in st.wheelsets.iter().zip(flanging) {
+            assert_eq!(w.wheels[0].flange_contact, fl, "R = {r:.0} m ({rc:.0}): {} outer (left) flange", w.body);
+            assert!(!w.wheels[1].flange_contact, "inner flange at R = {r:.0}");
+        }
+        if r < 0.5 * rc {
+            // Well inside flange contact the leading outer wheel guides: its
+            // Y/Q is the largest, and Nadal's limit comes with its flange.
+            let yq: Vec<f64> = st.wheelsets.iter().flat_map(|w| w.wheels.iter().map(|x| x.y_over_q)).collect();
+            assert!(yq[0] > 0.0 && yq.iter().all(|x| *x <= yq[0]), "{yq:?}");
+            assert!(st.wheelsets[0].wheels[0].nadal_limit.is_some());
+        }
+    }
+}
+
+/// Nadal's and Prud'homme's limits by hand: gamma = 70 deg, mu = 0.3:
+/// (tan 70 - 0.3)/(1 + 0.3 tan 70) = (2.747477 - 0.3)/(1.824243) = 1.341640;
+/// a 13 t axle (127.486 kN): 0.85 (10 + 127.486/3) kN = 44.621 kN.
+#[test]
+fn nadal_and_prudhomme_by_hand() {
+    assert!((nadal_limit(70f64.to_radians(), 0.3) - 1.341_640).abs() < 1e-6);
+    assert!((nadal_limit(70f64.to_radians(), 0.0) - 70f64.to_radians().tan()).abs() < 1e-12);
+    assert!((prudhomme_limit_n(127_486.0, 0.85) - 44_621.03).abs() < 0.01);
+}
+
+/// The coach at the balance speed of a canted curve: no quasi-static
+/// lateral acceleration of the car body and equal vertical loads on the
+/// left and right rails over the vehicle (the wheelsets' curving forces
+/// are internal: per wheelset the loads differ by the lateral forces'
+/// moment, over the vehicle they cancel), to round-off: 1e-9 of g and of
+/// the loads. Above balance speed the car body's acceleration is the track
+/// plane's plus its roll outwards.
+#[test]
+fn coach_at_balance_speed() {
+    let (asm, p) = crate::test_models::load(crate::models::EMU17, "emu17.toml");
+    let veh = Vehicle::linear(&asm, &p, None).expect("vehicle");
+    let (r, h) = (1000.0, 0.1);
+    let base = veh.rail_head_distance_m().expect("base");
+    let theta = (h / base).asin();
+    let vb = (G * theta.tan() * r).sqrt();
+    let eq = solve(&veh, &Conditions::curve(r, true, h, base, vb), None, &Newton::default()).expect("balance");
+    let st = state(&veh, &eq, h, base, &LIMITS).expect("state");
+    let a = st.car_body_acceleration_m_s2.expect("car");
+    assert!(a.abs() < 1e-9 * G, "car body at balance: {a} m/s^2");
+    let [ql, qr] = st.wheel_loads_left_right_n;
+    assert!((ql - qr).abs() < 1e-9 * ql, "loads {ql} {qr}");
+    assert!(st.cant_deficiency_m.abs() < 1e-12);
+    let v = vb * 1.3;
+    let eq = solve(&veh, &Conditions::curve(r, true, h, base, v), Some(&eq), &Newton::default()).expect("above");
+    let st = state(&veh, &eq, h, base, &LIMITS).expect("state");
+    let a = st.car_body_acceleration_m_s2.expect("car");
+    assert!(a > st.track_plane_acceleration_m_s2 && st.track_plane_acceleration_m_s2 > 0.0, "{a}");
+    let [ql, qr] = st.wheel_loads_left_right_n;
+    assert!(ql > qr, "the outer (left) rail carries more: {ql} {qr}");
+}
+
+/// With saturated creep and no flange a coach cannot hold a large cant
+/// deficiency (its lateral force exceeds mu times the wheel loads): a clear
+/// error, not a wrong number.
+#[test]
+fn no_equilibrium_is_an_error() {
+    let (asm, p) = free_wheelset();
+    let veh = Vehicle::linear(&asm, &p, Some(0.3)).expect("vehicle");
+    // The lateral force the wheelset's own mass needs, m a_y, above mu W.
+    let c = Conditions::curve(100.0, true, 0.0, 1.5, 200.0);
+    let e = solve(&veh, &c, None, &Newton::default()).expect_err("no equilibrium");
+    let m = e.to_string();
+    assert!(m.contains("no quasi-static equilibrium") && m.contains("R = 100"), "{m}");
+}

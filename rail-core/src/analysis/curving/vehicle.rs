@@ -1,0 +1,471 @@
+//! A model in the track-following frame: its suspension with the full
+//! rigid-body kinematics of every body (so that the track's own motion
+//! under each body, and the reactions on DOFs a body does not have, are
+//! exact), its inertia, the linear contact forces that are not wheel-rail
+//! laws, and one [`WheelRail`] per `[[wheelset]]` body (docs/curving.md
+//! sections 2-5).
+//!
+//! Each body's coordinates are taken relative to the design track under
+//! its own cg (the track-following frame of that body). A suspension
+//! element between two bodies deflects by their relative motion *plus* the
+//! relative motion of their track frames: the centreline at body `i` is
+//! offset by `Y_i` and turned by `Psi_i` from the tangent at the reference
+//! (`TrackDesign::relative_position`), and rolled by the cant `theta_i` about
+//! the rail-level centreline. So the track frame of body `i` moves it by the
+//! rigid-body displacement `t_i = (y: Y_i - theta_i z_i, z: theta_i y_i,
+//! roll: theta_i, yaw: Psi_i)` (z_i, y_i its cg), on every one of its six
+//! motions, declared or not: a body without a roll DOF still rolls with the
+//! cant of its track. A rigid motion of the whole vehicle deflects nothing,
+//! so in a steady curve with constant cant only `Y_i` and `Psi_i` differ
+//! between bodies.
+
+use crate::analysis::wheelrail::{
+    linear::LinearWheelRail, RailPositions, TrackLocal, WheelRail, WheelRailError, WheelsetForces, WheelsetLoad,
+    WheelsetMotion,
+};
+use crate::assemble::Assembler;
+use crate::inputs::geometry::DesignPoint;
+use crate::model::{Dof, DofKind, Model, StateRef};
+use nalgebra::DMatrix;
+
+/// Standard gravity [m/s^2] (CGPM 1901).
+pub const G: f64 = 9.80665;
+
+/// One body: where it is and what it weighs.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BodyInfo {
+    /// The body's name.
+    pub name: String,
+    /// Its cg in the model frame [m].
+    pub cg_m: [f64; 3],
+    /// Mass [kg].
+    pub mass_kg: f64,
+    /// Inertias about the cg, roll, pitch, yaw [kg m^2] (0 where none).
+    pub inertia_kg_m2: [f64; 3],
+    /// The matrix index of each of its motions x, y, z, roll, pitch, yaw, where declared.
+    pub dofs: [Option<usize>; 6],
+}
+
+/// A suspension element as a gradient over the full motions (six per body).
+#[derive(Clone, Debug, PartialEq)]
+struct ElementGrad {
+    coefficient: f64,
+    /// `(body * 6 + kind, d delta / d motion)`.
+    full: Vec<(usize, f64)>,
+}
+
+/// One wheel-rail law on its wheelset body.
+pub struct WheelsetSlot {
+    /// Body index.
+    pub body: usize,
+    /// The body's name.
+    pub name: String,
+    /// DOF indices of y and yaw, and of z and roll where declared.
+    pub y: usize,
+    /// See `y`.
+    pub yaw: usize,
+    /// See `y`.
+    pub z: Option<usize>,
+    /// See `y`.
+    pub roll: Option<usize>,
+    /// The force law.
+    pub law: Box<dyn WheelRail>,
+    /// Static axle load W [N] (the sum of its wheel loads on level track).
+    pub axle_load_n: f64,
+    /// Half the contact-point distance [m] (the cant base's default: 2 l_0).
+    pub l_0: f64,
+}
+
+/// A linear contact term that is not a wheel-rail law.
+#[derive(Clone, Debug)]
+struct OtherTerm {
+    dof: usize,
+    state: StateRef,
+    coefficient: crate::symbolic::Expr,
+}
+
+/// The model, ready for the curving equations.
+pub struct Vehicle {
+    /// The model's name.
+    pub model: String,
+    /// DOF names in matrix order.
+    pub dof_names: Vec<String>,
+    /// Number of DOFs.
+    pub n: usize,
+    /// Diagonal of M [kg, kg m^2].
+    pub mass: Vec<f64>,
+    /// The bodies.
+    pub bodies: Vec<BodyInfo>,
+    springs: Vec<ElementGrad>,
+    dampers: Vec<ElementGrad>,
+    /// The suspension's stiffness and damping (the model's K_susp, C_susp).
+    pub k_susp: DMatrix<f64>,
+    /// See `k_susp`.
+    pub c_susp: DMatrix<f64>,
+    other: Vec<OtherTerm>,
+    params: Vec<f64>,
+    param_index: std::collections::HashMap<String, usize>,
+    /// The wheelsets.
+    pub wheelsets: Vec<WheelsetSlot>,
+    /// The index in `bodies` of the car body (the heaviest body with a y DOF).
+    pub car: Option<usize>,
+}
+
+/// Index of a DOF kind in the six motions x, y, z, roll, pitch, yaw.
+pub fn kind_index(k: DofKind) -> usize {
+    DofKind::ALL.iter().position(|x| *x == k).unwrap_or(0)
+}
+
+const Y: usize = 1;
+const Z: usize = 2;
+const ROLL: usize = 3;
+const YAW: usize = 5;
+
+impl Vehicle {
+    /// The vehicle of `asm` at `params`, with the linear `[[wheelset]]`
+    /// element of each wheelset body as its wheel-rail law, saturated at
+    /// `mu` if given. Errors when the model has no `[[wheelset]]`.
+    pub fn linear(asm: &Assembler, params: &[f64], mu: Option<f64>) -> Result<Vehicle, String> {
+        let model = &asm.model;
+        let mut laws: Vec<(usize, Box<dyn WheelRail>)> = Vec::new();
+        for e in &model.wheelsets {
+            let law = LinearWheelRail::from_element(model, params, e)?.with_friction(mu);
+            laws.push((e.body, Box::new(law)));
+        }
+        Vehicle::new(asm, params, laws)
+    }
+
+    /// The vehicle of `asm` at `params` with the wheel-rail law of each
+    /// wheelset body given (`(body, law)`, e.g. a profile contact).
+    pub fn new(asm: &Assembler, params: &[f64], laws: Vec<(usize, Box<dyn WheelRail>)>) -> Result<Vehicle, String> {
+        let model = &asm.model;
+        if laws.is_empty() {
+            return Err(format!(
+                "model '{}' has no [[wheelset]] element: the curving equations need the wheel-rail forces of each wheelset (a [[wheelset]] table, docs/model-format.md), not [[contact]] expressions",
+                model.name
+            ));
+        }
+        let lookup = |n: &str| model.parameter_index(n).map(|j| params[j]);
+        let ev = |e: &crate::symbolic::Expr, what: &str| -> Result<f64, String> {
+            let v = e.eval(&lookup).map_err(|m| format!("{what}: {m}"))?;
+            if v.is_finite() {
+                Ok(v)
+            } else {
+                Err(format!("{what} = {v}: expected a finite value"))
+            }
+        };
+        let mats = asm.evaluate(params, None).map_err(|e| e.to_string())?;
+        let n = model.ndof();
+        let mut bodies = Vec::new();
+        for (bi, b) in model.bodies.iter().enumerate() {
+            let mut cg = [0.0; 3];
+            for (k, c) in b.cg.iter().enumerate() {
+                cg[k] = ev(c, &format!("the cg of '{}'", b.name))?;
+            }
+            let mut inertia = [0.0; 3];
+            for (k, j) in b.inertia.iter().enumerate() {
+                if let Some(j) = j {
+                    inertia[k] = ev(j, &format!("the inertia of '{}'", b.name))?;
+                }
+            }
+            let mut dofs = [None; 6];
+            for (i, d) in model.dofs.iter().enumerate() {
+                if d.body == bi {
+                    dofs[kind_index(d.kind)] = Some(i);
+                }
+            }
+            bodies.push(BodyInfo {
+                name: b.name.clone(),
+                cg_m: cg,
+                mass_kg: ev(&b.mass, &format!("the mass of '{}'", b.name))?,
+                inertia_kg_m2: inertia,
+                dofs,
+            });
+        }
+        // Full kinematics: every body with all six motions.
+        let full_dofs: Vec<Dof> =
+            (0..bodies.len()).flat_map(|b| DofKind::ALL.into_iter().map(move |kind| Dof { body: b, kind })).collect();
+        let grads = |list: &[crate::model::Element]| -> Result<Vec<ElementGrad>, String> {
+            let mut out = Vec::new();
+            for e in list {
+                let mut g: Vec<(usize, f64)> = Vec::new();
+                for (side, sign) in [(0usize, 1.0), (1, -1.0)] {
+                    let Some(body) = e.bodies[side] else { continue };
+                    if e.direction.is_rotation() {
+                        g.push((body * 6 + kind_index(e.direction), sign));
+                    } else {
+                        let mut r = [0.0; 3];
+                        for (k, rk) in r.iter_mut().enumerate() {
+                            *rk = ev(&e.point[k], &e.name)? - bodies[body].cg_m[k];
+                        }
+                        for (i, x) in
+                            rail_model::kinematics::point_participation(&full_dofs, body, e.direction.axis(), &r)
+                        {
+                            g.push((i, sign * x));
+                        }
+                    }
+                }
+                out.push(ElementGrad { coefficient: ev(&e.coefficient, &e.name)?, full: g });
+            }
+            Ok(out)
+        };
+        let springs = grads(&model.springs)?;
+        let dampers = grads(&model.dampers)?;
+        let mut slots = Vec::new();
+        for (body, law) in laws {
+            let e = model.wheelsets.iter().find(|w| w.body == body);
+            let b = &bodies[body];
+            let (Some(y), Some(yaw)) = (b.dofs[Y], b.dofs[YAW]) else {
+                return Err(format!("wheelset body '{}' needs the y and yaw DOFs", b.name));
+            };
+            let (axle, l_0) = match e {
+                Some(e) => {
+                    (e.axle_load.as_ref().map(|w| ev(w, "axle load")).transpose()?.unwrap_or(0.0), ev(&e.l_0, "l_0")?)
+                }
+                None => (0.0, 0.0),
+            };
+            if !(axle > 0.0) {
+                return Err(format!(
+                    "wheelset '{}' has no axle load: the curving equations need the static wheel loads (give `axle_load` or `normal_load`)",
+                    b.name
+                ));
+            }
+            slots.push(WheelsetSlot {
+                body,
+                name: b.name.clone(),
+                y,
+                yaw,
+                z: b.dofs[Z],
+                roll: b.dofs[ROLL],
+                law,
+                axle_load_n: axle,
+                l_0,
+            });
+        }
+        // The contact terms the wheel-rail laws do not stand for: those not
+        // written by the [[wheelset]] elements of the slots' bodies.
+        let mut other = Vec::new();
+        for c in &model.contacts {
+            let body = model.dofs[c.dof].body;
+            let by_element = model.wheelsets.iter().any(|w| w.body == body && w.location == c.location)
+                && slots.iter().any(|s| s.body == body);
+            if by_element {
+                continue;
+            }
+            for (state, coefficient) in &c.terms {
+                other.push(OtherTerm { dof: c.dof, state: *state, coefficient: coefficient.clone() });
+            }
+        }
+        let car = Self::heaviest(model, &bodies);
+        Ok(Vehicle {
+            model: model.name.clone(),
+            dof_names: model.dof_names(),
+            n,
+            mass: (0..n).map(|i| mats.m[(i, i)]).collect(),
+            bodies,
+            springs,
+            dampers,
+            k_susp: mats.k_susp,
+            c_susp: mats.c_susp,
+            other,
+            params: params.to_vec(),
+            param_index: model.parameters.iter().enumerate().map(|(i, p)| (p.name.clone(), i)).collect(),
+            wheelsets: slots,
+            car,
+        })
+    }
+
+    fn heaviest(model: &Model, bodies: &[BodyInfo]) -> Option<usize> {
+        let _ = model;
+        let mut best: Option<usize> = None;
+        for (i, b) in bodies.iter().enumerate() {
+            if b.dofs[Y].is_none() {
+                continue;
+            }
+            if best.is_none_or(|j| b.mass_kg > bodies[j].mass_kg) {
+                best = Some(i);
+            }
+        }
+        best
+    }
+
+    /// The stiffness and damping of the contact terms that are not
+    /// wheel-rail laws, at speed `v` [m/s] (their input terms are not used
+    /// here: curving has no irregularity).
+    pub fn other_matrices(&self, v: f64) -> Result<(DMatrix<f64>, DMatrix<f64>), String> {
+        let n = self.n;
+        let (mut k, mut c) = (DMatrix::zeros(n, n), DMatrix::zeros(n, n));
+        let lookup = |s: &str| if s == "v" { Some(v) } else { self.param_index.get(s).map(|&j| self.params[j]) };
+        for t in &self.other {
+            let a = t.coefficient.eval(&lookup).map_err(|m| format!("contact coefficient: {m}"))?;
+            match t.state {
+                StateRef::Displacement(j) => k[(t.dof, j)] -= a,
+                StateRef::Rate(j) => c[(t.dof, j)] -= a,
+                StateRef::Input(_) | StateRef::InputRate(_) => {}
+            }
+        }
+        Ok((k, c))
+    }
+
+    /// Whether any contact term besides the wheel-rail laws exists.
+    pub fn has_other_contact(&self) -> bool {
+        !self.other.is_empty()
+    }
+
+    /// The full motions (six per body) of the declared DOFs `q`.
+    pub fn spread(&self, q: &[f64]) -> Vec<f64> {
+        let mut x = vec![0.0; 6 * self.bodies.len()];
+        for (b, info) in self.bodies.iter().enumerate() {
+            for (k, d) in info.dofs.iter().enumerate() {
+                if let Some(i) = d {
+                    x[6 * b + k] = q[*i];
+                }
+            }
+        }
+        x
+    }
+
+    /// The rigid motion of body `b`'s track frame (module docs): the track
+    /// at the body, its centreline offset `y_track` and heading `psi_track`
+    /// from the reference tangent [m, rad] and its cant angle [rad].
+    pub fn track_motion(&self, b: usize, y_track: f64, psi_track: f64, cant_rad: f64, out: &mut [f64]) {
+        let cg = self.bodies[b].cg_m;
+        let t = &mut out[6 * b..6 * b + 6];
+        t[Y] = y_track - cant_rad * cg[2];
+        t[Z] = cant_rad * cg[1];
+        t[ROLL] = cant_rad;
+        t[YAW] = psi_track;
+    }
+
+    /// Adds the elastic (`damping = false`: springs, with `x` the total
+    /// motions) or viscous (`damping = true`: dampers, `x` the total rates)
+    /// forces on every motion of every body to `out` (full, six per body).
+    pub fn suspension_full(&self, x: &[f64], damping: bool, out: &mut [f64]) {
+        let list = if damping { &self.dampers } else { &self.springs };
+        for e in list {
+            let delta: f64 = e.full.iter().map(|(j, g)| g * x[*j]).sum();
+            let f = e.coefficient * delta;
+            for (j, g) in &e.full {
+                out[*j] -= g * f;
+            }
+        }
+    }
+
+    /// The d'Alembert forces of the track frame's motion on every body
+    /// (full, six per body), at the design `d` under each body and speed `v`
+    /// (docs/curving.md section 3): in-plane lateral
+    /// `m (g sin theta - v^2 kappa cos theta)` at the cg and the yaw moment
+    /// `-J_z v^2 d(kappa)/ds` of a transition.
+    pub fn inertial_full(&self, design: &[DesignPoint], v: f64, out: &mut [f64]) {
+        for (b, info) in self.bodies.iter().enumerate() {
+            let d = &design[b];
+            out[6 * b + Y] += info.mass_kg * (G * d.cant_rad.sin() - v * v * d.curvature_1_m * d.cant_rad.cos());
+            out[6 * b + YAW] -= info.inertia_kg_m2[2] * v * v * d.curvature_rate_1_m2;
+        }
+    }
+
+    /// The generalized forces on the declared DOFs of full forces `f`.
+    pub fn project(&self, f: &[f64]) -> Vec<f64> {
+        let mut out = vec![0.0; self.n];
+        for (b, info) in self.bodies.iter().enumerate() {
+            for (k, d) in info.dofs.iter().enumerate() {
+                if let Some(i) = d {
+                    out[*i] = f[6 * b + k];
+                }
+            }
+        }
+        out
+    }
+
+    /// The motion of wheelset `w` from the states `q`, `qd`.
+    pub fn motion(&self, w: &WheelsetSlot, q: &[f64], qd: &[f64]) -> WheelsetMotion {
+        WheelsetMotion {
+            y: q[w.y],
+            dy: qd[w.y],
+            yaw: q[w.yaw],
+            dyaw: qd[w.yaw],
+            z: w.z.map(|i| (q[i], qd[i])),
+            roll: w.roll.map(|i| (q[i], qd[i])),
+        }
+    }
+
+    /// The wheel-rail forces of wheelset `k` under the suspension's full
+    /// forces `f_full` (vertical change and roll moment on its body), at
+    /// the track `local` with normal-acceleration factor `load_factor`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn wheelset_forces(
+        &self,
+        k: usize,
+        q: &[f64],
+        qd: &[f64],
+        rails: &RailPositions,
+        local: &TrackLocal,
+        v: f64,
+        f_full: &[f64],
+        load_factor: f64,
+    ) -> Result<WheelsetForces, WheelRailError> {
+        let w = &self.wheelsets[k];
+        let load = WheelsetLoad {
+            static_n: w.axle_load_n * load_factor,
+            vertical_change_n: f_full[6 * w.body + Z],
+            roll_moment_n_m: f_full[6 * w.body + ROLL],
+        };
+        w.law.forces_loaded(&self.motion(w, q, qd), rails, local, v, &load)
+    }
+
+    /// Adds the forces of a wheelset to the generalized forces `out`.
+    pub fn add_wheelset(&self, k: usize, f: &WheelsetForces, out: &mut [f64]) {
+        let w = &self.wheelsets[k];
+        out[w.y] += f.force_y_n;
+        out[w.yaw] += f.moment_z_n_m;
+        if let Some(z) = w.z {
+            out[z] += f.force_z_n;
+        }
+        if let Some(r) = w.roll {
+            out[r] += f.moment_x_n_m;
+        }
+    }
+
+    /// The cant base a track should use when it gives none: the rail-head
+    /// distance `2 l_0` of the first wheelset [m].
+    pub fn rail_head_distance_m(&self) -> Option<f64> {
+        self.wheelsets.first().map(|w| 2.0 * w.l_0).filter(|d| *d > 0.0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The full-kinematics suspension is the model's K_susp on the declared
+    /// DOFs (the same sums of k g g^T), and a rigid motion of the whole
+    /// vehicle (a translation, a yaw about the origin, a roll about the
+    /// rail-level centreline) deflects nothing.
+    #[test]
+    fn full_kinematics_is_the_models_suspension() {
+        let (asm, p) = crate::test_models::load(crate::models::EMU17, "emu17.toml");
+        let veh = Vehicle::linear(&asm, &p, None).expect("vehicle");
+        let n = veh.n;
+        for j in 0..n {
+            let mut q = vec![0.0; n];
+            q[j] = 1e-3;
+            let mut f = vec![0.0; 6 * veh.bodies.len()];
+            veh.suspension_full(&veh.spread(&q), false, &mut f);
+            let g = veh.project(&f);
+            for (i, gi) in g.iter().enumerate() {
+                let want = -veh.k_susp[(i, j)] * 1e-3;
+                assert!((gi - want).abs() <= 1e-9 * veh.k_susp.amax() * 1e-3, "({i}, {j}): {gi} vs {want}");
+            }
+        }
+        let mut t = vec![0.0; 6 * veh.bodies.len()];
+        for b in 0..veh.bodies.len() {
+            let x = veh.bodies[b].cg_m[0];
+            // Lateral 2 mm, yaw 3 mrad about the origin, roll 5 mrad about the rail-level axis.
+            veh.track_motion(b, 0.002 + 0.003 * x, 0.003, 0.005, &mut t);
+        }
+        let mut f = vec![0.0; t.len()];
+        veh.suspension_full(&t, false, &mut f);
+        let worst = f.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        assert!(worst < 1e-6, "a rigid motion loads the suspension: {worst} N");
+    }
+}
