@@ -6,6 +6,7 @@ pub mod check;
 pub mod codegen;
 pub mod common;
 pub mod contact;
+pub mod curving;
 pub mod damped;
 pub mod frf;
 pub mod hunting;
@@ -60,6 +61,8 @@ pub enum Command {
     /// Wheel-rail contact geometry from profiles: Delta r(y), contact angles,
     /// roll, contact-point jumps, EN 15302 conicity, model parameters.
     Contact(contact::ContactArgs),
+    /// Steady-state curving: Y/Q, Sum Y, angle of attack, wear, cant deficiency over radii and speeds.
+    Curving(curving::CurvingArgs),
 }
 
 impl Command {
@@ -83,6 +86,7 @@ impl Command {
             Command::Simulate(a) => simulate::run(a),
             Command::Hunting(a) => hunting::run(a),
             Command::Contact(a) => contact::run(a),
+            Command::Curving(a) => curving::run(a),
         }
     }
 }

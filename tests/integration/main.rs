@@ -8,6 +8,7 @@ mod cli_outputs;
 mod cli_response;
 mod cli_simulate;
 mod cli_stability;
+mod cli_track;
 mod contact;
 mod generated;
 mod robustness;

@@ -9,3 +9,5 @@
 //! (model name, provenance, notes, warnings) and checks that its numbers
 //! are finite when it is built, so no view can write a NaN it did not
 //! mean.
+
+pub mod curving;

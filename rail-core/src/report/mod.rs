@@ -8,6 +8,7 @@ pub mod comfort;
 pub mod comfort_time;
 pub mod compare;
 pub mod csv;
+pub mod curving;
 pub mod export;
 pub mod figures;
 pub mod font;

@@ -374,8 +374,8 @@ pub struct WheelState {
     pub y_n: f64,
     /// Wheel load Q, the vertical force on the rail [N].
     pub q_n: f64,
-    /// Y/Q [-].
-    pub y_over_q: f64,
+    /// Y/Q [-]; `None` for a wheel that has lifted (Q <= 0).
+    pub y_over_q: Option<f64>,
     /// Nadal's limit of Y/Q from the flange angle (`None` without a flange).
     pub nadal_limit: Option<f64>,
     /// Whether the flange is in contact (two-point contact).
@@ -440,7 +440,7 @@ pub struct CurvingState {
     pub wheelsets: Vec<WheelsetState>,
     /// Sum of the left and right wheel loads over the vehicle [N].
     pub wheel_loads_left_right_n: [f64; 2],
-    /// Largest Y/Q over the wheels, and the largest Sum Y ratio.
+    /// Largest Y/Q over the wheels that carry load, and the largest Sum Y ratio.
     pub max_y_over_q: f64,
     /// See `max_y_over_q`.
     pub max_sum_y_ratio: f64,
@@ -503,8 +503,10 @@ pub fn state(
             loads[i] += q;
             let tread = f.contacts.iter().find(|p| p.side == side);
             let flange = f.contacts.iter().filter(|p| p.side == side).count() > 1;
-            let yq = if q > 0.0 { y / q } else { f64::INFINITY };
-            max_yq = max_yq.max(yq);
+            let yq = (q > 0.0).then(|| y / q);
+            if let Some(x) = yq {
+                max_yq = max_yq.max(x);
+            }
             wheels.push(WheelState {
                 side: if i == LEFT { "left" } else { "right" },
                 y_n: y,

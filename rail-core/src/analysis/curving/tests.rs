@@ -187,7 +187,8 @@ gravitational_yaw = false
         if r < 0.5 * rc {
             // Well inside flange contact the leading outer wheel guides: its
             // Y/Q is the largest, and Nadal's limit comes with its flange.
-            let yq: Vec<f64> = st.wheelsets.iter().flat_map(|w| w.wheels.iter().map(|x| x.y_over_q)).collect();
+            let yq: Vec<f64> =
+                st.wheelsets.iter().flat_map(|w| w.wheels.iter().map(|x| x.y_over_q.unwrap_or(f64::NAN))).collect();
             assert!(yq[0] > 0.0 && yq.iter().all(|x| *x <= yq[0]), "{yq:?}");
             assert!(st.wheelsets[0].wheels[0].nadal_limit.is_some());
         }

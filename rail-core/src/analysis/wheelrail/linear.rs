@@ -373,7 +373,7 @@ impl WheelRail for LinearWheelRail {
         }
         if let Some(f) = &self.flange {
             s.push_str(&format!(
-                ", flange: clearance {} mm, angle {:.1} deg, {:.3e} N/m",
+                ", flange: clearance {:.1} mm, angle {:.1} deg, {:.3e} N/m",
                 f.clearance_m * 1e3,
                 f.angle_rad.to_degrees(),
                 f.stiffness_n_m

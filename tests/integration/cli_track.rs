@@ -1,0 +1,96 @@
+//! CLI tests of the whole-track commands (issue 24): `rail curving`, the
+//! per-rail response, whole-track `rail simulate`, `rail stability` in a
+//! curve.
+
+use crate::util::*;
+
+/// `rail curving --json`: the table's shape, the indices' signs in a right
+/// curve with cant excess and deficiency, the limits, the plots.
+#[test]
+fn curving_table_json_and_plots() {
+    let d = tmp("curving");
+    let j = json(&[
+        "curving",
+        "emu17",
+        "--radius",
+        "300m,600m",
+        "--cant",
+        "100mm",
+        "--speeds",
+        "40:100:30km/h",
+        "--mu",
+        "0.3",
+        "--flange-clearance",
+        "9mm",
+        "--flange-angle",
+        "70deg",
+        "--flange-stiffness",
+        "50kN/mm",
+        "--json",
+        "--plot",
+        d.to_str().expect("path"),
+    ]);
+    assert_eq!(j["model"], "emu17");
+    let pts = j["points"].as_array().expect("points");
+    assert_eq!(pts.len(), 6);
+    for p in pts {
+        let s = &p["state"];
+        assert!(p["error"].is_null(), "{p}");
+        let w1 = &s["wheelsets"][0];
+        assert_eq!(w1["body"], "w1");
+        // The leading wheelset of a right curve moves outwards (-y) and
+        // turns its nose outwards (negative yaw); the outer (left) wheel guides.
+        assert!(w1["lateral_position_m"].as_f64().expect("y") < 0.0, "{w1}");
+        assert!(w1["angle_of_attack_rad"].as_f64().expect("aoa") < 0.0);
+        let yq = w1["wheels"][0]["y_over_q"].as_f64().expect("Y/Q");
+        assert!(yq > 0.0 && yq < w1["wheels"][0]["nadal_limit"].as_f64().expect("lim"));
+        assert!((w1["wheels"][0]["nadal_limit"].as_f64().expect("lim") - 1.3416).abs() < 1e-3);
+        assert!((w1["prudhomme_limit_n"].as_f64().expect("lim") - 44_621.0).abs() < 1.0);
+    }
+    // Cant deficiency grows with speed; at 40 km/h in the 600 m curve the
+    // cant is in excess.
+    let i = |k: usize| pts[k]["state"]["cant_deficiency_m"].as_f64().expect("I");
+    assert!(i(3) < 0.0 && i(3) < i(4) && i(4) < i(5));
+    assert!(
+        assert_layout_ok(&[&d.join("curving_y_over_q_vs_speed.svg"), &d.join("curving_sum_y_ratio_vs_radius.svg")]) > 0
+    );
+    let text = ok(&["curving", "emu17", "--curve", "300m", "--cant", "150mm", "--speeds", "60km/h"]);
+    assert!(text.contains("steady-state curving") && text.contains("Y/Q"), "{text}");
+    let err = fails(&["curving", "emu17", "--speeds", "60km/h"]);
+    assert!(err.contains("--radius"), "{err}");
+    let err = fails(&["curving", "emu17_paper", "--radius", "300m", "--speeds", "60km/h"]);
+    assert!(err.contains("no [[wheelset]] element"), "{err}");
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+/// Lateral (Wd) and vertical (Wb) ride of the lateral-vertical coach from
+/// one response run with all four FRA class 5 irregularities.
+#[test]
+fn response_gives_lateral_and_vertical_ride_in_one_run() {
+    let j = json(&[
+        "response",
+        "models/emu17_lv.toml",
+        "--speed",
+        "60km/h",
+        "--track-class",
+        "fra5",
+        "--output",
+        "car_lateral",
+        "--output",
+        "car_vertical",
+        "--points",
+        "400",
+        "--json",
+    ]);
+    let outs = j["outputs"].as_array().expect("outputs");
+    assert_eq!(outs.len(), 2);
+    assert_eq!(outs[0]["ride"]["weighting"], "Wd");
+    assert_eq!(outs[1]["ride"]["weighting"], "Wb");
+    for o in outs {
+        assert!(o["ride"]["a_w_m_s2"].as_f64().expect("a_w") > 0.01, "{o}");
+    }
+    let channels: Vec<&str> =
+        j["irregularities"].as_array().expect("irr").iter().filter_map(|x| x["channel"].as_str()).collect();
+    assert_eq!(channels, ["alignment", "gauge", "vertical_profile", "cross_level"]);
+    assert_eq!(j["irregularities"][1]["inputs"], 0, "a symmetric linear coach has no gauge input");
+}
