@@ -154,3 +154,56 @@ pub fn run(a: &CurvingArgs) -> anyhow::Result<()> {
     }
     Ok(())
 }
+
+/// The curve of `rail stability --radius ...` (linearised about the
+/// curving equilibrium, docs/curving.md 8).
+#[derive(Args, Clone)]
+pub struct CurveArgs {
+    /// Stability about the curving equilibrium in a curve of this radius (1000m).
+    #[arg(long = "radius")]
+    pub(crate) radius: Option<String>,
+    /// Cant of that curve (100mm).
+    #[arg(long, default_value = "0mm", requires = "radius")]
+    pub(crate) cant: String,
+    /// Cant base (default: the model's 2 l_0).
+    #[arg(long, requires = "radius")]
+    pub(crate) cant_base: Option<String>,
+    /// A curve to the left.
+    #[arg(long, requires = "radius")]
+    pub(crate) left: bool,
+    /// Creep saturation friction (without it the creep is linear and the
+    /// curve does not change the linearised equations).
+    #[arg(long = "curve-mu", requires = "radius")]
+    pub(crate) mu: Option<f64>,
+}
+
+/// Runs `rail stability --radius ...`.
+pub(crate) fn stability_in_curve(
+    asm: &rail_core::assemble::Assembler,
+    p: &[f64],
+    c: &CurveArgs,
+    speeds: &str,
+    tolerance_m_s: f64,
+    json: bool,
+) -> anyhow::Result<()> {
+    let radius = parse_length(c.radius.as_deref().unwrap_or("")).map_err(anyhow::Error::msg)?;
+    let job = rail_core::jobs::curving::CurveStabilityJob {
+        asm,
+        params: p,
+        radius_m: radius,
+        right: !c.left,
+        cant_m: parse_length(&c.cant).map_err(anyhow::Error::msg)?,
+        cant_base_m: c.cant_base.as_deref().map(parse_length).transpose().map_err(anyhow::Error::msg)?,
+        speeds_m_s: parse_speed_range(speeds).map_err(anyhow::Error::msg)?,
+        mu: c.mu,
+        flange: None,
+        criterion: rail_core::stability::StabilityCriterion::with_speed_tolerance(tolerance_m_s),
+    };
+    let r = rail_core::jobs::curving::curve_stability(&job).map_err(anyhow::Error::msg)?;
+    if json {
+        println!("{}", serde_json::to_string_pretty(&r)?);
+    } else {
+        print!("{}", r.text());
+    }
+    Ok(())
+}

@@ -35,6 +35,8 @@ pub struct StabilityArgs {
     png: bool,
     #[command(flatten)]
     export: ExportArgs,
+    #[command(flatten)]
+    curve: super::curving::CurveArgs,
 }
 
 /// A damping ratio for the table: fixed point, or scientific when tiny.
@@ -167,6 +169,9 @@ pub(crate) fn plots(model: &str, r: &StabilityResult, out: &Path, png: bool) -> 
 pub fn run(a: &StabilityArgs) -> anyhow::Result<()> {
     let tol = parse_speed(&a.tolerance).map_err(|e| anyhow::anyhow!("--tolerance: {e}"))?;
     let (asm, p) = prepare(&a.m)?;
+    if a.curve.radius.is_some() {
+        return super::curving::stability_in_curve(&asm, &p, &a.curve, &a.speeds, tol, a.json);
+    }
     let model = &asm.model;
     let r = sweep(&asm, &p, &a.speeds, tol)?;
     let files = plots(&model.name, &r, &a.out, a.png)?;

@@ -367,3 +367,157 @@ impl CurvingResult {
         s
     }
 }
+
+/// What `rail stability --radius ...` computes: the modes about the
+/// curving equilibrium over a speed grid and the critical speed in the
+/// curve, beside the straight track's with the same contact.
+#[derive(Clone, Debug)]
+pub struct CurveStabilityJob<'a> {
+    /// The model.
+    pub asm: &'a Assembler,
+    /// Its parameter values.
+    pub params: &'a [f64],
+    /// Curve radius [m].
+    pub radius_m: f64,
+    /// `true` for a curve to the right.
+    pub right: bool,
+    /// Cant [m].
+    pub cant_m: f64,
+    /// Cant base [m]; `None`: the model's `2 l_0`.
+    pub cant_base_m: Option<f64>,
+    /// Speeds [m/s], ascending.
+    pub speeds_m_s: Vec<f64>,
+    /// Creep saturation friction, if any.
+    pub mu: Option<f64>,
+    /// A flange for every wheelset, if given.
+    pub flange: Option<LinearFlange>,
+    /// The stability criterion (`rail stability`'s).
+    pub criterion: crate::stability::StabilityCriterion,
+}
+
+/// The result of [`curve_stability`].
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct CurveStabilityResult {
+    /// The model's name.
+    pub model: String,
+    /// The wheel-rail law of each wheelset.
+    pub contact: Vec<String>,
+    /// Radius [m], direction, cant [m] and cant base [m].
+    pub radius_m: f64,
+    /// See `radius_m`.
+    pub direction: &'static str,
+    /// See `radius_m`.
+    pub cant_m: f64,
+    /// See `radius_m`.
+    pub cant_base_m: f64,
+    /// Per speed: stability and the least damped mode about the equilibrium.
+    pub speeds: Vec<curving::stability::CurveSpeed>,
+    /// The critical speed in the curve [m/s], if the grid crosses one.
+    pub critical_speed_m_s: Option<f64>,
+    /// Its mode.
+    pub critical_mode: Option<curving::stability::CurveMode>,
+    /// The same contact's critical speed on straight track [m/s].
+    pub straight_critical_speed_m_s: Option<f64>,
+    /// What the numbers mean.
+    pub notes: Vec<String>,
+}
+
+/// Modes and stability linearised about the curving equilibrium
+/// (docs/curving.md section 8).
+pub fn curve_stability(job: &CurveStabilityJob) -> Result<CurveStabilityResult, String> {
+    let model = &job.asm.model;
+    let mut laws: Vec<(usize, Box<dyn WheelRail>)> = Vec::new();
+    for e in &model.wheelsets {
+        let mut law = LinearWheelRail::from_element(model, job.params, e)?.with_friction(job.mu);
+        if job.flange.is_some() {
+            law = law.with_flange(job.flange);
+        }
+        laws.push((e.body, Box::new(law)));
+    }
+    let veh = Vehicle::new(job.asm, job.params, laws)?;
+    let base = job.cant_base_m.or(veh.rail_head_distance_m()).unwrap_or(1.5);
+    if !(job.radius_m.is_finite() && job.radius_m > 0.0) {
+        return Err(format!("radius {} m: expected a finite radius > 0", job.radius_m));
+    }
+    if !(job.cant_m >= 0.0 && job.cant_m < base) {
+        return Err(format!("cant {} m: expected 0 <= cant < the cant base {base} m", job.cant_m));
+    }
+    let crit = &job.criterion;
+    let newton = Newton::default();
+    let curve = |v: f64| Conditions::curve(job.radius_m, job.right, job.cant_m, base, v);
+    let (speeds, found) = curving::stability::critical_speed(model, &veh, &curve, &job.speeds_m_s, crit, &newton)
+        .map_err(|e| e.to_string())?;
+    let straight = |v: f64| Conditions { curvature_1_m: 0.0, cant_rad: 0.0, gauge_widening_m: 0.0, speed_m_s: v };
+    let (_, straight_found) =
+        curving::stability::critical_speed(model, &veh, &straight, &job.speeds_m_s, crit, &newton)
+            .map_err(|e| e.to_string())?;
+    let mut notes = vec![
+        "modes of the equations linearised about the curving equilibrium at each speed (docs/curving.md 8); the criterion of rail stability".to_string(),
+    ];
+    if job.mu.is_none() && veh.wheelsets.iter().all(|w| w.law.flange_angle_rad().is_none()) {
+        notes.push("linear creep and no flange: the linearised equations do not depend on the curve, so the critical speed is the straight track's; give --mu (saturated creep) or a flange for the curve to matter".into());
+    }
+    Ok(CurveStabilityResult {
+        model: model.name.clone(),
+        contact: veh.wheelsets.iter().map(|w| format!("{}: {}", w.name, w.law.name())).collect(),
+        radius_m: job.radius_m,
+        direction: if job.right { "right" } else { "left" },
+        cant_m: job.cant_m,
+        cant_base_m: base,
+        speeds,
+        critical_speed_m_s: found.as_ref().map(|f| f.0),
+        critical_mode: found.map(|f| f.1),
+        straight_critical_speed_m_s: straight_found.map(|f| f.0),
+        notes,
+    })
+}
+
+impl CurveStabilityResult {
+    /// The result as text.
+    pub fn text(&self) -> String {
+        let mut s = format!(
+            "model {}: stability in a {:.0} m curve to the {}, cant {:.0} mm over {:.0} mm\n",
+            self.model,
+            self.radius_m,
+            self.direction,
+            self.cant_m * 1e3,
+            self.cant_base_m * 1e3
+        );
+        for c in &self.contact {
+            s.push_str(&format!("  contact {c}\n"));
+        }
+        s.push_str(&format!("{:>9} {:>9} {:>9} {:>10}  least damped mode\n", "v [km/h]", "stable", "f [Hz]", "zeta"));
+        for p in &self.speeds {
+            let (f, z, l) = p
+                .least_damped
+                .as_ref()
+                .map(|m| (format!("{:.3}", m.frequency_hz), format!("{:+.4}", m.damping_ratio), m.label.clone()))
+                .unwrap_or_default();
+            s.push_str(&format!(
+                "{:>9.1} {:>9} {:>9} {:>10}  {}\n",
+                p.speed_m_s * 3.6,
+                if p.unstable { "no" } else { "yes" },
+                f,
+                z,
+                l
+            ));
+        }
+        match (self.critical_speed_m_s, &self.critical_mode) {
+            (Some(v), Some(m)) => s.push_str(&format!(
+                "critical speed in the curve: {:.1} km/h ({:.3} m/s), {:.3} Hz, {}\n",
+                v * 3.6,
+                v,
+                m.frequency_hz,
+                m.label
+            )),
+            _ => s.push_str("no stability change on the speed grid\n"),
+        }
+        if let Some(v) = self.straight_critical_speed_m_s {
+            s.push_str(&format!("the same contact on straight track: critical speed {:.1} km/h\n", v * 3.6));
+        }
+        for n in &self.notes {
+            s.push_str(&format!("note: {n}\n"));
+        }
+        s
+    }
+}

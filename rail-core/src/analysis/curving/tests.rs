@@ -249,3 +249,30 @@ fn no_equilibrium_is_an_error() {
     let m = e.to_string();
     assert!(m.contains("no quasi-static equilibrium") && m.contains("R = 100"), "{m}");
 }
+
+/// Linearised about the curving equilibrium, the linear element without
+/// saturation or flange gives the straight-track system: the coach's
+/// critical speed in a 1000 m curve is `rail stability`'s (105.48 km/h,
+/// docs/response.md) within the two bisections' brackets (0.05 km/h each).
+/// With saturated creep (mu = 0.3) the curve moves it.
+#[test]
+fn critical_speed_in_a_curve() {
+    let (asm, p) = crate::test_models::load(crate::models::EMU17, "emu17.toml");
+    let crit = crate::stability::StabilityCriterion::with_speed_tolerance(0.05 / 3.6);
+    let grid = [100.0 / 3.6, 110.0 / 3.6];
+    let straight = crate::stability::root_locus(&asm, &p, &grid, &crit, &mut |_, _| {}).expect("locus");
+    let vs = straight.critical_speed().expect("critical");
+    let veh = Vehicle::linear(&asm, &p, None).expect("vehicle");
+    let base = veh.rail_head_distance_m().expect("base");
+    let curve = |v: f64| Conditions::curve(1000.0, true, 0.05, base, v);
+    let (_, found) =
+        stability::critical_speed(&asm.model, &veh, &curve, &grid, &crit, &Newton::default()).expect("curve");
+    let (vc, mode) = found.expect("critical in the curve");
+    assert!((vc - vs).abs() < 2.0 * crit.speed_tolerance, "curve {} km/h vs straight {} km/h", vc * 3.6, vs * 3.6);
+    assert!(mode.label.contains("car yaw"), "{}", mode.label);
+    let veh = Vehicle::linear(&asm, &p, Some(0.3)).expect("vehicle");
+    let (_, found) =
+        stability::critical_speed(&asm.model, &veh, &curve, &grid, &crit, &Newton::default()).expect("curve");
+    let (vm, _) = found.expect("critical with saturation");
+    assert!((vm - vs).abs() > 0.5 / 3.6, "saturated creep in the curve: {} km/h", vm * 3.6);
+}

@@ -23,12 +23,14 @@
 //! and on the wheelset (rail on wheel, summed):
 //!
 //! ```text
-//! F_y = sum (T_y + N_L delta_L - N_R delta_R) + flange + W u_c/(2 l_0) (roll DOF)
+//! F_y = sum (T_y + N0 (delta_L - delta_R)) + flange + W u_c/(2 l_0) (roll DOF)
 //! M_z = l_0 (T_x,L - T_x,R) + sum M_s + W l_0 delta_0 (psi - u'/v)
 //! ```
 //!
-//! With `N_L = N_R = W/2` ([`WheelRail::forces`]) these are exactly the
-//! element's matrices (tested entry by entry against `rail matrices`); on
+//! with `N0` the static wheel load (`W/2`, times the normal acceleration's
+//! factor in a curve: the load transfer's product with delta is dropped, as
+//! section 7 drops it). With linear creep these are exactly the element's
+//! matrices (tested entry by entry against `rail matrices`); on
 //! straight track `kappa = 0`, and a symmetric gauge change
 //! (`rel_L - rel_R` only) leaves both sums unchanged. In a curve the
 //! longitudinal creepages carry `-+ l_0 kappa` and the spins `kappa`; a free
@@ -268,25 +270,30 @@ impl LinearWheelRail {
             }
             out
         };
-        let lateral = |n: [f64; 2], c: &[(f64, f64, f64, f64); 2]| -> [f64; 2] {
+        let half = 0.5 * w;
+        // The normal forces' lateral components use the static wheel load
+        // (section 7 drops the products of delta with the load transfer;
+        // so the linearisation stays the element's matrices).
+        let n_static = load.map_or(half, |l| 0.5 * l.static_n);
+        let lateral = |c: &[(f64, f64, f64, f64); 2]| -> [f64; 2] {
             let mut fy = [0.0; 2];
             for i in [LEFT, RIGHT] {
                 let normal = if self.gravitational_lateral {
                     // The normal force leans towards the centre at delta.
                     if i == LEFT {
-                        n[i] * delta[i]
+                        n_static * delta[i]
                     } else {
-                        -n[i] * delta[i]
+                        -n_static * delta[i]
                     }
                 } else {
                     0.0
                 };
-                let tilt = if m.roll.is_some() && self.gravitational_lateral { n[i] * cross / (2.0 * l0) } else { 0.0 };
+                let tilt =
+                    if m.roll.is_some() && self.gravitational_lateral { n_static * cross / (2.0 * l0) } else { 0.0 };
                 fy[i] = c[i].1 + normal + tilt + flange_f[i];
             }
             fy
         };
-        let half = 0.5 * w;
         let mut n = [half, half];
         if springs {
             let base = load.map_or(half, |l| 0.5 * l.static_n);
@@ -297,7 +304,7 @@ impl LinearWheelRail {
             let p = l.static_n + l.vertical_change_n;
             for _ in 0..12 {
                 let c = creep(n);
-                let fy = lateral(n, &c);
+                let fy = lateral(&c);
                 let vf = [flange_v(LEFT), flange_v(RIGHT)];
                 let sum = p - vf[LEFT] - vf[RIGHT];
                 let diff = vf[RIGHT] - vf[LEFT] + (r0 * (fy[LEFT] + fy[RIGHT]) - l.roll_moment_n_m) / l0;
@@ -305,7 +312,7 @@ impl LinearWheelRail {
             }
         }
         let c = creep(n);
-        let fy = lateral(n, &c);
+        let fy = lateral(&c);
         let yaw_rel = m.yaw - 0.5 * (rails.lateral_rate_m_s[LEFT] + rails.lateral_rate_m_s[RIGHT]) / v;
         let mut mz = l0 * (c[LEFT].0 - c[RIGHT].0) + c[LEFT].2 + c[RIGHT].2;
         if self.gravitational_yaw {
