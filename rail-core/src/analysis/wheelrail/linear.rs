@@ -16,7 +16,7 @@
 //! xi_y = dy / v - psi
 //! delta_R = delta_0 + epsilon rel_R / l_0,   delta_L = delta_0 - epsilon rel_L / l_0
 //! phi_w = -sigma (rel_R + rel_L) / (2 l_0)                          (kinematic axle roll)
-//! spin_R = Omega / v - (delta_R + phi_w) / r0,   spin_L = Omega / v + (delta_L - phi_w) / r0
+//! spin_R = Omega / v - (delta_R - delta_0 + phi_w) / r0,   spin_L = Omega / v + (delta_L - delta_0 - phi_w) / r0
 //! T_x = -f11 xi_x,   T_y = -f22 xi_y - f23 spin,   M_s = f23 xi_y - f33 spin        (on the wheel)
 //! ```
 //!
@@ -227,7 +227,14 @@ impl LinearWheelRail {
         let xi_x = [l0 * omega / v + lam * rel[LEFT] / r0, -(l0 * omega / v + lam * rel[RIGHT] / r0)];
         let delta = [self.delta_0 - self.epsilon * rel[LEFT] / l0, self.delta_0 + self.epsilon * rel[RIGHT] / l0];
         let phi_w = -self.sigma * (rel[LEFT] + rel[RIGHT]) / (2.0 * l0);
-        let spin = [omega / v + (delta[LEFT] - phi_w) / r0, omega / v - (delta[RIGHT] + phi_w) / r0];
+        // The spins without their constant parts -+delta_0/r0, which section
+        // 7 leaves out (equal and opposite lateral forces of a coned
+        // wheelset): kept, they would also use up part of the adhesion of a
+        // saturated law on straight track.
+        let spin = [
+            omega / v + (delta[LEFT] - self.delta_0 - phi_w) / r0,
+            omega / v - (delta[RIGHT] - self.delta_0 + phi_w) / r0,
+        ];
         let radius = [r0 - lam * rel[LEFT], r0 + lam * rel[RIGHT]];
         // Flanges: lateral force on the wheel (towards the track centre) and its vertical part.
         let mut flange_f = [0.0; 2];
