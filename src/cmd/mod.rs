@@ -20,6 +20,7 @@ pub mod statespace;
 pub mod study;
 pub mod sweep;
 pub mod track;
+pub mod whole_track;
 
 use clap::Subcommand;
 

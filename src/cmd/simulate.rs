@@ -53,6 +53,9 @@ pub struct ContactArgs {
     /// Flange contact stiffness [N/m, or with a unit: 50kN/mm].
     #[arg(long, value_parser = super::common::newtons_per_metre)]
     pub(crate) flange_stiffness: Option<f64>,
+    /// Flange angle for a whole-track --nonlinear run (70deg).
+    #[arg(long)]
+    pub(crate) flange_angle: Option<String>,
     /// Relative tolerance of the Rosenbrock integrator.
     #[arg(long, default_value_t = 1e-4)]
     pub(crate) rtol: f64,
@@ -137,6 +140,12 @@ pub struct SimulateArgs {
     contact: ContactArgs,
     #[command(flatten)]
     export: ExportArgs,
+    /// Over a whole track (--track FILE or --curve R ...; docs/track-file.md).
+    #[command(flatten)]
+    whole: super::whole_track::WholeTrackArgs,
+    /// Print the whole-track run's result as JSON (with --track or --curve).
+    #[arg(long)]
+    json: bool,
 }
 
 fn print(r: &SimulateReport) {
@@ -210,6 +219,40 @@ fn fixed_system<M: RailModel<17, 4>>(
     })
 }
 
+impl SimulateArgs {
+    /// The options a whole-track run shares with the synthesized-track one.
+    fn whole_track_common(&self, v: f64) -> anyhow::Result<super::whole_track::Common<'_>> {
+        let nonlinear = if self.nonlinear {
+            let c = &self.contact;
+            let flange = match (c.flange_clearance, c.flange_stiffness, &c.flange_angle) {
+                (Some(cl), Some(k), Some(g)) => Some(rail_core::analysis::wheelrail::linear::LinearFlange {
+                    clearance_m: cl,
+                    angle_rad: rail_core::units::parse_si(g, Dimension::NONE, "flange angle")
+                        .map_err(anyhow::Error::msg)?,
+                    stiffness_n_m: k,
+                }),
+                (None, None, None) => None,
+                _ => anyhow::bail!(
+                    "a whole-track --nonlinear flange needs --flange-clearance, --flange-stiffness and --flange-angle"
+                ),
+            };
+            Some((c.mu, flange, Rosenbrock23 { rtol: c.rtol, atol: c.atol, h_max: 1.0 / self.rate }))
+        } else {
+            None
+        };
+        Ok(super::whole_track::Common {
+            speed_m_s: v,
+            rate_hz: self.rate,
+            outputs: &self.outputs,
+            out: &self.out,
+            png: self.png,
+            seed: self.seed,
+            nonlinear,
+            json: self.json,
+        })
+    }
+}
+
 /// Runs `rail simulate`.
 pub fn run(a: &SimulateArgs) -> anyhow::Result<()> {
     let spec = a.m.model.as_deref().unwrap_or("emu17_paper");
@@ -219,8 +262,14 @@ pub fn run(a: &SimulateArgs) -> anyhow::Result<()> {
     let sets = parse_sets(&model, &a.m.set)?;
     let asm = Assembler::new(model)?;
     let p = asm.parameters(&sets)?;
-    let spectrum = load_psd(&a.psd)?;
     let v = parse_speed(&a.speed).map_err(|e| anyhow::anyhow!("--speed: {e}"))?;
+    if a.whole.active() {
+        return super::whole_track::run(&asm, &p, &a.whole, &a.whole_track_common(v)?);
+    }
+    if a.json {
+        anyhow::bail!("--json is for whole-track runs (--track FILE or --curve R)");
+    }
+    let spectrum = load_psd(&a.psd)?;
     let length = parse_length(&a.length).map_err(|e| anyhow::anyhow!("--length: {e}"))?;
     if !(length > 0.0) {
         anyhow::bail!("--length {}: expected a track length > 0", a.length);

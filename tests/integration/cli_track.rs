@@ -94,3 +94,68 @@ fn response_gives_lateral_and_vertical_ride_in_one_run() {
     assert_eq!(channels, ["alignment", "gauge", "vertical_profile", "cross_level"]);
     assert_eq!(j["irregularities"][1]["inputs"], 0, "a symmetric linear coach has no gauge input");
 }
+
+/// `rail simulate` over a whole track: a short-form curve with the four
+/// FRA 5 irregularities, the files, the section statistics, and a track
+/// file with a measured record read back from the run's own record.
+#[test]
+fn simulate_over_a_whole_track() {
+    let d = tmp("whole_track");
+    let out = d.to_str().expect("path");
+    let j = json(&[
+        "simulate",
+        "emu17",
+        "--speed",
+        "50km/h",
+        "--rate",
+        "100Hz",
+        "--curve",
+        "400m",
+        "--cant",
+        "80mm",
+        "--transition",
+        "40m",
+        "--curve-length",
+        "60m",
+        "--straight",
+        "30m",
+        "--track-class",
+        "fra5",
+        "--out",
+        out,
+        "--json",
+    ]);
+    let sec = &j["sections"][0];
+    assert!((sec["radius_m"].as_f64().expect("R") - 400.0).abs() < 1e-9, "{sec}");
+    assert_eq!(sec["wheels"].as_array().expect("wheels").len(), 8);
+    let p = &sec["wheels"][0]["y_over_q"];
+    assert!(p["p50"].as_f64().expect("p50") <= p["p99_85"].as_f64().expect("p99.85"));
+    assert!(j["notes"][0].as_str().expect("note").contains("not a certification"));
+    for f in ["whole_track.csv", "track_record.csv", "y_over_q.svg", "sum_y.svg"] {
+        assert!(d.join(f).exists(), "{f}");
+    }
+    assert!(assert_layout_ok(&[&d.join("y_over_q.svg"), &d.join("sum_y.svg")]) > 0);
+    // The run's record as a measured record of a track file.
+    let file = d.join("t.toml");
+    std::fs::write(
+        &file,
+        "[track]\nname = \"measured\"\n[[element]]\ntype = \"straight\"\nlength = \"100m\"\n[irregularities]\nmeasured = \"track_record.csv\"\nshortest_wavelength = \"3m\"\n",
+    )
+    .expect("write");
+    let text = ok(&[
+        "simulate",
+        "emu17",
+        "--speed",
+        "50km/h",
+        "--rate",
+        "100Hz",
+        "--track",
+        file.to_str().expect("p"),
+        "--out",
+        out,
+    ]);
+    assert!(text.contains("measured record") && text.contains("track_record.csv"), "{text}");
+    let err = fails(&["simulate", "emu17", "--speed", "50km/h", "--curve", "300kg"]);
+    assert!(err.contains("length"), "{err}");
+    let _ = std::fs::remove_dir_all(&d);
+}

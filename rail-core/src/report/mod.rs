@@ -17,3 +17,4 @@ pub mod modeshape;
 pub mod plot;
 pub mod png;
 pub mod svg;
+pub mod whole_track;

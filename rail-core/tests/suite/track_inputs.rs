@@ -157,3 +157,122 @@ fn lateral_and_vertical_coach_inputs() {
     assert!(vy.rms.acceleration < 1e-9 * vz.rms.acceleration, "{} vs {}", vy.rms.acceleration, vz.rms.acceleration);
     assert!(vz.rms.acceleration > 1e-3);
 }
+
+mod whole_track {
+    use rail_core::analysis::curving::{self, vehicle::Vehicle, Conditions, Newton};
+    use rail_core::assemble::Assembler;
+    use rail_core::inputs::geometry::ElementSpec;
+    use rail_core::simulate::whole_track::{run, Integration, WholeTrackJob, WholeTrackRun};
+    use rail_core::track_file::{Irregularities, MeasuredRecord, Track};
+
+    fn coach() -> (Assembler, Vec<f64>) {
+        let model = rail_core::model::Model::from_str(rail_core::models::EMU17, "emu17.toml").expect("model");
+        let asm = Assembler::new(model).expect("asm");
+        let p = asm.parameters(&[]).expect("params");
+        (asm, p)
+    }
+
+    fn go(asm: &Assembler, p: &[f64], veh: &Vehicle, track: &Track, v: f64, rate: f64) -> WholeTrackRun {
+        let job = WholeTrackJob {
+            asm,
+            params: p,
+            vehicle: veh,
+            track,
+            speed_m_s: v,
+            rate_hz: rate,
+            outputs: &["c.y".to_string(), "w1.y".to_string()],
+            integration: Integration::Linear,
+        };
+        run(&job).unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    const TRACK: &str = r#"
+[track]
+name = "test"
+[[element]]
+type = "straight"
+length = "40m"
+[[element]]
+type = "transition"
+length = "30m"
+[[element]]
+type = "curve"
+radius = "600m"
+direction = "left"
+cant = "80mm"
+length = "60m"
+[[element]]
+type = "transition"
+length = "30m"
+[irregularities]
+class = "fra5"
+seed = 3
+longest_wavelength = "40m"
+"#;
+
+    /// A measured record that is the synthesized track written out
+    /// (`track_record.csv`) gives the synthesized run: every output and
+    /// wheel force to 1e-9 of its range (the records' harmonics are the
+    /// FFT of the written samples: round-off only).
+    #[test]
+    fn measured_run_equals_the_synthesized_run() {
+        let (asm, p) = coach();
+        let veh = Vehicle::linear(&asm, &p, None).expect("vehicle");
+        let base = veh.rail_head_distance_m().expect("base");
+        let synth = Track::from_str(TRACK, "t.toml", None, base).expect("track");
+        let a = go(&asm, &p, &veh, &synth, 15.0, 150.0);
+        let csv = a.records.as_ref().expect("records").to_csv().expect("csv");
+        let rec = MeasuredRecord::from_csv_str(&csv, "track_record.csv").expect("record");
+        let measured = Track { irregularities: Irregularities::Measured(rec), ..synth.clone() };
+        let b = go(&asm, &p, &veh, &measured, 15.0, 150.0);
+        assert!(b.irregularities.contains("measured record"), "{}", b.irregularities);
+        let close = |x: &[f64], y: &[f64], what: &str| {
+            let scale = x.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-300);
+            let worst = x.iter().zip(y).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+            assert!(worst <= 1e-9 * scale, "{what}: {worst:e} of {scale:e}");
+        };
+        for ((n, _, x), (_, _, y)) in a.channels.iter().zip(&b.channels) {
+            close(x, y, n);
+        }
+        for (wa, wb) in a.wheels.iter().zip(&b.wheels) {
+            close(&wa.y_n, &wb.y_n, "Y");
+            close(&wa.q_n, &wb.q_n, "Q");
+        }
+        assert!(a.channels[0].2.iter().any(|x| x.abs() > 1e-4), "the irregularities move the car");
+    }
+
+    /// Far into a long curve without irregularities the linear run settles
+    /// on the steady-state curving equilibrium (the same equations, the
+    /// transients decayed): the leading wheelset's and the car's lateral
+    /// displacements within 1 % (the slowest transient left after 300 m).
+    #[test]
+    fn the_time_domain_settles_on_the_steady_state() {
+        let (asm, p) = coach();
+        let veh = Vehicle::linear(&asm, &p, None).expect("vehicle");
+        let base = veh.rail_head_distance_m().expect("base");
+        let (r, h, v) = (800.0, 0.06, 16.0);
+        let design = rail_core::geometry::TrackDesign::new(
+            &[ElementSpec::straight(20.0), ElementSpec::transition(60.0), ElementSpec::curve(400.0, r, true, h)],
+            base,
+        )
+        .expect("design");
+        let track = Track {
+            name: "long curve".into(),
+            source: None,
+            design,
+            irregularities: Irregularities::None,
+            wavelengths_m: None,
+            cant_base_given: true,
+        };
+        let run = go(&asm, &p, &veh, &track, v, 100.0);
+        let eq = curving::solve(&veh, &Conditions::curve(r, true, h, base, v), None, &Newton::default()).expect("eq");
+        let k = run.distance_m.iter().position(|d| *d >= 470.0).expect("sample in the curve");
+        let w1 = asm.model.dof_index("w1.y").expect("dof");
+        let cy = asm.model.dof_index("c.y").expect("dof");
+        let get = |name: &str| run.channels.iter().find(|c| c.0 == name).map(|c| c.2[k]).expect("channel");
+        for (name, dof) in [("w1.y_displacement", w1), ("c.y_displacement", cy)] {
+            let (t, s) = (get(name), eq.q[dof]);
+            assert!((t - s).abs() < 0.01 * s.abs(), "{name}: time domain {t} vs steady {s}");
+        }
+    }
+}

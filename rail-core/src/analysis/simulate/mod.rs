@@ -27,6 +27,7 @@ pub mod discretize;
 pub mod job;
 pub mod linear;
 pub mod nonlinear;
+pub mod whole_track;
 
 use crate::damped::DampedError;
 use crate::inputs::synthesis::{SynthesisError, TrackRecord, WheelsetInputs};

@@ -391,6 +391,35 @@ impl NonlinearSystem {
     }
 }
 
+/// A first-order system `x' = f(x, u, u')` that [`Rosenbrock23`] steps:
+/// the nonlinear simulation's [`NonlinearSystem`], or the whole-track run's
+/// (`simulate::whole_track`).
+pub trait OdeSystem {
+    /// Number of states.
+    fn nstate(&self) -> usize;
+    /// Number of inputs.
+    fn ninput(&self) -> usize;
+    /// `x' = f(x, u, du)` into `out`.
+    fn rhs(&self, x: &[f64], u: &[f64], du: &[f64], out: &mut [f64]) -> ForceState;
+    /// `df/dx` at `x`.
+    fn jacobian(&self, x: &[f64], u: &[f64], du: &[f64]) -> DMatrix<f64>;
+}
+
+impl OdeSystem for NonlinearSystem {
+    fn nstate(&self) -> usize {
+        NonlinearSystem::nstate(self)
+    }
+    fn ninput(&self) -> usize {
+        self.ss.ninput()
+    }
+    fn rhs(&self, x: &[f64], u: &[f64], du: &[f64], out: &mut [f64]) -> ForceState {
+        NonlinearSystem::rhs(self, x, u, du, out)
+    }
+    fn jacobian(&self, x: &[f64], u: &[f64], du: &[f64]) -> DMatrix<f64> {
+        NonlinearSystem::jacobian(self, x, u, du)
+    }
+}
+
 /// Inputs as functions of time: `u(t)`, `u'(t)` into the slices.
 pub trait InputSignal {
     /// Writes `u(t)` and `u'(t)`.
@@ -460,7 +489,7 @@ impl Rosenbrock23 {
     /// estimate (module docs).
     pub fn step(
         &self,
-        sys: &NonlinearSystem,
+        sys: &dyn OdeSystem,
         input: &dyn InputSignal,
         t: f64,
         x: &[f64],
@@ -468,7 +497,7 @@ impl Rosenbrock23 {
         stats: &mut Stats,
     ) -> Result<(Vec<f64>, Vec<f64>), SimulationError> {
         let ns = sys.nstate();
-        let ni = sys.ss.ninput();
+        let ni = sys.ninput();
         let (mut u, mut du) = (vec![0.0; ni], vec![0.0; ni]);
         let f = |tt: f64, xx: &[f64], out: &mut [f64], u: &mut [f64], du: &mut [f64], stats: &mut Stats| {
             input.at(tt, u, du);
@@ -515,7 +544,7 @@ impl Rosenbrock23 {
     /// the final state, the statistics and the next step size.
     pub fn integrate(
         &self,
-        sys: &NonlinearSystem,
+        sys: &dyn OdeSystem,
         input: &dyn InputSignal,
         (t0, x0): (f64, &[f64]),
         t_end: f64,
@@ -533,7 +562,7 @@ impl Rosenbrock23 {
         let scale_rate = 2.0 * std::f64::consts::PI * 10.0;
         let mut stats = Stats::default();
         let (mut t, mut x, mut h) = (t0, x0.to_vec(), h0.min(self.h_max));
-        let ni = sys.ss.ninput();
+        let ni = sys.ninput();
         let (mut u, mut du, mut tmp) = (vec![0.0; ni], vec![0.0; ni], vec![0.0; ns]);
         input.at(t, &mut u, &mut du);
         let fs = sys.rhs(&x, &u, &du, &mut tmp);

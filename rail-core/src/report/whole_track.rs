@@ -1,0 +1,174 @@
+//! Files of a whole-track run ([`crate::simulate::whole_track::WholeTrackRun`]):
+//! the time histories as CSV, the irregularity record as a measured-record
+//! CSV (docs/track-file.md), plots of Y/Q, Sum Y and the outputs along the
+//! track, and the text summary with the section statistics.
+
+use crate::plot::{Plot, PlotError, Series};
+use crate::simulate::whole_track::{Percentiles, WholeTrackRun};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+fn io(path: &Path, e: impl std::fmt::Display) -> PlotError {
+    PlotError::Write { title: "whole-track run".into(), path: path.display().to_string(), message: e.to_string() }
+}
+
+/// Min/max envelope in at most `bins` bins (a long record in a small SVG).
+fn envelope(x: &[f64], y: &[f64], bins: usize) -> Vec<(f64, f64)> {
+    if y.len() <= 2 * bins {
+        return x.iter().copied().zip(y.iter().copied()).collect();
+    }
+    let per = y.len().div_ceil(bins);
+    let mut pts = Vec::with_capacity(2 * bins);
+    for (b, chunk) in y.chunks(per).enumerate() {
+        let (mut lo, mut hi) = (0, 0);
+        for (j, v) in chunk.iter().enumerate() {
+            if *v < chunk[lo] {
+                lo = j;
+            }
+            if *v > chunk[hi] {
+                hi = j;
+            }
+        }
+        let (a, c) = if lo <= hi { (lo, hi) } else { (hi, lo) };
+        pts.push((x[b * per + a], chunk[a]));
+        pts.push((x[b * per + c], chunk[c]));
+    }
+    pts
+}
+
+/// Writes `whole_track.csv`, `track_record.csv` (when the run had
+/// irregularities) and the plots to `dir`.
+pub fn write_files(r: &WholeTrackRun, dir: &Path, png: bool) -> Result<Vec<PathBuf>, PlotError> {
+    std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
+    let mut files = Vec::new();
+    let csv = dir.join("whole_track.csv");
+    let mut cells: Vec<(String, String)> = vec![("t".into(), "s".into()), ("distance".into(), "m".into())];
+    for (name, unit, _) in &r.channels {
+        cells.push((name.clone(), unit.to_string()));
+    }
+    for w in &r.wheels {
+        for (q, u) in [("Y", "N"), ("Q", "N"), ("Y_over_Q", "")] {
+            cells.push((format!("{}_{}_{q}", w.wheelset, w.side), u.to_string()));
+        }
+    }
+    for (name, _) in &r.sum_y_n {
+        cells.push((format!("{name}_sum_Y"), "N".into()));
+    }
+    let refs: Vec<(&str, &str)> = cells.iter().map(|(a, b)| (a.as_str(), b.as_str())).collect();
+    let mut text = crate::report::csv::header(&refs);
+    text.push('\n');
+    for k in 0..r.distance_m.len() {
+        let _ = write!(text, "{:.6},{:.6}", k as f64 * r.step_s, r.distance_m[k]);
+        for (_, _, x) in &r.channels {
+            let _ = write!(text, ",{:.9e}", x[k]);
+        }
+        for w in &r.wheels {
+            let _ = write!(text, ",{:.6e},{:.6e},{:.6e}", w.y_n[k], w.q_n[k], w.y_over_q[k]);
+        }
+        for (_, s) in &r.sum_y_n {
+            let _ = write!(text, ",{:.6e}", s[k]);
+        }
+        text.push('\n');
+    }
+    std::fs::write(&csv, text).map_err(|e| io(&csv, e))?;
+    files.push(csv);
+    if let Some(rec) = &r.records {
+        let path = dir.join("track_record.csv");
+        let t = rec.to_csv().map_err(|e| io(&path, e))?;
+        std::fs::write(&path, t).map_err(|e| io(&path, e))?;
+        files.push(path);
+    }
+    let kmh = r.speed_m_s * 3.6;
+    let x = &r.distance_m;
+    let mut yq = Plot::new(
+        format!("{}: Y/Q along the track at {kmh:.0} km/h ({})", r.model, r.track),
+        "distance of the leading wheelset [m]",
+        "Y/Q [-]",
+    );
+    for w in r.wheels.iter().take(4) {
+        yq = yq.with(Series::line(format!("{} {}", w.wheelset, w.side), envelope(x, &w.y_over_q, 1500)));
+    }
+    let p = dir.join("y_over_q.svg");
+    yq.write(&p, png)?;
+    files.push(p);
+    let mut sy = Plot::new(
+        format!("{}: Sum Y along the track at {kmh:.0} km/h", r.model),
+        "distance of the leading wheelset [m]",
+        "Sum Y [kN]",
+    );
+    for (name, s) in &r.sum_y_n {
+        let kn: Vec<f64> = s.iter().map(|v| v / 1e3).collect();
+        sy = sy.with(Series::line(name.as_str(), envelope(x, &kn, 1500)));
+    }
+    let p = dir.join("sum_y.svg");
+    sy.write(&p, png)?;
+    files.push(p);
+    for (name, unit, series) in
+        r.channels.iter().filter(|c| c.0.ends_with("_displacement") || c.0.ends_with("_acceleration"))
+    {
+        let p = dir.join(format!("{}.svg", name.replace(['.', '@', ','], "_")));
+        Plot::new(
+            format!("{name} along the track at {kmh:.0} km/h"),
+            "distance of the leading wheelset [m]",
+            format!("{name} [{unit}]"),
+        )
+        .with(Series::line(name.as_str(), envelope(x, series, 1500)))
+        .write(&p, png)?;
+        files.push(p);
+    }
+    Ok(files)
+}
+
+fn pct(p: &Percentiles, scale: f64) -> String {
+    format!("{:>9.3} {:>9.3} {:>9.3}", p.p50 * scale, p.p99_85 * scale, p.max * scale)
+}
+
+/// The run's summary as text.
+pub fn text(r: &WholeTrackRun) -> String {
+    let mut s = format!(
+        "model {} over track '{}' at {:.1} km/h: {}, {:.2} s at {} s per sample\n  irregularities: {}\n",
+        r.model,
+        r.track,
+        r.speed_m_s * 3.6,
+        r.integration,
+        r.duration_s,
+        r.step_s,
+        r.irregularities
+    );
+    for c in &r.contact {
+        let _ = writeln!(s, "  contact {c}");
+    }
+    for (name, rms, peak) in &r.channel_stats {
+        let _ = writeln!(s, "  {name}: RMS {rms:.4e}, peak {peak:.4e}");
+    }
+    for sec in &r.sections {
+        let _ = writeln!(
+            s,
+            "curve {} (R = {:.0} m), leading wheelset from {:.1} to {:.1} m ({} samples):",
+            sec.curve + 1,
+            sec.radius_m,
+            sec.from_m,
+            sec.to_m,
+            sec.samples
+        );
+        let _ = writeln!(s, "  {:<16} {:>29} {:>29}", "wheel", "Y [kN] p50 p99.85 max", "Y/Q p50 p99.85 max");
+        for w in &sec.wheels {
+            let _ = writeln!(
+                s,
+                "  {:<16} {} {}",
+                format!("{} {}", w.wheelset, w.side),
+                pct(&w.y_n, 1e-3),
+                pct(&w.y_over_q, 1.0)
+            );
+        }
+        let _ = writeln!(s, "  {:<16} {:>29} {:>29}", "wheelset", "Sum Y [kN] p50 p99.85 max", "Sum Y 2 m mean");
+        for w in &sec.wheelsets {
+            let two = w.sum_y_2m_n.as_ref().map(|p| pct(p, 1e-3)).unwrap_or_default();
+            let _ = writeln!(s, "  {:<16} {} {}", w.wheelset, pct(&w.sum_y_n, 1e-3), two);
+        }
+    }
+    for n in &r.notes {
+        let _ = writeln!(s, "note: {n}");
+    }
+    s
+}

@@ -1,0 +1,168 @@
+//! `rail simulate --track FILE` / `--curve R ...`: a model over a whole
+//! track in the time domain (`rail_core::simulate::whole_track`,
+//! docs/curving.md section 9, docs/track-file.md): design geometry and
+//! irregularities, the wheel forces as time histories, section statistics.
+
+use clap::Args;
+use rail_core::analysis::curving::vehicle::Vehicle;
+use rail_core::analysis::wheelrail::linear::{LinearFlange, LinearWheelRail};
+use rail_core::analysis::wheelrail::WheelRail;
+use rail_core::assemble::Assembler;
+use rail_core::simulate::nonlinear::Rosenbrock23;
+use rail_core::simulate::whole_track::{self, Integration, WholeTrackJob};
+use rail_core::track_file::{Irregularities, ShortCurve, SynthChannel, Track, SHORT_CURVE_M, SHORT_STRAIGHT_M};
+use rail_core::units::parse_length;
+use std::path::{Path, PathBuf};
+
+/// The track of a whole-track run: a file or the short form of one curve.
+#[derive(Args, Clone)]
+pub struct WholeTrackArgs {
+    /// Run over this track file (docs/track-file.md).
+    #[arg(long, conflicts_with = "curve")]
+    pub(crate) track: Option<PathBuf>,
+    /// Short form: one curve of this radius (300m), with transitions and straights.
+    #[arg(long)]
+    pub(crate) curve: Option<String>,
+    /// Cant of the short-form curve (150mm).
+    #[arg(long, default_value = "0mm", requires = "curve")]
+    pub(crate) cant: String,
+    /// Transition length of the short-form curve (60m; 0m for none).
+    #[arg(long, default_value = "0m", requires = "curve")]
+    pub(crate) transition: String,
+    /// Length of the short form's circular curve (default 200 m).
+    #[arg(long, requires = "curve")]
+    pub(crate) curve_length: Option<String>,
+    /// Straight before and after the short-form curve (default 100 m).
+    #[arg(long, requires = "curve")]
+    pub(crate) straight: Option<String>,
+    /// The short-form curve turns left.
+    #[arg(long, requires = "curve")]
+    pub(crate) left: bool,
+    /// The cant base (default: the track file's, else the model's 2 l_0).
+    #[arg(long)]
+    pub(crate) cant_base: Option<String>,
+    /// Irregularities of the short form: all four spectra of a class (fra5,
+    /// fra6), seeds --seed .. --seed + 3; none by default.
+    #[arg(long, requires = "curve")]
+    pub(crate) track_class: Option<String>,
+}
+
+impl WholeTrackArgs {
+    /// Whether a whole-track run was asked for.
+    pub(crate) fn active(&self) -> bool {
+        self.track.is_some() || self.curve.is_some()
+    }
+}
+
+/// What the whole-track run takes from `rail simulate`'s options.
+pub(crate) struct Common<'a> {
+    pub(crate) speed_m_s: f64,
+    pub(crate) rate_hz: f64,
+    pub(crate) outputs: &'a [String],
+    pub(crate) out: &'a Path,
+    pub(crate) png: bool,
+    pub(crate) seed: u64,
+    /// `Some`: nonlinear, with the creep saturation friction and flange.
+    pub(crate) nonlinear: Option<(Option<f64>, Option<LinearFlange>, Rosenbrock23)>,
+    pub(crate) json: bool,
+}
+
+/// Runs the whole-track simulation.
+pub(crate) fn run(asm: &Assembler, p: &[f64], a: &WholeTrackArgs, c: &Common) -> anyhow::Result<()> {
+    let model = &asm.model;
+    let base_given = a.cant_base.as_deref().map(parse_length).transpose().map_err(anyhow::Error::msg)?;
+    let laws = |mu: Option<f64>, flange: Option<LinearFlange>| -> anyhow::Result<Vec<(usize, Box<dyn WheelRail>)>> {
+        let mut out: Vec<(usize, Box<dyn WheelRail>)> = Vec::new();
+        for e in &model.wheelsets {
+            let mut law = LinearWheelRail::from_element(model, p, e).map_err(anyhow::Error::msg)?.with_friction(mu);
+            if flange.is_some() {
+                law = law.with_flange(flange);
+            }
+            out.push((e.body, Box::new(law)));
+        }
+        Ok(out)
+    };
+    let (integration, veh) = match &c.nonlinear {
+        None => {
+            // The linear run's force histories use the linear element as it is.
+            let mut l = Vec::new();
+            for e in &model.wheelsets {
+                let law = LinearWheelRail::from_element(model, p, e).map_err(anyhow::Error::msg)?.with_flange(None);
+                l.push((e.body, Box::new(law) as Box<dyn WheelRail>));
+            }
+            (Integration::Linear, Vehicle::new(asm, p, l).map_err(anyhow::Error::msg)?)
+        }
+        Some((mu, flange, integ)) => {
+            (Integration::Nonlinear(*integ), Vehicle::new(asm, p, laws(*mu, *flange)?).map_err(anyhow::Error::msg)?)
+        }
+    };
+    let default_base = base_given.or(veh.rail_head_distance_m()).unwrap_or(1.5);
+    let track = match (&a.track, &a.curve) {
+        (Some(path), _) => {
+            let t = Track::from_path(path, default_base)?;
+            match base_given {
+                Some(b) if !t.cant_base_given => t.with_cant_base(b)?,
+                _ => t,
+            }
+        }
+        (None, Some(r)) => {
+            let len = |s: &Option<String>, d: f64| -> anyhow::Result<f64> {
+                Ok(s.as_deref().map(parse_length).transpose().map_err(anyhow::Error::msg)?.unwrap_or(d))
+            };
+            let short = ShortCurve {
+                radius_m: parse_length(r).map_err(anyhow::Error::msg)?,
+                right: !a.left,
+                cant_m: parse_length(&a.cant).map_err(anyhow::Error::msg)?,
+                transition_m: parse_length(&a.transition).map_err(anyhow::Error::msg)?,
+                curve_m: len(&a.curve_length, SHORT_CURVE_M)?,
+                straight_m: len(&a.straight, SHORT_STRAIGHT_M)?,
+            };
+            let irr = match &a.track_class {
+                None => Irregularities::None,
+                Some(class) => {
+                    let e = rail_core::response::Excitation::class(class)?;
+                    Irregularities::Synthesized {
+                        channels: e
+                            .processes()
+                            .iter()
+                            .enumerate()
+                            .map(|(k, (channel, spectrum))| SynthChannel {
+                                channel: *channel,
+                                spectrum: spectrum.clone(),
+                                seed: c.seed + k as u64,
+                            })
+                            .collect(),
+                        amplitudes: rail_core::inputs::synthesis::Amplitudes::Deterministic,
+                    }
+                }
+            };
+            let mut t = short.track(default_base, irr)?;
+            if a.track_class.is_some() {
+                t.wavelengths_m = Some(rail_core::track_file::DEFAULT_WAVELENGTHS_M);
+            }
+            t
+        }
+        (None, None) => anyhow::bail!("give --track FILE or --curve R"),
+    };
+    let job = WholeTrackJob {
+        asm,
+        params: p,
+        vehicle: &veh,
+        track: &track,
+        speed_m_s: c.speed_m_s,
+        rate_hz: c.rate_hz,
+        outputs: c.outputs,
+        integration,
+    };
+    let r = whole_track::run(&job)?;
+    let files = rail_core::report::whole_track::write_files(&r, c.out, c.png)?;
+    if c.json {
+        println!("{}", serde_json::to_string_pretty(&r)?);
+    } else {
+        print!("{}", rail_core::report::whole_track::text(&r));
+        for f in files {
+            println!("wrote {}", f.display());
+        }
+    }
+    Ok(())
+}
