@@ -276,3 +276,44 @@ fn critical_speed_in_a_curve() {
     let (vm, _) = found.expect("critical with saturation");
     assert!((vm - vs).abs() > 0.5 / 3.6, "saturated creep in the curve: {} km/h", vm * 3.6);
 }
+
+/// The wheel loads two ways: the lateral coach (wheelsets without vertical
+/// DOFs, loads from each wheelset's vertical and roll equilibrium) and the
+/// lateral-vertical one (wheelsets on their contact springs, loads from
+/// the springs and the flanges' vertical components) give the same Y, Q
+/// and Y/Q in a 300 m curve with flange contact, within 0.2 % of the loads
+/// (the car body's bounce and pitch are free in one and not in the other).
+#[test]
+fn wheel_loads_from_equilibrium_and_from_contact_springs_agree() {
+    let fl = super::super::wheelrail::linear::LinearFlange {
+        clearance_m: 0.009,
+        angle_rad: 70f64.to_radians(),
+        stiffness_n_m: 5e7,
+    };
+    let run = |text: &str, file: &str| {
+        let (asm, p) = crate::test_models::load(text, file);
+        let mut laws: Vec<(usize, Box<dyn super::super::wheelrail::WheelRail>)> = Vec::new();
+        for e in &asm.model.wheelsets {
+            let l = super::super::wheelrail::linear::LinearWheelRail::from_element(&asm.model, &p, e)
+                .expect("law")
+                .with_friction(Some(0.3))
+                .with_flange(Some(fl));
+            laws.push((e.body, Box::new(l)));
+        }
+        let veh = Vehicle::new(&asm, &p, laws).expect("vehicle");
+        let base = veh.rail_head_distance_m().expect("base");
+        let eq =
+            solve(&veh, &Conditions::curve(300.0, true, 0.1, base, 40.0 / 3.6), None, &Newton::default()).expect("eq");
+        state(&veh, &eq, 0.1, base, &LIMITS).expect("state")
+    };
+    let a = run(crate::models::EMU17, "emu17.toml");
+    let b = run(include_str!("../../../../models/emu17_lv.toml"), "emu17_lv.toml");
+    assert!(a.wheelsets[0].wheels[0].flange_contact && b.wheelsets[0].wheels[0].flange_contact);
+    for (wa, wb) in a.wheelsets.iter().zip(&b.wheelsets) {
+        for (x, y) in wa.wheels.iter().zip(&wb.wheels) {
+            let q = x.q_n;
+            assert!((x.q_n - y.q_n).abs() < 2e-3 * q, "{} {}: Q {} vs {}", wa.body, x.side, x.q_n, y.q_n);
+            assert!((x.y_n - y.y_n).abs() < 2e-3 * q, "{} {}: Y {} vs {}", wa.body, x.side, x.y_n, y.y_n);
+        }
+    }
+}

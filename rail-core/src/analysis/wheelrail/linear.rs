@@ -327,11 +327,16 @@ impl LinearWheelRail {
         }
         let (mut fz, mut mx) = (0.0, 0.0);
         if springs {
+            // The contact springs and the flanges' vertical components carry
+            // the wheelset; the rails' lateral forces act at rail level (r0
+            // below the centre).
+            let vf = [flange_v(LEFT), flange_v(RIGHT)];
             if m.z.is_some() {
-                fz = -(spring_n(LEFT) + spring_n(RIGHT));
+                fz = -(spring_n(LEFT) + spring_n(RIGHT)) - (vf[LEFT] + vf[RIGHT]);
             }
             if m.roll.is_some() {
-                mx = -l0 * (spring_n(RIGHT) - spring_n(LEFT));
+                mx = -l0 * (spring_n(RIGHT) - spring_n(LEFT)) + l0 * (vf[LEFT] - vf[RIGHT])
+                    - r0 * (fy[LEFT] + fy[RIGHT]);
             }
         }
         let _ = cross_rate;

@@ -30,7 +30,7 @@
 //!
 //! ```text
 //! F_z = -2 k_v (z - u_z) - 2 c_v (dz - du_z)
-//! M_x = -2 k_v l_0^2 (phi - u_c/(2 l_0)) - 2 c_v l_0^2 (dphi - du_c/(2 l_0))
+//! M_x = -2 k_v l_0^2 (phi - u_c/(2 l_0)) - 2 c_v l_0^2 (dphi - du_c/(2 l_0)) - r0 F_y
 //! F_y += W u_c / (2 l_0)                     (roll DOF, gravitational_lateral)
 //! ```
 //!
@@ -207,12 +207,16 @@ impl Builder<'_> {
                 }
                 let fy =
                     if roll.is_some() { Expr::add(vec![fy_plane.clone(), fy_c.clone()]) } else { fy_plane.clone() };
+                // The rails' lateral forces act at rail level, r0 below the
+                // centre: their roll moment -r0 F_y (a roll DOF only).
+                let mx_total =
+                    Expr::add(vec![mx.clone(), Expr::mul(vec![Expr::Num(-1.0), data.r0.clone(), fy.clone()])]);
                 let mut forces = vec![(y, DofKind::Y, &fy), (yaw, DofKind::Yaw, &mz)];
                 if let Some(z) = z {
                     forces.push((z, DofKind::Z, &fz));
                 }
                 if let Some(r) = roll {
-                    forces.push((r, DofKind::Roll, &mx));
+                    forces.push((r, DofKind::Roll, &mx_total));
                 }
                 elements.push(WheelsetElement {
                     name: name.clone(),
@@ -556,7 +560,7 @@ delta_0 = "d0"
             (DampingContact, 3, 3, 2.0 * cv * l0 * l0),
             (Input, 2, 1, 2.0 * kv),
             (InputRate, 2, 1, 2.0 * cv),
-            (Input, 3, 2, kv * l0),
+            (Input, 3, 2, kv * l0 - 0.46 * w / (2.0 * l0)),
             (InputRate, 3, 2, cv * l0),
             // The cross-level tilts the normal forces: W u_c / (2 l_0) on y.
             (Input, 0, 2, w / (2.0 * l0)),
@@ -566,6 +570,15 @@ delta_0 = "d0"
         for (kind, i, j, x) in want {
             let got = value(&m, kind, i, j, 20.0);
             assert!(close(got, x), "{kind} ({i}, {j}): element {got} vs hand {x}");
+        }
+        // The rails' lateral forces at rail level roll the wheelset: the
+        // roll row holds -r0 times the lateral row (here K and C).
+        let r0 = 0.46;
+        for kind in [StiffnessContact, DampingContact] {
+            for j in [0, 1] {
+                let (fy, mx) = (value(&m, kind, 0, j, 20.0), value(&m, kind, 3, j, 20.0));
+                assert!(close(mx, -r0 * fy), "{kind} (roll, {j}): {mx} vs {}", -r0 * fy);
+            }
         }
         // The lateral and yaw entries are those of the lateral-only element.
         let lateral = model(ELEMENT);
