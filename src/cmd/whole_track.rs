@@ -4,9 +4,8 @@
 //! irregularities, the wheel forces as time histories, section statistics.
 
 use clap::Args;
-use rail_core::analysis::curving::vehicle::Vehicle;
-use rail_core::analysis::wheelrail::linear::{LinearFlange, LinearWheelRail};
-use rail_core::analysis::wheelrail::WheelRail;
+use rail_core::analysis::curving::vehicle::{laws_of, linear_laws_of, Vehicle};
+use rail_core::analysis::wheelrail::linear::LinearFlange;
 use rail_core::assemble::Assembler;
 use rail_core::simulate::nonlinear::Rosenbrock23;
 use rail_core::simulate::whole_track::{self, Integration, WholeTrackJob};
@@ -71,31 +70,12 @@ pub(crate) struct Common<'a> {
 pub(crate) fn run(asm: &Assembler, p: &[f64], a: &WholeTrackArgs, c: &Common) -> anyhow::Result<()> {
     let model = &asm.model;
     let base_given = a.cant_base.as_deref().map(parse_length).transpose().map_err(anyhow::Error::msg)?;
-    let laws = |mu: Option<f64>, flange: Option<LinearFlange>| -> anyhow::Result<Vec<(usize, Box<dyn WheelRail>)>> {
-        let mut out: Vec<(usize, Box<dyn WheelRail>)> = Vec::new();
-        for e in &model.wheelsets {
-            let mut law = LinearWheelRail::from_element(model, p, e).map_err(anyhow::Error::msg)?.with_friction(mu);
-            if flange.is_some() {
-                law = law.with_flange(flange);
-            }
-            out.push((e.body, Box::new(law)));
-        }
-        Ok(out)
-    };
     let (integration, veh) = match &c.nonlinear {
-        None => {
-            // The linear run's force histories use the linear element as it is.
-            let mut l = Vec::new();
-            for e in &model.wheelsets {
-                let law = LinearWheelRail::from_element(model, p, e).map_err(anyhow::Error::msg)?.with_flange(None);
-                l.push((e.body, Box::new(law) as Box<dyn WheelRail>));
-            }
-            (Integration::Linear, Vehicle::new(asm, p, l).map_err(anyhow::Error::msg)?)
-        }
-        Some((mu, flange, integ)) => {
-            (Integration::Nonlinear(*integ), Vehicle::new(asm, p, laws(*mu, *flange)?).map_err(anyhow::Error::msg)?)
-        }
+        // The linear run's force histories use the linear element as it is.
+        None => (Integration::Linear, linear_laws_of(model, p)),
+        Some((mu, flange, integ)) => (Integration::Nonlinear(*integ), laws_of(model, p, *mu, *flange)),
     };
+    let veh = Vehicle::new(asm, p, veh.map_err(anyhow::Error::msg)?).map_err(anyhow::Error::msg)?;
     let default_base = base_given.or(veh.rail_head_distance_m()).unwrap_or(1.5);
     let track = match (&a.track, &a.curve) {
         (Some(path), _) => {

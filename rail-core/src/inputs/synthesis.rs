@@ -389,9 +389,12 @@ pub struct WheelsetInputs {
 }
 
 impl WheelsetInputs {
-    /// The track record delayed at each input by its lag (the input
-    /// geometry of `response`), sampled at `h = record step / v` for
-    /// `count` steps: the leading input is at track position `v t`.
+    /// The track record delayed at each alignment input by its lag (the
+    /// input geometry of `response`), sampled at `h = record step / v` for
+    /// `count` steps: the leading input is at track position `v t`. Inputs
+    /// of the other channels (gauge, vertical profile, cross-level) are
+    /// zero: the record is one irregularity, the alignment (a whole track
+    /// with all four is `simulate::whole_track`).
     pub fn new(
         record: &TrackRecord,
         geometry: &InputGeometry,
@@ -403,7 +406,12 @@ impl WheelsetInputs {
         }
         let mut u = Vec::with_capacity(geometry.behind.len());
         let mut du = Vec::with_capacity(geometry.behind.len());
-        for d in &geometry.behind {
+        for (i, d) in geometry.behind.iter().enumerate() {
+            if geometry.channels.get(i).is_some_and(|c| *c != crate::model::TrackChannel::Alignment) {
+                u.push(vec![0.0; count]);
+                du.push(vec![0.0; count]);
+                continue;
+            }
             let (r, slope) = record.sample(-d, count)?;
             u.push(r);
             du.push(slope.into_iter().map(|s| s * speed_m_s).collect());

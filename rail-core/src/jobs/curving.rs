@@ -6,9 +6,9 @@
 //! curvature); the radii run in parallel (rayon). A point without an
 //! equilibrium is an entry with its error, the others are still computed.
 
-use crate::analysis::curving::{self, vehicle::Vehicle, Conditions, CurvingState, Equilibrium, Limits, Newton};
-use crate::analysis::wheelrail::linear::{LinearFlange, LinearWheelRail};
-use crate::analysis::wheelrail::WheelRail;
+use crate::analysis::curving::vehicle::{laws_of, Vehicle};
+use crate::analysis::curving::{self, Conditions, CurvingState, Equilibrium, Limits, Newton};
+use crate::analysis::wheelrail::linear::LinearFlange;
 use crate::assemble::Assembler;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -143,15 +143,7 @@ pub fn curving(job: &CurvingJob) -> Result<CurvingResult, String> {
         crate::model::Model::check_speed(*v).map_err(|e| e.to_string())?;
     }
     let build = || -> Result<Vehicle, String> {
-        let mut laws: Vec<(usize, Box<dyn WheelRail>)> = Vec::new();
-        for e in &model.wheelsets {
-            let mut law = LinearWheelRail::from_element(model, job.params, e)?.with_friction(job.mu);
-            if job.flange.is_some() {
-                law = law.with_flange(job.flange);
-            }
-            laws.push((e.body, Box::new(law)));
-        }
-        Vehicle::new(job.asm, job.params, laws)
+        Vehicle::new(job.asm, job.params, laws_of(model, job.params, job.mu, job.flange)?)
     };
     let veh = build()?;
     let (base, base_source) = match (job.cant_base_m, veh.rail_head_distance_m()) {
@@ -426,15 +418,7 @@ pub struct CurveStabilityResult {
 /// (docs/curving.md section 8).
 pub fn curve_stability(job: &CurveStabilityJob) -> Result<CurveStabilityResult, String> {
     let model = &job.asm.model;
-    let mut laws: Vec<(usize, Box<dyn WheelRail>)> = Vec::new();
-    for e in &model.wheelsets {
-        let mut law = LinearWheelRail::from_element(model, job.params, e)?.with_friction(job.mu);
-        if job.flange.is_some() {
-            law = law.with_flange(job.flange);
-        }
-        laws.push((e.body, Box::new(law)));
-    }
-    let veh = Vehicle::new(job.asm, job.params, laws)?;
+    let veh = Vehicle::new(job.asm, job.params, laws_of(model, job.params, job.mu, job.flange)?)?;
     let base = job.cant_base_m.or(veh.rail_head_distance_m()).unwrap_or(1.5);
     if !(job.radius_m.is_finite() && job.radius_m > 0.0) {
         return Err(format!("radius {} m: expected a finite radius > 0", job.radius_m));

@@ -111,6 +111,40 @@ pub struct Vehicle {
     pub car: Option<usize>,
 }
 
+/// The wheel-rail law of every `[[wheelset]]` body of `model`: the one
+/// place that chooses the contact law of the curving, the curve stability
+/// and the whole-track runs. Here the linear element, its creep saturated
+/// at `mu` if given, with `flange` replacing the element's own if given.
+/// (Where a wheelset names wheel and rail profiles, the profile contact of
+/// issue 22 is the law to build here.)
+pub fn laws_of(
+    model: &Model,
+    params: &[f64],
+    mu: Option<f64>,
+    flange: Option<crate::analysis::wheelrail::linear::LinearFlange>,
+) -> Result<Vec<(usize, Box<dyn WheelRail>)>, String> {
+    let mut laws: Vec<(usize, Box<dyn WheelRail>)> = Vec::new();
+    for e in &model.wheelsets {
+        let mut law = LinearWheelRail::from_element(model, params, e)?.with_friction(mu);
+        if flange.is_some() {
+            law = law.with_flange(flange);
+        }
+        laws.push((e.body, Box::new(law)));
+    }
+    Ok(laws)
+}
+
+/// The law the model's linear matrices stand for: the linear element of
+/// every `[[wheelset]]` body, no saturation, no flange (a linear run's
+/// force histories).
+pub fn linear_laws_of(model: &Model, params: &[f64]) -> Result<Vec<(usize, Box<dyn WheelRail>)>, String> {
+    let mut laws: Vec<(usize, Box<dyn WheelRail>)> = Vec::new();
+    for e in &model.wheelsets {
+        laws.push((e.body, Box::new(LinearWheelRail::from_element(model, params, e)?.with_flange(None))));
+    }
+    Ok(laws)
+}
+
 /// Index of a DOF kind in the six motions x, y, z, roll, pitch, yaw.
 pub fn kind_index(k: DofKind) -> usize {
     DofKind::ALL.iter().position(|x| *x == k).unwrap_or(0)
@@ -126,13 +160,7 @@ impl Vehicle {
     /// element of each wheelset body as its wheel-rail law, saturated at
     /// `mu` if given. Errors when the model has no `[[wheelset]]`.
     pub fn linear(asm: &Assembler, params: &[f64], mu: Option<f64>) -> Result<Vehicle, String> {
-        let model = &asm.model;
-        let mut laws: Vec<(usize, Box<dyn WheelRail>)> = Vec::new();
-        for e in &model.wheelsets {
-            let law = LinearWheelRail::from_element(model, params, e)?.with_friction(mu);
-            laws.push((e.body, Box::new(law)));
-        }
-        Vehicle::new(asm, params, laws)
+        Vehicle::new(asm, params, laws_of(&asm.model, params, mu, None)?)
     }
 
     /// The vehicle of `asm` at `params` with the wheel-rail law of each
