@@ -4,12 +4,13 @@
 //! forces, T gamma, cant deficiency and the car body's quasi-static
 //! lateral acceleration; text, CSV, JSON and plots.
 
-use super::common::{prepare, ModelArgs};
+use super::common::{prepare, print_json, ExportArgs, ModelArgs};
 use clap::Args;
 use rail_core::analysis::curving::{Limits, Newton};
 use rail_core::analysis::wheelrail::linear::LinearFlange;
 use rail_core::inputs::geometry::ElementKind;
 use rail_core::jobs::curving::{curving, CurvingJob};
+use rail_core::report::curving as view;
 use rail_core::units::{parse_length, parse_si, parse_speed_range, Dimension};
 use std::path::PathBuf;
 
@@ -73,6 +74,8 @@ pub struct CurvingArgs {
     /// Also write the plots as PNG.
     #[arg(long)]
     png: bool,
+    #[command(flatten)]
+    export: ExportArgs,
 }
 
 fn lengths(list: &[String]) -> anyhow::Result<Vec<f64>> {
@@ -139,18 +142,19 @@ pub fn run(a: &CurvingArgs) -> anyhow::Result<()> {
         limits: Limits { nadal_mu: a.nadal_mu, prudhomme_alpha: a.prudhomme_alpha },
         newton: Newton::default(),
     };
-    let r = curving(&job).map_err(anyhow::Error::msg)?;
+    let r = curving(&job)?;
+    a.export.write(&r)?;
     if let Some(dir) = &a.plot {
         for f in rail_core::report::curving::write_plots(&r, dir, a.png)? {
             eprintln!("wrote {}", f.display());
         }
     }
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&r)?);
+        print_json(&r)?;
     } else if a.csv {
-        print!("{}", r.csv());
+        print!("{}", view::csv(&r));
     } else {
-        print!("{}", r.text());
+        print!("{}", view::text(&r));
     }
     Ok(())
 }
@@ -182,9 +186,10 @@ pub(crate) fn stability_in_curve(
     asm: &rail_core::assemble::Assembler,
     p: &[f64],
     c: &CurveArgs,
-    speeds: &str,
+    speeds: &[f64],
     tolerance_m_s: f64,
     json: bool,
+    export: &ExportArgs,
 ) -> anyhow::Result<()> {
     let radius = parse_length(c.radius.as_deref().unwrap_or("")).map_err(anyhow::Error::msg)?;
     let job = rail_core::jobs::curving::CurveStabilityJob {
@@ -194,16 +199,17 @@ pub(crate) fn stability_in_curve(
         right: !c.left,
         cant_m: parse_length(&c.cant).map_err(anyhow::Error::msg)?,
         cant_base_m: c.cant_base.as_deref().map(parse_length).transpose().map_err(anyhow::Error::msg)?,
-        speeds_m_s: parse_speed_range(speeds).map_err(anyhow::Error::msg)?,
+        speeds_m_s: speeds.to_vec(),
         mu: c.mu,
         flange: None,
         criterion: rail_core::stability::StabilityCriterion::with_speed_tolerance(tolerance_m_s),
     };
-    let r = rail_core::jobs::curving::curve_stability(&job).map_err(anyhow::Error::msg)?;
+    let r = rail_core::jobs::curving::curve_stability(&job)?;
+    export.write(&r)?;
     if json {
-        println!("{}", serde_json::to_string_pretty(&r)?);
+        print_json(&r)?;
     } else {
-        print!("{}", r.text());
+        print!("{}", view::stability_text(&r));
     }
     Ok(())
 }

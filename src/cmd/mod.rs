@@ -8,6 +8,7 @@ pub mod common;
 pub mod contact;
 pub mod curving;
 pub mod damped;
+pub mod fit;
 pub mod frf;
 pub mod hunting;
 pub mod matrices;
@@ -64,6 +65,8 @@ pub enum Command {
     Contact(contact::ContactArgs),
     /// Steady-state curving: Y/Q, Sum Y, angle of attack, wear, cant deficiency over radii and speeds.
     Curving(curving::CurvingArgs),
+    /// Fit parameters to measured modes, receptances or a critical speed; identifiability; the updated model.
+    Fit(fit::FitArgs),
 }
 
 impl Command {
@@ -88,6 +91,7 @@ impl Command {
             Command::Hunting(a) => hunting::run(a),
             Command::Contact(a) => contact::run(a),
             Command::Curving(a) => curving::run(a),
+            Command::Fit(a) => fit::run(a),
         }
     }
 }

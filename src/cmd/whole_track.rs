@@ -3,12 +3,13 @@
 //! docs/curving.md section 9, docs/track-file.md): design geometry and
 //! irregularities, the wheel forces as time histories, section statistics.
 
+use super::common::{print_json, ExportArgs};
 use clap::Args;
 use rail_core::analysis::curving::vehicle::{laws_of, linear_laws_of, Vehicle};
 use rail_core::analysis::wheelrail::linear::LinearFlange;
 use rail_core::assemble::Assembler;
 use rail_core::simulate::nonlinear::Rosenbrock23;
-use rail_core::simulate::whole_track::{self, Integration, WholeTrackJob};
+use rail_core::simulate::whole_track::{Integration, WholeTrackJob};
 use rail_core::track_file::{Irregularities, ShortCurve, SynthChannel, Track, SHORT_CURVE_M, SHORT_STRAIGHT_M};
 use rail_core::units::parse_length;
 use std::path::{Path, PathBuf};
@@ -64,6 +65,7 @@ pub(crate) struct Common<'a> {
     /// `Some`: nonlinear, with the creep saturation friction and flange.
     pub(crate) nonlinear: Option<(Option<f64>, Option<LinearFlange>, Rosenbrock23)>,
     pub(crate) json: bool,
+    pub(crate) export: &'a ExportArgs,
 }
 
 /// Runs the whole-track simulation.
@@ -134,10 +136,14 @@ pub(crate) fn run(asm: &Assembler, p: &[f64], a: &WholeTrackArgs, c: &Common) ->
         outputs: c.outputs,
         integration,
     };
-    let r = whole_track::run(&job)?;
+    let r = rail_core::jobs::whole_track::run(&job)?;
+    c.export.write(&r)?;
     let files = rail_core::report::whole_track::write_files(&r, c.out, c.png)?;
     if c.json {
-        println!("{}", serde_json::to_string_pretty(&r)?);
+        for f in &files {
+            eprintln!("wrote {}", f.display());
+        }
+        print_json(&r)?;
     } else {
         print!("{}", rail_core::report::whole_track::text(&r));
         for f in files {

@@ -84,11 +84,13 @@ fn response_gives_lateral_and_vertical_ride_in_one_run() {
     ]);
     let outs = j["outputs"].as_array().expect("outputs");
     assert_eq!(outs.len(), 2);
-    assert_eq!(outs[0]["ride"]["weighting"], "Wd");
-    assert_eq!(outs[1]["ride"]["weighting"], "Wb");
+    assert_eq!(outs[0]["weighting"], "Wd");
+    assert_eq!(outs[1]["weighting"], "Wb");
     for o in outs {
-        assert!(o["ride"]["a_w_m_s2"].as_f64().expect("a_w") > 0.01, "{o}");
+        assert!(o["a_w_m_s2"].as_f64().expect("a_w") > 0.01, "{o}");
     }
+    // The first of `outputs` is the result's own output.
+    assert_eq!(outs[0]["a_w_m_s2"], j["a_w_m_s2"]);
     let channels: Vec<&str> =
         j["irregularities"].as_array().expect("irr").iter().filter_map(|x| x["channel"].as_str()).collect();
     assert_eq!(channels, ["alignment", "gauge", "vertical_profile", "cross_level"]);
@@ -158,4 +160,21 @@ fn simulate_over_a_whole_track() {
     let err = fails(&["simulate", "emu17", "--speed", "50km/h", "--curve", "300kg"]);
     assert!(err.contains("length"), "{err}");
     let _ = std::fs::remove_dir_all(&d);
+}
+
+/// The suspension elements' internal states (x = [q; q'; z]) and
+/// characteristics are not in the curving equations: curving, stability in
+/// a curve and the whole-track run refuse a model with them, naming the
+/// elements, rather than leave them out silently.
+#[test]
+fn track_analyses_refuse_models_with_suspension_elements() {
+    let m = "models/emu17_yaw_dampers.toml";
+    for args in [
+        vec!["curving", m, "--radius", "600m", "--speeds", "60km/h"],
+        vec!["stability", m, "--radius", "1000m", "--speeds", "100km/h"],
+        vec!["simulate", m, "--speed", "50km/h", "--curve", "300m", "--out", "out/refused"],
+    ] {
+        let err = fails(&args);
+        assert!(err.contains("suspension elements") && err.contains("do not include them"), "{args:?}: {err}");
+    }
 }

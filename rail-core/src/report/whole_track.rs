@@ -3,8 +3,9 @@
 //! CSV (docs/track-file.md), plots of Y/Q, Sum Y and the outputs along the
 //! track, and the text summary with the section statistics.
 
+use crate::jobs::whole_track::WholeTrack;
 use crate::plot::{Plot, PlotError, Series};
-use crate::simulate::whole_track::{Percentiles, WholeTrackRun};
+use crate::simulate::whole_track::Percentiles;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -38,7 +39,8 @@ fn envelope(x: &[f64], y: &[f64], bins: usize) -> Vec<(f64, f64)> {
 
 /// Writes `whole_track.csv`, `track_record.csv` (when the run had
 /// irregularities) and the plots to `dir`.
-pub fn write_files(r: &WholeTrackRun, dir: &Path, png: bool) -> Result<Vec<PathBuf>, PlotError> {
+pub fn write_files(w: &WholeTrack, dir: &Path, png: bool) -> Result<Vec<PathBuf>, PlotError> {
+    let r = &w.run;
     std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
     let mut files = Vec::new();
     let csv = dir.join("whole_track.csv");
@@ -81,7 +83,7 @@ pub fn write_files(r: &WholeTrackRun, dir: &Path, png: bool) -> Result<Vec<PathB
     let kmh = r.speed_m_s * 3.6;
     let x = &r.distance_m;
     let mut yq = Plot::new(
-        format!("{}: Y/Q along the track at {kmh:.0} km/h ({})", r.model, r.track),
+        format!("{}: Y/Q along the track at {kmh:.0} km/h ({})", w.about.model, r.track),
         "distance of the leading wheelset [m]",
         "Y/Q [-]",
     );
@@ -92,7 +94,7 @@ pub fn write_files(r: &WholeTrackRun, dir: &Path, png: bool) -> Result<Vec<PathB
     yq.write(&p, png)?;
     files.push(p);
     let mut sy = Plot::new(
-        format!("{}: Sum Y along the track at {kmh:.0} km/h", r.model),
+        format!("{}: Sum Y along the track at {kmh:.0} km/h", w.about.model),
         "distance of the leading wheelset [m]",
         "Sum Y [kN]",
     );
@@ -124,10 +126,11 @@ fn pct(p: &Percentiles, scale: f64) -> String {
 }
 
 /// The run's summary as text.
-pub fn text(r: &WholeTrackRun) -> String {
+pub fn text(w: &WholeTrack) -> String {
+    let r = &w.run;
     let mut s = format!(
         "model {} over track '{}' at {:.1} km/h: {}, {:.2} s at {} s per sample\n  irregularities: {}\n",
-        r.model,
+        w.about.model,
         r.track,
         r.speed_m_s * 3.6,
         r.integration,
@@ -138,8 +141,8 @@ pub fn text(r: &WholeTrackRun) -> String {
     for c in &r.contact {
         let _ = writeln!(s, "  contact {c}");
     }
-    for (name, rms, peak) in &r.channel_stats {
-        let _ = writeln!(s, "  {name}: RMS {rms:.4e}, peak {peak:.4e}");
+    for c in &r.channel_stats {
+        let _ = writeln!(s, "  {}: RMS {:.4e}, peak {:.4e}", c.channel, c.rms, c.peak);
     }
     for sec in &r.sections {
         let _ = writeln!(
@@ -167,8 +170,11 @@ pub fn text(r: &WholeTrackRun) -> String {
             let _ = writeln!(s, "  {:<16} {} {}", w.wheelset, pct(&w.sum_y_n, 1e-3), two);
         }
     }
-    for n in &r.notes {
+    for n in &w.about.notes {
         let _ = writeln!(s, "note: {n}");
+    }
+    for n in &w.about.warnings {
+        let _ = writeln!(s, "warning: {n}");
     }
     s
 }

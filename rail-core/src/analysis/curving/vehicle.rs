@@ -111,6 +111,9 @@ pub struct Vehicle {
     pub car: Option<usize>,
 }
 
+/// The wheel-rail law of each wheelset: `(body index, law)`.
+pub type Laws = Vec<(usize, Box<dyn WheelRail>)>;
+
 /// The wheel-rail law of every `[[wheelset]]` body of `model`: the one
 /// place that chooses the contact law of the curving, the curve stability
 /// and the whole-track runs. Here the linear element, its creep saturated
@@ -122,8 +125,8 @@ pub fn laws_of(
     params: &[f64],
     mu: Option<f64>,
     flange: Option<crate::analysis::wheelrail::linear::LinearFlange>,
-) -> Result<Vec<(usize, Box<dyn WheelRail>)>, String> {
-    let mut laws: Vec<(usize, Box<dyn WheelRail>)> = Vec::new();
+) -> Result<Laws, String> {
+    let mut laws: Laws = Vec::new();
     for e in &model.wheelsets {
         let mut law = LinearWheelRail::from_element(model, params, e)?.with_friction(mu);
         if flange.is_some() {
@@ -137,8 +140,8 @@ pub fn laws_of(
 /// The law the model's linear matrices stand for: the linear element of
 /// every `[[wheelset]]` body, no saturation, no flange (a linear run's
 /// force histories).
-pub fn linear_laws_of(model: &Model, params: &[f64]) -> Result<Vec<(usize, Box<dyn WheelRail>)>, String> {
-    let mut laws: Vec<(usize, Box<dyn WheelRail>)> = Vec::new();
+pub fn linear_laws_of(model: &Model, params: &[f64]) -> Result<Laws, String> {
+    let mut laws: Laws = Vec::new();
     for e in &model.wheelsets {
         laws.push((e.body, Box::new(LinearWheelRail::from_element(model, params, e)?.with_flange(None))));
     }
@@ -171,6 +174,18 @@ impl Vehicle {
             return Err(format!(
                 "model '{}' has no [[wheelset]] element: the curving equations need the wheel-rail forces of each wheelset (a [[wheelset]] table, docs/model-format.md), not [[contact]] expressions",
                 model.name
+            ));
+        }
+        if !model.elements.is_empty() {
+            // The curving equations take the suspension's forces from the
+            // linear springs and dampers in full kinematics; the elements'
+            // characteristics and internal states (x = [q; q'; z]) are not
+            // in them, so a result would silently leave those out.
+            let names: Vec<&str> = model.elements.iter().map(|e| e.name.as_str()).collect();
+            return Err(format!(
+                "model '{}' has suspension elements with characteristics or internal states ({}): curving, stability in a curve and the whole-track run do not include them yet (their suspension is the linear [[spring]] and [[damper]] tables in full kinematics); use a model without them",
+                model.name,
+                names.join(", ")
             ));
         }
         let lookup = |n: &str| model.parameter_index(n).map(|j| params[j]);

@@ -61,6 +61,7 @@
 //! The order is checked in the tests (fixed steps: error ratio 4 per
 //! halving).
 
+use super::elements::ElementForces;
 use super::SimulationError;
 use crate::model::{Model, StateRef};
 use crate::response::System;
@@ -187,6 +188,9 @@ pub struct NonlinearSystem {
     /// States the corrections depend on (for the finite-difference Jacobian).
     active: Vec<usize>,
     n: usize,
+    /// The suspension elements' full characteristics (`simulate/elements.rs`),
+    /// if the model has nonlinear ones.
+    elements: Option<ElementForces>,
 }
 
 /// Per-call diagnostics of the nonlinear forces.
@@ -282,7 +286,8 @@ impl NonlinearSystem {
                 }
             }
         }
-        if !any {
+        let elements = ElementForces::new(model, params, sys)?;
+        if !any && elements.is_none() {
             return Err(SimulationError::Spec(format!(
                 "model '{}': no contact coefficient contains the creep coefficients f11, f22 or f23, so there is no creep force to saturate",
                 model.name
@@ -294,12 +299,22 @@ impl NonlinearSystem {
             .collect();
         active.sort_unstable();
         active.dedup();
-        Ok(NonlinearSystem { ss, minv, contacts, options, active, n })
+        Ok(NonlinearSystem { ss, minv, contacts, options, active, n, elements })
     }
 
-    /// Number of states `2n`.
+    /// Number of states `2n + m` (m internal states of the suspension elements).
     pub fn nstate(&self) -> usize {
-        2 * self.n
+        self.ss.nstate()
+    }
+
+    /// Number of DOFs n.
+    pub fn ndof(&self) -> usize {
+        self.n
+    }
+
+    /// The suspension elements' force contributions, if the model has nonlinear elements.
+    pub fn elements(&self) -> Option<&ElementForces> {
+        self.elements.as_ref()
     }
 
     /// The generalized correction forces (n) at `x`, `u`, `du` (module docs).
@@ -362,6 +377,9 @@ impl NonlinearSystem {
                 }
             }
         }
+        if let Some(e) = &self.elements {
+            e.add(x, out);
+        }
         st
     }
 
@@ -387,6 +405,9 @@ impl NonlinearSystem {
                 }
             }
         }
+        if let Some(e) = &self.elements {
+            e.add_jacobian(x, &mut j);
+        }
         j
     }
 }
@@ -397,17 +418,31 @@ impl NonlinearSystem {
 pub trait OdeSystem {
     /// Number of states.
     fn nstate(&self) -> usize;
+    /// Number of DOFs `n`: the states are `[q; q'; z]`, displacements and
+    /// internal states take the absolute tolerance, the rates `n..2n` theirs.
+    fn ndof(&self) -> usize;
     /// Number of inputs.
     fn ninput(&self) -> usize;
     /// `x' = f(x, u, du)` into `out`.
     fn rhs(&self, x: &[f64], u: &[f64], du: &[f64], out: &mut [f64]) -> ForceState;
     /// `df/dx` at `x`.
     fn jacobian(&self, x: &[f64], u: &[f64], du: &[f64]) -> DMatrix<f64>;
+    /// The fraction of the step `x0 -> x1` at which a suspension element's
+    /// clearance is first crossed (`simulate/elements.rs`), if any.
+    fn event_fraction(&self, _x0: &[f64], _x1: &[f64]) -> Option<f64> {
+        None
+    }
 }
 
 impl OdeSystem for NonlinearSystem {
     fn nstate(&self) -> usize {
         NonlinearSystem::nstate(self)
+    }
+    fn ndof(&self) -> usize {
+        NonlinearSystem::ndof(self)
+    }
+    fn event_fraction(&self, x0: &[f64], x1: &[f64]) -> Option<f64> {
+        self.elements.as_ref().and_then(|e| e.event_fraction(x0, x1))
     }
     fn ninput(&self) -> usize {
         self.ss.ninput()
@@ -558,7 +593,7 @@ impl Rosenbrock23 {
             )));
         }
         let ns = sys.nstate();
-        let n = ns / 2;
+        let n = sys.ndof();
         let scale_rate = 2.0 * std::f64::consts::PI * 10.0;
         let mut stats = Stats::default();
         let (mut t, mut x, mut h) = (t0, x0.to_vec(), h0.min(self.h_max));
@@ -575,7 +610,8 @@ impl Rosenbrock23 {
             let (xn, e) = self.step(sys, input, t, &x, hs, &mut stats)?;
             let mut s = 0.0;
             for i in 0..ns {
-                let at = if i < n { self.atol } else { self.atol * scale_rate };
+                // Displacements and internal states (deflections) take atol, rates atol x 2 pi 10 Hz.
+                let at = if i < n || i >= 2 * n { self.atol } else { self.atol * scale_rate };
                 let sc = at + self.rtol * x[i].abs().max(xn[i].abs());
                 s += (e[i] / sc).powi(2);
             }
@@ -586,6 +622,15 @@ impl Rosenbrock23 {
                 )));
             }
             let fac = if err > 0.0 { (0.8 * err.powf(-1.0 / 3.0)).clamp(0.2, 5.0) } else { 5.0 };
+            // A suspension element's clearance crossed inside the step:
+            // retake it to end just past the crossing (`simulate/elements.rs`).
+            if let Some(theta) = sys.event_fraction(&x, &xn) {
+                if err <= 1.0 && theta < 0.99 && theta * hs > 1e-9 * t_end.abs().max(1.0) {
+                    h = hs * (theta + 0.005 * (1.0 - theta));
+                    stats.rejected += 1;
+                    continue;
+                }
+            }
             if err <= 1.0 {
                 t += hs;
                 x = xn;

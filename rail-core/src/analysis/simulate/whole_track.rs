@@ -180,11 +180,20 @@ pub struct WheelHistory {
     pub flange_samples: usize,
 }
 
+/// The RMS and peak of one output channel over the run.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ChannelStat {
+    /// `output_quantity` (e.g. `c.y_acceleration`).
+    pub channel: String,
+    /// RMS over the run [SI].
+    pub rms: f64,
+    /// Largest absolute value [SI].
+    pub peak: f64,
+}
+
 /// The result of [`run`].
 #[derive(Clone, Debug, Serialize)]
 pub struct WholeTrackRun {
-    /// The model's name.
-    pub model: String,
     /// The track's name.
     pub track: String,
     /// The wheel-rail law of each wheelset.
@@ -212,10 +221,12 @@ pub struct WholeTrackRun {
     #[serde(skip)]
     pub sum_y_n: Vec<(String, Vec<f64>)>,
     /// RMS and peak of each output channel.
-    pub channel_stats: Vec<(String, f64, f64)>,
+    pub channel_stats: Vec<ChannelStat>,
     /// Statistics over each curve body.
     pub sections: Vec<SectionStatistics>,
-    /// What the statistics are and are not.
+    /// What the statistics are and are not (the job's `About` carries
+    /// them in the result's views).
+    #[serde(skip)]
     pub notes: Vec<String>,
     /// The records, for `track_record.csv` (a measured record of this run's
     /// irregularities).
@@ -373,6 +384,9 @@ impl WholeTrackOde<'_> {
 impl OdeSystem for WholeTrackOde<'_> {
     fn nstate(&self) -> usize {
         2 * self.veh.n
+    }
+    fn ndof(&self) -> usize {
+        self.veh.n
     }
     fn ninput(&self) -> usize {
         self.ninput
@@ -688,13 +702,17 @@ pub fn run(job: &WholeTrackJob) -> Result<WholeTrackRun, SimulationError> {
         }
         k_curve += 1;
     }
-    let channel_stats: Vec<(String, f64, f64)> = channels
+    let channel_stats: Vec<ChannelStat> = channels
         .iter()
-        .map(|(name, _, x)| (name.clone(), super::TimeHistory::rms(x), x.iter().fold(0.0f64, |m, v| m.max(v.abs()))))
+        .map(|(name, _, x)| ChannelStat {
+            channel: name.clone(),
+            rms: super::TimeHistory::rms(x),
+            peak: x.iter().fold(0.0f64, |m, v| m.max(v.abs())),
+        })
         .collect();
-    for (name, rms, peak) in &channel_stats {
-        if !(rms.is_finite() && peak.is_finite()) {
-            return Err(SimulationError::NonFinite(format!("output channel {name}")));
+    for c in &channel_stats {
+        if !(c.rms.is_finite() && c.peak.is_finite()) {
+            return Err(SimulationError::NonFinite(format!("output channel {}", c.channel)));
         }
     }
     let notes = vec![
@@ -702,7 +720,6 @@ pub fn run(job: &WholeTrackJob) -> Result<WholeTrackRun, SimulationError> {
         format!("the leading wheelset starts at s = 0 at rest; the run ends when the last wheelset leaves the track ({:.1} m)", length),
     ];
     Ok(WholeTrackRun {
-        model: model.name.clone(),
         track: job.track.name.clone(),
         contact: veh.wheelsets.iter().map(|w| format!("{}: {}", w.name, w.law.name())).collect(),
         integration,
