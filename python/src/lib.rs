@@ -195,6 +195,9 @@ fn response_request(
         spacing: spacing.to_string(),
         refine,
         method: method.to_string(),
+        // The per-channel spectra and further outputs of `rail response`
+        // are not exposed in Python yet: the alignment (or gauge) alone.
+        ..jobs::response::Request::default()
     }
 }
 

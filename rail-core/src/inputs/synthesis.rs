@@ -258,15 +258,15 @@ impl TrackRecord {
         })
     }
 
-    /// The record of the samples `x` (one period, a power of two of them,
-    /// step `step_m` [m]) as its harmonics with wavenumbers in `band`
+    /// The record of the samples `x` (one period, at least 8 of them, any
+    /// count: the FFT is mixed-radix; step `step_m` [m]) as its harmonics with wavenumbers in `band`
     /// [cycles/m] (the same harmonic indices [`TrackRecord::synthesize`]
     /// keeps for that band): the form a measured record takes
     /// (`inputs::track_file`). `c_m = 2 X_m / N` from the FFT `X` of `x`.
     pub fn from_samples(name: &str, x: &[f64], step_m: f64, band: (f64, f64)) -> Result<TrackRecord, SynthesisError> {
         let n = x.len();
-        if n < 8 || !n.is_power_of_two() {
-            return Err(SynthesisError::Spec(format!("{n} samples: expected a power of two, at least 8")));
+        if n < 8 {
+            return Err(SynthesisError::Spec(format!("{n} samples: expected at least 8")));
         }
         if !(step_m.is_finite() && step_m > 0.0) {
             return Err(SynthesisError::Spec(format!("spatial step {step_m} m: expected a finite step > 0")));

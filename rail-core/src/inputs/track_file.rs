@@ -213,7 +213,7 @@ impl Irregularities {
 impl MeasuredRecord {
     /// Resampled onto `step_m` from the record's first distance, mean
     /// removed, zero-padded to a period of at least `length_m` and the
-    /// record (a power of two of steps), transformed; harmonics outside the
+    /// record (whole steps: the FFT takes any length), transformed; harmonics outside the
     /// wavelengths `(shortest, longest)` [m] dropped (module docs; 0 and
     /// infinity leave that end at the record's limits).
     pub fn records(
@@ -230,7 +230,7 @@ impl MeasuredRecord {
         let (d0, d1) = (d[0], d[d.len() - 1]);
         let count = (((d1 - d0) / step_m) * (1.0 + 1e-12)).floor() as usize + 1;
         let want = (length_m / step_m).ceil() as usize;
-        let samples = count.max(want).max(8).next_power_of_two();
+        let samples = count.max(want).max(8);
         if samples > 1 << 26 {
             return Err(err(format!("{samples} samples at {step_m} m: expected at most 2^26")));
         }
