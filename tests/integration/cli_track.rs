@@ -133,6 +133,12 @@ fn simulate_over_a_whole_track() {
     let p = &sec["wheels"][0]["y_over_q"];
     assert!(p["p50"].as_f64().expect("p50") <= p["p99_85"].as_f64().expect("p99.85"));
     assert!(j["notes"][0].as_str().expect("note").contains("not a certification"));
+    // The histories are in the result (JSON and npz), one sample per distance.
+    let n = j["distance_m"].as_array().expect("distance").len();
+    assert!(n > 10);
+    assert_eq!(j["wheels"].as_array().expect("wheels").len(), 8);
+    assert_eq!(j["wheels"][0]["y_over_q"].as_array().expect("Y/Q").len(), n);
+    assert_eq!(j["sum_y"][0]["sum_y_n"].as_array().expect("Sum Y").len(), n);
     for f in ["whole_track.csv", "track_record.csv", "y_over_q.svg", "sum_y.svg"] {
         assert!(d.join(f).exists(), "{f}");
     }

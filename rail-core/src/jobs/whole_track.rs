@@ -8,10 +8,9 @@ use super::{finish, About, JobError};
 use crate::simulate::whole_track::{self, Integration, WholeTrackJob, WholeTrackRun};
 use serde::Serialize;
 
-/// The result of a whole-track run: what it is ([`About`]) and the run's
-/// statistics. The time histories (Y, Q, Y/Q per wheel, Sum Y per
-/// wheelset, the outputs) are in `run` but not serialized: they go to
-/// `whole_track.csv` (`report::whole_track::write_files`).
+/// The result of a whole-track run: what it is ([`About`]), the time
+/// histories (Y, Q, Y/Q per wheel, Sum Y per wheelset, the outputs, as
+/// `whole_track.csv` has them) and the statistics.
 #[derive(Clone, Debug, Serialize)]
 pub struct WholeTrack {
     /// Model, provenance (contact laws, irregularities, integration), notes, warnings.
@@ -39,19 +38,6 @@ pub fn run(job: &WholeTrackJob) -> Result<WholeTrack, JobError> {
     let lifted: usize = run.wheels.iter().map(|w| w.lifted).sum();
     if lifted > 0 {
         about.warnings.push(format!("{lifted} wheel samples with the wheel lifted (Q <= 0; Y/Q set to 0 there)"));
-    }
-    let bad = run
-        .wheels
-        .iter()
-        .flat_map(|w| w.y_n.iter().chain(&w.q_n).chain(&w.y_over_q))
-        .chain(run.sum_y_n.iter().flat_map(|(_, s)| s.iter()))
-        .any(|x| !x.is_finite());
-    if bad {
-        return Err(JobError::NonFinite {
-            what: "simulate --track",
-            path: "wheels (the force histories)".into(),
-            value: f64::NAN,
-        });
     }
     finish("simulate --track", WholeTrack { about, run })
 }

@@ -5,7 +5,7 @@
 
 use crate::jobs::whole_track::WholeTrack;
 use crate::plot::{Plot, PlotError, Series};
-use crate::simulate::whole_track::Percentiles;
+use crate::simulate::whole_track::{OutputHistory, Percentiles, SumYHistory};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -45,7 +45,7 @@ pub fn write_files(w: &WholeTrack, dir: &Path, png: bool) -> Result<Vec<PathBuf>
     let mut files = Vec::new();
     let csv = dir.join("whole_track.csv");
     let mut cells: Vec<(String, String)> = vec![("t".into(), "s".into()), ("distance".into(), "m".into())];
-    for (name, unit, _) in &r.channels {
+    for OutputHistory { channel: name, unit, .. } in &r.channels {
         cells.push((name.clone(), unit.to_string()));
     }
     for w in &r.wheels {
@@ -53,7 +53,7 @@ pub fn write_files(w: &WholeTrack, dir: &Path, png: bool) -> Result<Vec<PathBuf>
             cells.push((format!("{}_{}_{q}", w.wheelset, w.side), u.to_string()));
         }
     }
-    for (name, _) in &r.sum_y_n {
+    for SumYHistory { wheelset: name, .. } in &r.sum_y {
         cells.push((format!("{name}_sum_Y"), "N".into()));
     }
     let refs: Vec<(&str, &str)> = cells.iter().map(|(a, b)| (a.as_str(), b.as_str())).collect();
@@ -61,13 +61,13 @@ pub fn write_files(w: &WholeTrack, dir: &Path, png: bool) -> Result<Vec<PathBuf>
     text.push('\n');
     for k in 0..r.distance_m.len() {
         let _ = write!(text, "{:.6},{:.6}", k as f64 * r.step_s, r.distance_m[k]);
-        for (_, _, x) in &r.channels {
+        for OutputHistory { values: x, .. } in &r.channels {
             let _ = write!(text, ",{:.9e}", x[k]);
         }
         for w in &r.wheels {
             let _ = write!(text, ",{:.6e},{:.6e},{:.6e}", w.y_n[k], w.q_n[k], w.y_over_q[k]);
         }
-        for (_, s) in &r.sum_y_n {
+        for SumYHistory { sum_y_n: s, .. } in &r.sum_y {
             let _ = write!(text, ",{:.6e}", s[k]);
         }
         text.push('\n');
@@ -98,15 +98,15 @@ pub fn write_files(w: &WholeTrack, dir: &Path, png: bool) -> Result<Vec<PathBuf>
         "distance of the leading wheelset [m]",
         "Sum Y [kN]",
     );
-    for (name, s) in &r.sum_y_n {
+    for SumYHistory { wheelset: name, sum_y_n: s } in &r.sum_y {
         let kn: Vec<f64> = s.iter().map(|v| v / 1e3).collect();
         sy = sy.with(Series::line(name.as_str(), envelope(x, &kn, 1500)));
     }
     let p = dir.join("sum_y.svg");
     sy.write(&p, png)?;
     files.push(p);
-    for (name, unit, series) in
-        r.channels.iter().filter(|c| c.0.ends_with("_displacement") || c.0.ends_with("_acceleration"))
+    for OutputHistory { channel: name, unit, values: series } in
+        r.channels.iter().filter(|c| c.channel.ends_with("_displacement") || c.channel.ends_with("_acceleration"))
     {
         let p = dir.join(format!("{}.svg", name.replace(['.', '@', ','], "_")));
         Plot::new(

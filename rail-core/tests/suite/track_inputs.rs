@@ -231,14 +231,15 @@ longest_wavelength = "40m"
             let worst = x.iter().zip(y).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
             assert!(worst <= 1e-9 * scale, "{what}: {worst:e} of {scale:e}");
         };
-        for ((n, _, x), (_, _, y)) in a.channels.iter().zip(&b.channels) {
+        for (ca, cb) in a.channels.iter().zip(&b.channels) {
+            let (n, x, y) = (&ca.channel, &ca.values, &cb.values);
             close(x, y, n);
         }
         for (wa, wb) in a.wheels.iter().zip(&b.wheels) {
             close(&wa.y_n, &wb.y_n, "Y");
             close(&wa.q_n, &wb.q_n, "Q");
         }
-        assert!(a.channels[0].2.iter().any(|x| x.abs() > 1e-4), "the irregularities move the car");
+        assert!(a.channels[0].values.iter().any(|x| x.abs() > 1e-4), "the irregularities move the car");
     }
 
     /// Far into a long curve without irregularities the linear run settles
@@ -269,7 +270,7 @@ longest_wavelength = "40m"
         let k = run.distance_m.iter().position(|d| *d >= 470.0).expect("sample in the curve");
         let w1 = asm.model.dof_index("w1.y").expect("dof");
         let cy = asm.model.dof_index("c.y").expect("dof");
-        let get = |name: &str| run.channels.iter().find(|c| c.0 == name).map(|c| c.2[k]).expect("channel");
+        let get = |name: &str| run.channels.iter().find(|c| c.channel == name).map(|c| c.values[k]).expect("channel");
         for (name, dof) in [("w1.y_displacement", w1), ("c.y_displacement", cy)] {
             let (t, s) = (get(name), eq.q[dof]);
             assert!((t - s).abs() < 0.01 * s.abs(), "{name}: time domain {t} vs steady {s}");

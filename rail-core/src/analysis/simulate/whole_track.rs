@@ -180,6 +180,26 @@ pub struct WheelHistory {
     pub flange_samples: usize,
 }
 
+/// One output channel's history.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct OutputHistory {
+    /// `output_quantity` (e.g. `c.y_acceleration`).
+    pub channel: String,
+    /// Its SI unit.
+    pub unit: &'static str,
+    /// The samples.
+    pub values: Vec<f64>,
+}
+
+/// One wheelset's Sum Y history.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SumYHistory {
+    /// The wheelset body.
+    pub wheelset: String,
+    /// Sum Y [N] (+y), the wheelset's net lateral force on the track.
+    pub sum_y_n: Vec<f64>,
+}
+
 /// The RMS and peak of one output channel over the run.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct ChannelStat {
@@ -209,17 +229,13 @@ pub struct WholeTrackRun {
     /// How the irregularities were made.
     pub irregularities: String,
     /// The leading wheelset's distance at each sample [m].
-    #[serde(skip)]
     pub distance_m: Vec<f64>,
-    /// Output channels: `(output_quantity, unit, samples)`.
-    #[serde(skip)]
-    pub channels: Vec<(String, &'static str, Vec<f64>)>,
+    /// Output channels (an output's displacement, velocity, acceleration).
+    pub channels: Vec<OutputHistory>,
     /// Per wheel.
-    #[serde(skip)]
     pub wheels: Vec<WheelHistory>,
     /// Per wheelset: Sum Y [N] (+y).
-    #[serde(skip)]
-    pub sum_y_n: Vec<(String, Vec<f64>)>,
+    pub sum_y: Vec<SumYHistory>,
     /// RMS and peak of each output channel.
     pub channel_stats: Vec<ChannelStat>,
     /// Statistics over each curve body.
@@ -602,7 +618,11 @@ pub fn run(job: &WholeTrackJob) -> Result<WholeTrackRun, SimulationError> {
                     }
                 },
             };
-            channels.push((format!("{}_{}", o.name, quantity.name()), quantity.unit(o.rotation), series));
+            channels.push(OutputHistory {
+                channel: format!("{}_{}", o.name, quantity.name()),
+                unit: quantity.unit(o.rotation),
+                values: series,
+            });
         }
     }
     // Wheel forces from the states.
@@ -704,8 +724,8 @@ pub fn run(job: &WholeTrackJob) -> Result<WholeTrackRun, SimulationError> {
     }
     let channel_stats: Vec<ChannelStat> = channels
         .iter()
-        .map(|(name, _, x)| ChannelStat {
-            channel: name.clone(),
+        .map(|OutputHistory { channel, values: x, .. }| ChannelStat {
+            channel: channel.clone(),
             rms: super::TimeHistory::rms(x),
             peak: x.iter().fold(0.0f64, |m, v| m.max(v.abs())),
         })
@@ -730,7 +750,7 @@ pub fn run(job: &WholeTrackJob) -> Result<WholeTrackRun, SimulationError> {
         distance_m: (0..steps).map(|k| k as f64 * ds).collect(),
         channels,
         wheels,
-        sum_y_n: sum_y,
+        sum_y: sum_y.into_iter().map(|(wheelset, sum_y_n)| SumYHistory { wheelset, sum_y_n }).collect(),
         channel_stats,
         sections,
         notes,
