@@ -2,7 +2,7 @@
 //! loop, the ride indices and the unstable speeds live here, for the CLI,
 //! `rail analyze` and Python alike.
 
-use super::response::{ride, verified_note, Problem};
+use super::response::{ride, Problem};
 use super::{finish, About, JobError};
 use crate::assemble::Assembler;
 use crate::response::ResponseError;
@@ -65,9 +65,9 @@ pub fn run(
     let o = &problem.output;
     let s = &problem.spectrum;
     let mut out = Sweep {
-        about: About::linear(asm)
-            .from_("RMS: integral of the one-sided response PSD over the band (rail_core::response)")
-            .from_(format!("track: '{}' ({}), {}", s.name(), s.description(), verified_note(s))),
+        about: problem.track_about(
+            About::linear(asm).from_("RMS: integral of the one-sided response PSD over the band (rail_core::response)"),
+        ),
         output: o.name.clone(),
         output_unit: o.unit().into(),
         output_direction: o.direction.key().into(),
