@@ -35,10 +35,10 @@ pub mod report;
 pub mod system;
 
 pub use analysis::{
-    comfort, comfort_time, damped, frf, modal, output, response, sensitivity, simulate, stability, statespace, study,
-    wheelrail,
+    comfort, comfort_time, curving, damped, frf, modal, output, response, sensitivity, simulate, stability, statespace,
+    study, wheelrail,
 };
-pub use inputs::{synthesis, track};
+pub use inputs::{geometry, synthesis, track, track_file};
 pub use rail_model::{codegen, contact, files, model, models, symbolic, units};
 pub use report::{compare, export, plot};
 

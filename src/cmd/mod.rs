@@ -6,6 +6,7 @@ pub mod check;
 pub mod codegen;
 pub mod common;
 pub mod contact;
+pub mod curving;
 pub mod damped;
 pub mod fit;
 pub mod frf;
@@ -20,6 +21,7 @@ pub mod statespace;
 pub mod study;
 pub mod sweep;
 pub mod track;
+pub mod whole_track;
 
 use clap::Subcommand;
 
@@ -61,6 +63,8 @@ pub enum Command {
     /// Wheel-rail contact geometry from profiles: Delta r(y), contact angles,
     /// roll, contact-point jumps, EN 15302 conicity, model parameters.
     Contact(contact::ContactArgs),
+    /// Steady-state curving: Y/Q, Sum Y, angle of attack, wear, cant deficiency over radii and speeds.
+    Curving(curving::CurvingArgs),
     /// Fit parameters to measured modes, receptances or a critical speed; identifiability; the updated model.
     Fit(fit::FitArgs),
 }
@@ -86,6 +90,7 @@ impl Command {
             Command::Simulate(a) => simulate::run(a),
             Command::Hunting(a) => hunting::run(a),
             Command::Contact(a) => contact::run(a),
+            Command::Curving(a) => curving::run(a),
             Command::Fit(a) => fit::run(a),
         }
     }

@@ -32,15 +32,33 @@ pub struct ResponseArgs {
     /// Default: fra5-alignment for --input alignment, fra5-gauge for gauge.
     #[arg(long)]
     pub(crate) psd: Option<String>,
-    /// Which irregularity the spectrum describes: alignment or gauge. Both
-    /// enter through the model's lateral input u (see docs/response.md).
+    /// Which irregularity --psd describes: alignment (the model's inputs u),
+    /// or gauge in the seed paper's reading (the gauge spectrum fed into the
+    /// same lateral input u, see docs/response.md).
     #[arg(long, default_value = "alignment")]
     pub(crate) input: String,
-    /// Output: a declared [[output]] name, a DOF (c.y) or a point
-    /// BODY.AXIS@X,Y,Z [m, model frame]. Default: the model's default output
-    /// (docs/model-format.md, "Outputs").
+    /// All four irregularities of a track class (fra5, fra6): alignment,
+    /// gauge, vertical profile and cross-level, independent processes
+    /// driving the model's inputs u, u_g, u_z, u_c (--psd and the options
+    /// below replace one of them).
     #[arg(long)]
-    pub(crate) output: Option<String>,
+    pub(crate) track_class: Option<String>,
+    /// Spectrum of the gauge irregularity driving the model's gauge inputs u_g.
+    #[arg(long)]
+    pub(crate) gauge_psd: Option<String>,
+    /// Spectrum of the vertical profile driving the model's inputs u_z.
+    #[arg(long)]
+    pub(crate) vertical_psd: Option<String>,
+    /// Spectrum of the cross-level driving the model's inputs u_c.
+    #[arg(long)]
+    pub(crate) cross_level_psd: Option<String>,
+    /// Output: a declared [[output]] name, a DOF (c.y) or a point
+    /// BODY.AXIS@X,Y,Z [m, model frame]; repeatable (one decomposition for
+    /// all: e.g. c.y and c.z for lateral Wd and vertical Wb ride; the first
+    /// is the one of the PSDs, sweeps and plots). Default: the model's
+    /// default output (docs/model-format.md, "Outputs").
+    #[arg(long = "output")]
+    pub(crate) output: Vec<String>,
     /// exact (default) or paper (eq 9, drops the receptances' phases).
     #[arg(long, default_value = "exact")]
     pub(crate) formula: String,
@@ -63,7 +81,12 @@ impl ResponseArgs {
         Request {
             psd: self.psd.clone(),
             input: self.input.clone(),
-            output: self.output.clone(),
+            track_class: self.track_class.clone(),
+            gauge_psd: self.gauge_psd.clone(),
+            vertical_psd: self.vertical_psd.clone(),
+            cross_level_psd: self.cross_level_psd.clone(),
+            output: self.output.first().cloned(),
+            more_outputs: self.output.iter().skip(1).cloned().collect(),
             formula: self.formula.clone(),
             f_min_hz: self.band.f_min,
             f_max_hz: self.band.f_max,
@@ -97,6 +120,22 @@ pub(crate) fn header(model: &str, pr: &Problem) -> String {
     );
     if pr.input == "gauge" {
         let _ = writeln!(s, "  gauge: the paper's assumption, the gauge spectrum fed into the same lateral input u as alignment (docs/response.md)");
+    }
+    let e = &pr.excitation;
+    if e.processes().len() > 1 || e.get(rail_core::model::TrackChannel::Alignment).is_none() {
+        let _ = writeln!(s, "irregularities (independent processes): {}", e.describe().join("; "));
+    }
+    for (channel, sp) in e.processes() {
+        if g.of_channel(*channel).is_empty() {
+            let _ = writeln!(
+                s,
+                "  the model has no {} input ({}): the {} spectrum '{}' excites nothing",
+                channel.word(),
+                channel.symbol(),
+                channel.word(),
+                sp.name()
+            );
+        }
     }
     let _ = writeln!(
         s,
@@ -197,6 +236,18 @@ pub fn run(c: &ResponseCmd) -> anyhow::Result<()> {
         r.rms_acceleration,
     );
     println!("{}", ride_text(&r.ride));
+    for o in r.outputs.iter().skip(1) {
+        let (du, df, au) = unit_words(o.rotation);
+        println!(
+            "output {} = {} [{}]: RMS displacement {:.4} {du}, acceleration {:.4e} {au}",
+            o.output,
+            o.output_description,
+            o.output_unit,
+            o.rms_displacement * df,
+            o.rms_acceleration
+        );
+        println!("  {}", ride_text(&o.ride()));
+    }
     Ok(())
 }
 

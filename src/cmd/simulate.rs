@@ -48,6 +48,9 @@ pub struct ContactArgs {
     /// Flange contact stiffness [N/m, or with a unit: 50kN/mm].
     #[arg(long, value_parser = super::common::newtons_per_metre)]
     pub(crate) flange_stiffness: Option<f64>,
+    /// Flange angle for a whole-track --nonlinear run (70deg).
+    #[arg(long)]
+    pub(crate) flange_angle: Option<String>,
     /// Relative tolerance of the Rosenbrock integrator.
     #[arg(long, default_value_t = 1e-4)]
     pub(crate) rtol: f64,
@@ -125,6 +128,9 @@ pub struct SimulateArgs {
     contact: ContactArgs,
     #[command(flatten)]
     export: ExportArgs,
+    /// Over a whole track (--track FILE or --curve R ...; docs/track-file.md).
+    #[command(flatten)]
+    whole: super::whole_track::WholeTrackArgs,
 }
 
 fn print(r: &Simulation, files: &[PathBuf]) {
@@ -189,6 +195,45 @@ fn fixed_system<M: RailModel<17, 4>>(
     })
 }
 
+impl SimulateArgs {
+    /// The options a whole-track run shares with the synthesized-track one.
+    fn whole_track_common(&self, v: f64) -> anyhow::Result<super::whole_track::Common<'_>> {
+        let nonlinear = if self.nonlinear {
+            let c = &self.contact;
+            let flange = match (c.flange_clearance, c.flange_stiffness, &c.flange_angle) {
+                (Some(cl), Some(k), Some(g)) => Some(rail_core::analysis::wheelrail::linear::LinearFlange {
+                    clearance_m: cl,
+                    angle_rad: rail_core::units::parse_si(g, rail_core::units::Dimension::NONE, "flange angle")
+                        .map_err(anyhow::Error::msg)?,
+                    stiffness_n_m: k,
+                }),
+                (None, None, None) => None,
+                _ => anyhow::bail!(
+                    "a whole-track --nonlinear flange needs --flange-clearance, --flange-stiffness and --flange-angle"
+                ),
+            };
+            Some((
+                c.mu,
+                flange,
+                rail_core::simulate::nonlinear::Rosenbrock23 { rtol: c.rtol, atol: c.atol, h_max: 1.0 / self.rate },
+            ))
+        } else {
+            None
+        };
+        Ok(super::whole_track::Common {
+            speed_m_s: v,
+            rate_hz: self.rate,
+            outputs: &self.outputs,
+            out: &self.out,
+            png: self.png,
+            seed: self.seed,
+            nonlinear,
+            json: self.json,
+            export: &self.export,
+        })
+    }
+}
+
 /// Writes `simulation.csv` (unless `--no-csv`) and the plots into the folder.
 fn write_files(r: &Simulation, a: &SimulateArgs) -> anyhow::Result<Vec<PathBuf>> {
     std::fs::create_dir_all(&a.out).map_err(|e| anyhow::anyhow!("cannot create '{}': {e}", a.out.display()))?;
@@ -216,6 +261,9 @@ pub fn run(a: &SimulateArgs) -> anyhow::Result<()> {
     let asm = super::common::assembler(model, &a.m)?;
     let p = asm.parameters(&sets)?;
     let v = parse_speed(&a.speed).map_err(|e| anyhow::anyhow!("--speed: {e}"))?;
+    if a.whole.active() {
+        return super::whole_track::run(&asm, &p, &a.whole, &a.whole_track_common(v)?);
+    }
     let length = parse_length(&a.length).map_err(|e| anyhow::anyhow!("--length: {e}"))?;
     if !(length > 0.0) {
         anyhow::bail!("--length {}: expected a track length > 0", a.length);

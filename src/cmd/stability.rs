@@ -42,6 +42,8 @@ pub struct StabilityArgs {
     png: bool,
     #[command(flatten)]
     export: ExportArgs,
+    #[command(flatten)]
+    curve: super::curving::CurveArgs,
 }
 
 /// A damping ratio for the table: fixed point, or scientific when tiny.
@@ -85,6 +87,9 @@ pub fn run(a: &StabilityArgs) -> anyhow::Result<()> {
         None => Vec::new(),
     };
     let (asm, p) = prepare(&a.m)?;
+    if a.curve.radius.is_some() {
+        return super::curving::stability_in_curve(&asm, &p, &a.curve, &speeds, tol, a.json, &a.export);
+    }
     let req = Request { speeds_m_s: speeds, tolerance_m_s: tol, shapes_at_m_s: shapes_at };
     let (r, _) = job::run(&asm, &p, &req, &mut progress())?;
     if let Some(path) = &a.all_shapes {

@@ -159,6 +159,49 @@ fn json_and_npz_agree_for_every_command() {
     json_equals_npz("study", &["study", "emu17", "--of", "modes", "--vary", "k_px=2e5,2e6"]);
     json_equals_npz("simulate", &["simulate", "emu17", "--speed", "80km/h", "--length", "100m"]);
     json_equals_npz("contact", &["contact", "s1002", "uic60", "--points", "201"]);
+    // Issue 24's results: the curving table (nested lists of wheelsets and
+    // wheels), stability in a curve, a whole-track run (its statistics; the
+    // histories are in whole_track.csv).
+    json_equals_npz(
+        "curving",
+        &["curving", "emu17", "--radius", "300m,600m", "--cant", "150mm", "--speeds", "60:80:20km/h"],
+    );
+    json_equals_npz(
+        "curve_stability",
+        &[
+            "stability",
+            "emu17",
+            "--radius",
+            "1000m",
+            "--cant",
+            "100mm",
+            "--curve-mu",
+            "0.3",
+            "--speeds",
+            "90:120:30km/h",
+        ],
+    );
+    json_equals_npz(
+        "whole_track",
+        &[
+            "simulate",
+            "emu17",
+            "--speed",
+            "50km/h",
+            "--rate",
+            "100Hz",
+            "--curve",
+            "300m",
+            "--cant",
+            "100mm",
+            "--transition",
+            "20m",
+            "--curve-length",
+            "30m",
+            "--straight",
+            "10m",
+        ],
+    );
     json_equals_npz(
         "hunting",
         &[

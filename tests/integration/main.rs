@@ -9,6 +9,7 @@ mod cli_outputs;
 mod cli_response;
 mod cli_simulate;
 mod cli_stability;
+mod cli_track;
 mod cli_views;
 mod contact;
 mod docs;

@@ -9,6 +9,7 @@
 
 pub mod comfort;
 pub mod comfort_time;
+pub mod curving;
 pub mod damped;
 pub mod fit;
 pub mod frf;

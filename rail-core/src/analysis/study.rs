@@ -27,7 +27,6 @@ use crate::modal;
 use crate::response::{self, Formula, GridSpec, InputGeometry, Method, Output};
 use crate::sensitivity;
 use crate::stability::{self, Verdict};
-use crate::track::TrackSpectrum;
 use rayon::prelude::*;
 
 /// Errors in a study's definition (not in one variant).
@@ -209,8 +208,8 @@ pub struct RmsSpec {
     /// Output spec ([`Output::parse`]), parsed per variant (a point output
     /// moves with the body's cg when a geometry parameter is varied).
     pub output: String,
-    /// Track irregularity spectrum.
-    pub spectrum: TrackSpectrum,
+    /// The track irregularities (one spectrum per excited channel).
+    pub excitation: response::Excitation,
     /// Frequency grid.
     pub grid: GridSpec,
     /// Exact or the paper's combination.
@@ -394,7 +393,7 @@ fn evaluate(asm: &Assembler, study: &Study, values: &[f64]) -> Result<Vec<f64>, 
                 params: &p,
                 geometry: &geometry,
                 output: &output,
-                spectrum: &spec.spectrum,
+                excitation: &spec.excitation,
                 grid: spec.grid,
                 formula: spec.formula,
                 method: spec.method,

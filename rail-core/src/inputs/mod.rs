@@ -3,6 +3,9 @@
 //! they give (and, through `rail_model::contact`, the wheel-rail contact
 //! coefficients).
 
+pub mod excitation;
+pub mod geometry;
 pub mod profile;
 pub mod synthesis;
 pub mod track;
+pub mod track_file;

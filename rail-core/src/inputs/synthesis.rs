@@ -258,6 +258,49 @@ impl TrackRecord {
         })
     }
 
+    /// The record of the samples `x` (one period, at least 8 of them, any
+    /// count: the FFT is mixed-radix; step `step_m` [m]) as its harmonics with wavenumbers in `band`
+    /// [cycles/m] (the same harmonic indices [`TrackRecord::synthesize`]
+    /// keeps for that band): the form a measured record takes
+    /// (`inputs::track_file`). `c_m = 2 X_m / N` from the FFT `X` of `x`.
+    pub fn from_samples(name: &str, x: &[f64], step_m: f64, band: (f64, f64)) -> Result<TrackRecord, SynthesisError> {
+        let n = x.len();
+        if n < 8 {
+            return Err(SynthesisError::Spec(format!("{n} samples: expected at least 8")));
+        }
+        if !(step_m.is_finite() && step_m > 0.0) {
+            return Err(SynthesisError::Spec(format!("spatial step {step_m} m: expected a finite step > 0")));
+        }
+        let period = n as f64 * step_m;
+        let (n1, n2) = band;
+        if !(n1.is_finite() && n2.is_finite() && n1 > 0.0 && n2 > n1 && n2 < 0.5 / step_m) {
+            return Err(SynthesisError::Spec(format!(
+                "wavenumber band [{n1}, {n2}] cycles/m: expected 0 < n1 < n2 < 1/(2 step) = {}",
+                0.5 / step_m
+            )));
+        }
+        let mut z: Vec<Complex64> = x.iter().map(|v| Complex64::new(*v, 0.0)).collect();
+        fft_in_place(&mut z, false)?;
+        let m_lo = ((n1 * period).round() as usize).max(1);
+        let m_hi = ((n2 * period).round() as usize).min(n / 2 - 1);
+        let mut harmonics = Vec::new();
+        let mut cell_variance = Vec::new();
+        for (m, zm) in z.iter().enumerate().take(m_hi + 1).skip(m_lo) {
+            let c = zm * (2.0 / n as f64);
+            harmonics.push((m, c));
+            cell_variance.push(0.5 * c.norm_sqr());
+        }
+        let band_variance = cell_variance.iter().sum();
+        Ok(TrackRecord {
+            spectrum: name.to_string(),
+            spec: SynthesisSpec { band, length_m: period, step_m, amplitudes: Amplitudes::Deterministic, seed: 0 },
+            samples: n,
+            harmonics,
+            cell_variance,
+            band_variance,
+        })
+    }
+
     /// The period `L = samples x step` [m] (>= the requested length).
     pub fn period_m(&self) -> f64 {
         self.samples as f64 * self.spec.step_m
@@ -352,9 +395,12 @@ pub struct WheelsetInputs {
 }
 
 impl WheelsetInputs {
-    /// The track record delayed at each input by its lag (the input
-    /// geometry of `response`), sampled at `h = record step / v` for
-    /// `count` steps: the leading input is at track position `v t`.
+    /// The track record delayed at each alignment input by its lag (the
+    /// input geometry of `response`), sampled at `h = record step / v` for
+    /// `count` steps: the leading input is at track position `v t`. Inputs
+    /// of the other channels (gauge, vertical profile, cross-level) are
+    /// zero: the record is one irregularity, the alignment (a whole track
+    /// with all four is `simulate::whole_track`).
     pub fn new(
         record: &TrackRecord,
         geometry: &InputGeometry,
@@ -366,7 +412,12 @@ impl WheelsetInputs {
         }
         let mut u = Vec::with_capacity(geometry.behind.len());
         let mut du = Vec::with_capacity(geometry.behind.len());
-        for d in &geometry.behind {
+        for (i, d) in geometry.behind.iter().enumerate() {
+            if geometry.channels.get(i).is_some_and(|c| *c != crate::model::TrackChannel::Alignment) {
+                u.push(vec![0.0; count]);
+                du.push(vec![0.0; count]);
+                continue;
+            }
             let (r, slope) = record.sample(-d, count)?;
             u.push(r);
             du.push(slope.into_iter().map(|s| s * speed_m_s).collect());

@@ -31,6 +31,7 @@ pub mod analyze;
 pub mod check;
 pub mod codegen;
 pub mod contact;
+pub mod curving;
 pub mod damped;
 pub mod fit;
 pub mod frf;
@@ -45,6 +46,7 @@ pub mod statespace;
 pub mod study;
 pub mod sweep;
 pub mod track;
+pub mod whole_track;
 
 pub use crate::export::{c64s, C64};
 

@@ -79,7 +79,7 @@ pub fn run(asm: &Assembler, req: &Request, progress: &(dyn Fn() + Sync)) -> Resu
         Quantity::Modes => Of::Modes,
         Quantity::Rms(pr, v) => Of::Rms(Box::new(RmsSpec {
             output: pr.output.name.clone(),
-            spectrum: pr.spectrum.clone(),
+            excitation: pr.excitation.clone(),
             grid: pr.grid,
             formula: pr.formula,
             method: pr.method,

@@ -7,6 +7,7 @@
 pub mod check;
 pub mod compare;
 pub mod csv;
+pub mod curving;
 pub mod export;
 pub mod figures;
 pub mod font;
@@ -16,3 +17,4 @@ pub mod modeshape;
 pub mod plot;
 pub mod png;
 pub mod svg;
+pub mod whole_track;

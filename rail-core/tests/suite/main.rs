@@ -18,5 +18,7 @@ mod robustness;
 mod stability_checks;
 mod stability_figures;
 mod suspension;
+mod track_inputs;
+mod unchanged;
 mod units;
 mod util;

@@ -28,6 +28,7 @@ pub mod elements;
 pub mod job;
 pub mod linear;
 pub mod nonlinear;
+pub mod whole_track;
 
 use crate::damped::DampedError;
 use crate::inputs::synthesis::{SynthesisError, TrackRecord, WheelsetInputs};
@@ -326,7 +327,7 @@ mod monte_carlo {
             geometry: &geo,
             output: &c,
             feedthrough: &[],
-            spectrum: &spectrum,
+            excitation: &crate::response::Excitation::alignment(spectrum.clone()),
             grid,
             formula: Formula::Exact,
             method: Method::Modal,

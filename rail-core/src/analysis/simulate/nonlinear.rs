@@ -412,6 +412,49 @@ impl NonlinearSystem {
     }
 }
 
+/// A first-order system `x' = f(x, u, u')` that [`Rosenbrock23`] steps:
+/// the nonlinear simulation's [`NonlinearSystem`], or the whole-track run's
+/// (`simulate::whole_track`).
+pub trait OdeSystem {
+    /// Number of states.
+    fn nstate(&self) -> usize;
+    /// Number of DOFs `n`: the states are `[q; q'; z]`, displacements and
+    /// internal states take the absolute tolerance, the rates `n..2n` theirs.
+    fn ndof(&self) -> usize;
+    /// Number of inputs.
+    fn ninput(&self) -> usize;
+    /// `x' = f(x, u, du)` into `out`.
+    fn rhs(&self, x: &[f64], u: &[f64], du: &[f64], out: &mut [f64]) -> ForceState;
+    /// `df/dx` at `x`.
+    fn jacobian(&self, x: &[f64], u: &[f64], du: &[f64]) -> DMatrix<f64>;
+    /// The fraction of the step `x0 -> x1` at which a suspension element's
+    /// clearance is first crossed (`simulate/elements.rs`), if any.
+    fn event_fraction(&self, _x0: &[f64], _x1: &[f64]) -> Option<f64> {
+        None
+    }
+}
+
+impl OdeSystem for NonlinearSystem {
+    fn nstate(&self) -> usize {
+        NonlinearSystem::nstate(self)
+    }
+    fn ndof(&self) -> usize {
+        NonlinearSystem::ndof(self)
+    }
+    fn event_fraction(&self, x0: &[f64], x1: &[f64]) -> Option<f64> {
+        self.elements.as_ref().and_then(|e| e.event_fraction(x0, x1))
+    }
+    fn ninput(&self) -> usize {
+        self.ss.ninput()
+    }
+    fn rhs(&self, x: &[f64], u: &[f64], du: &[f64], out: &mut [f64]) -> ForceState {
+        NonlinearSystem::rhs(self, x, u, du, out)
+    }
+    fn jacobian(&self, x: &[f64], u: &[f64], du: &[f64]) -> DMatrix<f64> {
+        NonlinearSystem::jacobian(self, x, u, du)
+    }
+}
+
 /// Inputs as functions of time: `u(t)`, `u'(t)` into the slices.
 pub trait InputSignal {
     /// Writes `u(t)` and `u'(t)`.
@@ -481,7 +524,7 @@ impl Rosenbrock23 {
     /// estimate (module docs).
     pub fn step(
         &self,
-        sys: &NonlinearSystem,
+        sys: &dyn OdeSystem,
         input: &dyn InputSignal,
         t: f64,
         x: &[f64],
@@ -489,7 +532,7 @@ impl Rosenbrock23 {
         stats: &mut Stats,
     ) -> Result<(Vec<f64>, Vec<f64>), SimulationError> {
         let ns = sys.nstate();
-        let ni = sys.ss.ninput();
+        let ni = sys.ninput();
         let (mut u, mut du) = (vec![0.0; ni], vec![0.0; ni]);
         let f = |tt: f64, xx: &[f64], out: &mut [f64], u: &mut [f64], du: &mut [f64], stats: &mut Stats| {
             input.at(tt, u, du);
@@ -536,7 +579,7 @@ impl Rosenbrock23 {
     /// the final state, the statistics and the next step size.
     pub fn integrate(
         &self,
-        sys: &NonlinearSystem,
+        sys: &dyn OdeSystem,
         input: &dyn InputSignal,
         (t0, x0): (f64, &[f64]),
         t_end: f64,
@@ -554,7 +597,7 @@ impl Rosenbrock23 {
         let scale_rate = 2.0 * std::f64::consts::PI * 10.0;
         let mut stats = Stats::default();
         let (mut t, mut x, mut h) = (t0, x0.to_vec(), h0.min(self.h_max));
-        let ni = sys.ss.ninput();
+        let ni = sys.ninput();
         let (mut u, mut du, mut tmp) = (vec![0.0; ni], vec![0.0; ni], vec![0.0; ns]);
         input.at(t, &mut u, &mut du);
         let fs = sys.rhs(&x, &u, &du, &mut tmp);
@@ -581,7 +624,7 @@ impl Rosenbrock23 {
             let fac = if err > 0.0 { (0.8 * err.powf(-1.0 / 3.0)).clamp(0.2, 5.0) } else { 5.0 };
             // A suspension element's clearance crossed inside the step:
             // retake it to end just past the crossing (`simulate/elements.rs`).
-            if let Some(theta) = sys.elements.as_ref().and_then(|e| e.event_fraction(&x, &xn)) {
+            if let Some(theta) = sys.event_fraction(&x, &xn) {
                 if err <= 1.0 && theta < 0.99 && theta * hs > 1e-9 * t_end.abs().max(1.0) {
                     h = hs * (theta + 0.005 * (1.0 - theta));
                     stats.rejected += 1;

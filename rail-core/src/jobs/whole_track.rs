@@ -1,0 +1,43 @@
+//! `rail simulate --track FILE | --curve R`: a model over a whole track in
+//! time (`simulate::whole_track`, docs/curving.md section 9), one result
+//! for every view: the text summary, `--json`, `--npz`/`--mat`, and the
+//! files `whole_track.csv`, `track_record.csv` and the plots
+//! (`report::whole_track`).
+
+use super::{finish, About, JobError};
+use crate::simulate::whole_track::{self, Integration, WholeTrackJob, WholeTrackRun};
+use serde::Serialize;
+
+/// The result of a whole-track run: what it is ([`About`]), the time
+/// histories (Y, Q, Y/Q per wheel, Sum Y per wheelset, the outputs, as
+/// `whole_track.csv` has them) and the statistics.
+#[derive(Clone, Debug, Serialize)]
+pub struct WholeTrack {
+    /// Model, provenance (contact laws, irregularities, integration), notes, warnings.
+    #[serde(flatten)]
+    pub about: About,
+    /// The run.
+    #[serde(flatten)]
+    pub run: WholeTrackRun,
+}
+
+/// Runs `job` (module docs).
+pub fn run(job: &WholeTrackJob) -> Result<WholeTrack, JobError> {
+    let run = whole_track::run(job)?;
+    let mut about = match job.integration {
+        Integration::Linear => About::linear(job.asm),
+        Integration::Nonlinear(_) => About::full_characteristics(job.asm),
+    };
+    about = about
+        .from_(format!("track '{}'; irregularities: {}", run.track, run.irregularities))
+        .from_(format!("integration: {}", run.integration));
+    for c in &run.contact {
+        about = about.from_(format!("contact {c}"));
+    }
+    about.notes.extend(run.notes.iter().cloned());
+    let lifted: usize = run.wheels.iter().map(|w| w.lifted).sum();
+    if lifted > 0 {
+        about.warnings.push(format!("{lifted} wheel samples with the wheel lifted (Q <= 0; Y/Q set to 0 there)"));
+    }
+    finish("simulate --track", WholeTrack { about, run })
+}

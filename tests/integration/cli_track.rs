@@ -1,0 +1,186 @@
+//! CLI tests of the whole-track commands (issue 24): `rail curving`, the
+//! per-rail response, whole-track `rail simulate`, `rail stability` in a
+//! curve.
+
+use crate::util::*;
+
+/// `rail curving --json`: the table's shape, the indices' signs in a right
+/// curve with cant excess and deficiency, the limits, the plots.
+#[test]
+fn curving_table_json_and_plots() {
+    let d = tmp("curving");
+    let j = json(&[
+        "curving",
+        "emu17",
+        "--radius",
+        "300m,600m",
+        "--cant",
+        "100mm",
+        "--speeds",
+        "40:100:30km/h",
+        "--mu",
+        "0.3",
+        "--flange-clearance",
+        "9mm",
+        "--flange-angle",
+        "70deg",
+        "--flange-stiffness",
+        "50kN/mm",
+        "--json",
+        "--plot",
+        d.to_str().expect("path"),
+    ]);
+    assert_eq!(j["model"], "emu17");
+    let pts = j["points"].as_array().expect("points");
+    assert_eq!(pts.len(), 6);
+    for p in pts {
+        let s = &p["state"];
+        assert!(p["error"].is_null(), "{p}");
+        let w1 = &s["wheelsets"][0];
+        assert_eq!(w1["body"], "w1");
+        // The leading wheelset of a right curve moves outwards (-y) and
+        // turns its nose outwards (negative yaw); the outer (left) wheel guides.
+        assert!(w1["lateral_position_m"].as_f64().expect("y") < 0.0, "{w1}");
+        assert!(w1["angle_of_attack_rad"].as_f64().expect("aoa") < 0.0);
+        let yq = w1["wheels"][0]["y_over_q"].as_f64().expect("Y/Q");
+        assert!(yq > 0.0 && yq < w1["wheels"][0]["nadal_limit"].as_f64().expect("lim"));
+        assert!((w1["wheels"][0]["nadal_limit"].as_f64().expect("lim") - 1.3416).abs() < 1e-3);
+        assert!((w1["prudhomme_limit_n"].as_f64().expect("lim") - 44_621.0).abs() < 1.0);
+    }
+    // Cant deficiency grows with speed; at 40 km/h in the 600 m curve the
+    // cant is in excess.
+    let i = |k: usize| pts[k]["state"]["cant_deficiency_m"].as_f64().expect("I");
+    assert!(i(3) < 0.0 && i(3) < i(4) && i(4) < i(5));
+    assert!(
+        assert_layout_ok(&[&d.join("curving_y_over_q_vs_speed.svg"), &d.join("curving_sum_y_ratio_vs_radius.svg")]) > 0
+    );
+    let text = ok(&["curving", "emu17", "--curve", "300m", "--cant", "150mm", "--speeds", "60km/h"]);
+    assert!(text.contains("steady-state curving") && text.contains("Y/Q"), "{text}");
+    let err = fails(&["curving", "emu17", "--speeds", "60km/h"]);
+    assert!(err.contains("--radius"), "{err}");
+    let err = fails(&["curving", "emu17_paper", "--radius", "300m", "--speeds", "60km/h"]);
+    assert!(err.contains("no [[wheelset]] element"), "{err}");
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+/// Lateral (Wd) and vertical (Wb) ride of the lateral-vertical coach from
+/// one response run with all four FRA class 5 irregularities.
+#[test]
+fn response_gives_lateral_and_vertical_ride_in_one_run() {
+    let j = json(&[
+        "response",
+        "models/emu17_lv.toml",
+        "--speed",
+        "60km/h",
+        "--track-class",
+        "fra5",
+        "--output",
+        "car_lateral",
+        "--output",
+        "car_vertical",
+        "--points",
+        "400",
+        "--json",
+    ]);
+    let outs = j["outputs"].as_array().expect("outputs");
+    assert_eq!(outs.len(), 2);
+    assert_eq!(outs[0]["weighting"], "Wd");
+    assert_eq!(outs[1]["weighting"], "Wb");
+    for o in outs {
+        assert!(o["a_w_m_s2"].as_f64().expect("a_w") > 0.01, "{o}");
+    }
+    // The first of `outputs` is the result's own output.
+    assert_eq!(outs[0]["a_w_m_s2"], j["a_w_m_s2"]);
+    let channels: Vec<&str> =
+        j["irregularities"].as_array().expect("irr").iter().filter_map(|x| x["channel"].as_str()).collect();
+    assert_eq!(channels, ["alignment", "gauge", "vertical_profile", "cross_level"]);
+    assert_eq!(j["irregularities"][1]["inputs"], 0, "a symmetric linear coach has no gauge input");
+}
+
+/// `rail simulate` over a whole track: a short-form curve with the four
+/// FRA 5 irregularities, the files, the section statistics, and a track
+/// file with a measured record read back from the run's own record.
+#[test]
+fn simulate_over_a_whole_track() {
+    let d = tmp("whole_track");
+    let out = d.to_str().expect("path");
+    let j = json(&[
+        "simulate",
+        "emu17",
+        "--speed",
+        "50km/h",
+        "--rate",
+        "100Hz",
+        "--curve",
+        "400m",
+        "--cant",
+        "80mm",
+        "--transition",
+        "40m",
+        "--curve-length",
+        "60m",
+        "--straight",
+        "30m",
+        "--track-class",
+        "fra5",
+        "--out",
+        out,
+        "--json",
+    ]);
+    let sec = &j["sections"][0];
+    assert!((sec["radius_m"].as_f64().expect("R") - 400.0).abs() < 1e-9, "{sec}");
+    assert_eq!(sec["wheels"].as_array().expect("wheels").len(), 8);
+    let p = &sec["wheels"][0]["y_over_q"];
+    assert!(p["p50"].as_f64().expect("p50") <= p["p99_85"].as_f64().expect("p99.85"));
+    assert!(j["notes"][0].as_str().expect("note").contains("not a certification"));
+    // The histories are in the result (JSON and npz), one sample per distance.
+    let n = j["distance_m"].as_array().expect("distance").len();
+    assert!(n > 10);
+    assert_eq!(j["wheels"].as_array().expect("wheels").len(), 8);
+    assert_eq!(j["wheels"][0]["y_over_q"].as_array().expect("Y/Q").len(), n);
+    assert_eq!(j["sum_y"][0]["sum_y_n"].as_array().expect("Sum Y").len(), n);
+    for f in ["whole_track.csv", "track_record.csv", "y_over_q.svg", "sum_y.svg"] {
+        assert!(d.join(f).exists(), "{f}");
+    }
+    assert!(assert_layout_ok(&[&d.join("y_over_q.svg"), &d.join("sum_y.svg")]) > 0);
+    // The run's record as a measured record of a track file.
+    let file = d.join("t.toml");
+    std::fs::write(
+        &file,
+        "[track]\nname = \"measured\"\n[[element]]\ntype = \"straight\"\nlength = \"100m\"\n[irregularities]\nmeasured = \"track_record.csv\"\nshortest_wavelength = \"3m\"\n",
+    )
+    .expect("write");
+    let text = ok(&[
+        "simulate",
+        "emu17",
+        "--speed",
+        "50km/h",
+        "--rate",
+        "100Hz",
+        "--track",
+        file.to_str().expect("p"),
+        "--out",
+        out,
+    ]);
+    assert!(text.contains("measured record") && text.contains("track_record.csv"), "{text}");
+    let err = fails(&["simulate", "emu17", "--speed", "50km/h", "--curve", "300kg"]);
+    assert!(err.contains("length"), "{err}");
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+/// The suspension elements' internal states (x = [q; q'; z]) and
+/// characteristics are not in the curving equations: curving, stability in
+/// a curve and the whole-track run refuse a model with them, naming the
+/// elements, rather than leave them out silently.
+#[test]
+fn track_analyses_refuse_models_with_suspension_elements() {
+    let m = "models/emu17_yaw_dampers.toml";
+    for args in [
+        vec!["curving", m, "--radius", "600m", "--speeds", "60km/h"],
+        vec!["stability", m, "--radius", "1000m", "--speeds", "100km/h"],
+        vec!["simulate", m, "--speed", "50km/h", "--curve", "300m", "--out", "out/refused"],
+    ] {
+        let err = fails(&args);
+        assert!(err.contains("suspension elements") && err.contains("do not include them"), "{args:?}: {err}");
+    }
+}
