@@ -111,6 +111,9 @@ fn request(
     Ok(ContactRequest {
         wheel: wheel.to_string(),
         rail: rail.to_string(),
+        side_wheel: defaults.side_wheel,
+        side_rail: defaults.side_rail,
+        roll: defaults.roll,
         base: None,
         profile,
         track: TrackGeometry {
@@ -139,11 +142,11 @@ fn arrays(r: &ContactReport) -> Arrays {
     let st = r.sweep.ordered_states();
     let col = |f: &dyn Fn(&ContactState) -> f64| st.iter().map(|s| f(s)).collect::<Vec<f64>>();
     let mut a = Arrays::new();
-    a.text("wheel", &r.wheel.name)
-        .text("rail", &r.rail.name)
-        .text("wheel_source", &r.wheel.source)
-        .text("rail_source", &r.rail.source);
-    let notes: Vec<&String> = r.wheel.notes.iter().chain(&r.rail.notes).chain(&r.geometry.notes).collect();
+    a.text("wheel", &r.wheels[1].name)
+        .text("rail", &r.rails[1].name)
+        .text("wheel_source", &r.wheels[1].source)
+        .text("rail_source", &r.rails[1].source);
+    let notes: Vec<&String> = r.wheels[1].notes.iter().chain(&r.rails[1].notes).chain(&r.geometry.notes).collect();
     a.texts("notes", &notes);
     let t = &r.request.track;
     a.scalar("gauge_m", m(t.gauge))
@@ -177,7 +180,7 @@ fn arrays(r: &ContactReport) -> Arrays {
     // Conicity per amplitude by each method; NaN (and the reason in
     // `conicity_errors`) where the amplitude leaves the lateral range.
     let cc = |f: &dyn Fn(&rail_core::inputs::profile::conicity::Conicity) -> f64| {
-        r.conicity.iter().map(|(_, c)| c.as_ref().map_or(f64::NAN, f)).collect::<Vec<_>>()
+        r.conicity.iter().map(|(_, c)| c.computed().map_or(f64::NAN, f)).collect::<Vec<_>>()
     };
     a.vector("amplitudes_m", &r.conicity.iter().map(|(x, _)| m(*x)).collect::<Vec<_>>())
         .vector("conicity_en15302", &cc(&|c| c.tan_gamma_e))
@@ -187,9 +190,11 @@ fn arrays(r: &ContactReport) -> Arrays {
         .vector("conicity_centre_m", &cc(&|c| m(c.centre)))
         .texts(
             "conicity_errors",
-            &r.conicity.iter().map(|(_, c)| c.as_ref().err().cloned().unwrap_or_default()).collect::<Vec<_>>(),
+            &r.conicity.iter().map(|(_, c)| c.reason().unwrap_or_default().to_string()).collect::<Vec<_>>(),
         );
-    let p = &r.parameters;
+    let Ok(p) = &r.parameters else {
+        return a;
+    };
     a.scalar("amplitude_m", m(p.amplitude))
         .scalar("lambda_e", p.conicity.tan_gamma_e)
         .scalar("lambda_e_regression", p.conicity.regression)

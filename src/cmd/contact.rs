@@ -5,8 +5,8 @@
 use anyhow::Context as _;
 use clap::Args;
 use rail_core::inputs::profile::report::{contact_report, ContactRequest};
-use rail_core::inputs::profile::{builtin_names, ProfileOptions, TrackGeometry, WheelsetGeometry};
-use rail_core::units::{parse_length, parse_ratio};
+use rail_core::inputs::profile::{builtin_names, ProfileOptions, RollMode, TrackGeometry, WheelsetGeometry};
+use rail_core::units::{parse_length, parse_length_range, parse_ratio};
 use std::path::PathBuf;
 
 #[derive(Args, Clone)]
@@ -39,12 +39,39 @@ pub struct ContactArgs {
     /// profile does not know it (S1002: -70 mm).
     #[arg(long, default_value = "-70mm", allow_hyphen_values = true)]
     flange_back: String,
-    /// Nominal rolling radius at the wheel profile's origin.
+    /// Nominal rolling radius at the wheel profile's origin (both wheels).
     #[arg(long, default_value = "460mm")]
     radius: String,
+    /// Another wheel profile on the left wheel (negative y).
+    #[arg(long)]
+    left_wheel: Option<String>,
+    /// Another wheel profile on the right wheel (positive y).
+    #[arg(long)]
+    right_wheel: Option<String>,
+    /// Another rail profile on the left rail.
+    #[arg(long)]
+    left_rail: Option<String>,
+    /// Another rail profile on the right rail.
+    #[arg(long)]
+    right_rail: Option<String>,
+    /// Nominal rolling radius of the left wheel (default --radius).
+    #[arg(long)]
+    left_radius: Option<String>,
+    /// Nominal rolling radius of the right wheel (default --radius).
+    #[arg(long)]
+    right_radius: Option<String>,
+    /// The wheelset roll: equilibrium (solved so that both wheels touch) or
+    /// zero (held, each wheel on its own rail: the convention of the
+    /// EN 15302 Annex E reference Delta r functions).
+    #[arg(long, default_value = "equilibrium")]
+    roll: String,
     /// Amplitude for the model parameters (lambda_e, sigma, epsilon, ...).
     #[arg(long, default_value = "3mm")]
     amplitude: String,
+    /// Amplitudes of the conicity table: a list (1mm,2mm) or a range
+    /// START:STOP:STEP with a unit (1:7.5:0.1mm).
+    #[arg(long, default_value = "1:6:1mm")]
+    amplitudes: String,
     /// Lateral shifts from -SHIFT to +SHIFT.
     #[arg(long, default_value = "12mm")]
     shift: String,
@@ -57,6 +84,10 @@ pub struct ContactArgs {
     /// Mirror the profile files' y axis (a file with y towards the track centre).
     #[arg(long)]
     mirror_y: bool,
+    /// Mirror the profile files' z axis (a file with z upwards, such as the
+    /// EN 15302 reference profiles).
+    #[arg(long)]
+    mirror_z: bool,
     /// Length unit of two-column profile files (default mm; SIMPACK files
     /// carry their own).
     #[arg(long)]
@@ -87,14 +118,30 @@ pub fn run(a: &ContactArgs) -> anyhow::Result<()> {
     let profile = ProfileOptions {
         length_unit_mm: a.unit.as_deref().map(mm).transpose()?,
         mirror_y: a.mirror_y,
+        mirror_z: a.mirror_z,
         smoothing: a.smoothing,
         rail_cant: a.rail_cant.as_deref().map(parse_ratio).transpose().map_err(anyhow::Error::msg)?.map(f64::atan),
         ..ProfileOptions::default()
     };
     let radius = mm(&a.radius)?;
+    let side_radius = |r: &Option<String>| r.as_deref().map_or(Ok(radius), mm);
+    let roll = match a.roll.trim() {
+        "equilibrium" => RollMode::Equilibrium,
+        "zero" => RollMode::Zero,
+        r => anyhow::bail!("--roll '{r}': expected 'equilibrium' or 'zero'"),
+    };
+    let amplitudes = parse_length_range(&a.amplitudes)
+        .map_err(|e| anyhow::anyhow!("--amplitudes: {e}"))?
+        .into_iter()
+        .map(|m| m * 1000.0)
+        .collect();
     let req = ContactRequest {
         wheel: a.wheel.clone(),
         rail: a.rail.clone(),
+        side_wheel: [a.left_wheel.clone(), a.right_wheel.clone()],
+        side_rail: [a.left_rail.clone(), a.right_rail.clone()],
+        roll,
+        amplitudes,
         base: None,
         profile,
         track: TrackGeometry {
@@ -105,12 +152,11 @@ pub fn run(a: &ContactArgs) -> anyhow::Result<()> {
         wheelset: WheelsetGeometry {
             back_to_back: mm(&a.back_to_back)?,
             flange_back: mm(&a.flange_back)?,
-            nominal_radius: [radius, radius],
+            nominal_radius: [side_radius(&a.left_radius)?, side_radius(&a.right_radius)?],
         },
         shift: mm(&a.shift)?,
         points: a.points,
         amplitude: mm(&a.amplitude)?,
-        ..ContactRequest::default()
     };
     let report =
         contact_report(&req).map_err(|e| anyhow::anyhow!("{e} (built-in profiles: {})", builtin_names().join(", ")))?;

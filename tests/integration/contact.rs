@@ -147,3 +147,71 @@ fn contact_refuses_bad_input_with_clear_messages() {
     let e = fails(&["contact", &metres.to_string_lossy(), "uic60", "--out", &out]);
     assert!(e.contains("metres.txt:") && e.contains("metres"), "{e}");
 }
+
+/// The EN 15302 reference profiles (models/profiles/en15302, z upwards in
+/// the files), placed as the benchmark does: 1435.16 mm gauge, the rail file
+/// in its track position, roll held at zero.
+fn en15302(case: &[&str], out: &str) -> serde_json::Value {
+    let d = concat!(env!("CARGO_MANIFEST_DIR"), "/models/profiles/en15302/");
+    let (wheel, rail) = (format!("{d}{}", case[0]), format!("{d}SUIC519A.dat"));
+    let mut args = vec![
+        "contact",
+        &wheel,
+        &rail,
+        "--mirror-z",
+        "--inclination",
+        "0",
+        "--gauge",
+        "1435.16mm",
+        "--roll",
+        "zero",
+        "--shift",
+        "7.1mm",
+        "--points",
+        "143",
+        "--json",
+        "--out",
+        out,
+    ];
+    let extra: Vec<String> = case[1..].iter().map(|s| s.replace("@", d)).collect();
+    args.extend(extra.iter().map(|s| s.as_str()));
+    json(&args)
+}
+
+#[test]
+fn en15302_hollow_wheel_reports_no_oscillation_per_amplitude_and_computes_the_rest() {
+    // Case E4 (wheel I, hollow): Delta r is zero for |y| < 1.7 mm, so no
+    // kinematic oscillation exists below 1.7 mm (the reference reports 0 up
+    // to 1.7 mm); 2 and 3 mm are computed (reference 0.293 and 0.489, band
+    // +-0.05: models/profiles/en15302/ben_E4.dat). The command does not fail.
+    let dir = tmp("contact-e4");
+    let v = en15302(&["RUIC519I.dat", "--amplitudes", "1mm,2mm,3mm"], &dir.to_string_lossy());
+    let c = v["conicity"].as_array().expect("conicity");
+    assert_eq!(c.len(), 3, "{c:?}");
+    assert_eq!(c[0]["no_oscillation"], true, "{}", c[0]);
+    let smallest = c[0]["smallest_amplitude_mm"].as_f64().expect("smallest");
+    assert!((smallest - 1.7).abs() < 0.1, "{smallest}");
+    for (row, want) in [(&c[1], 0.293), (&c[2], 0.489)] {
+        let t = row["en15302"].as_f64().expect("computed");
+        assert!((t - want).abs() < 0.05, "{row}");
+    }
+    assert_eq!(v["roll"], "zero");
+}
+
+#[test]
+fn en15302_mixed_pair_and_radii_from_the_cli() {
+    // E9: wheel A right, wheel B left (reference 0.132 at 3 mm); E5: wheel A
+    // both, left radius 459 mm (reference 0.261 at 3 mm). Band +-0.05.
+    let dir = tmp("contact-e9");
+    let out = dir.to_string_lossy().into_owned();
+    let v = en15302(&["RUIC519A.dat", "--left-wheel", "@RUIC519B.dat", "--amplitudes", "3mm"], &out);
+    let t = v["conicity"][0]["en15302"].as_f64().expect("E9");
+    assert!((t - 0.132).abs() < 0.05, "{t}");
+    assert!(v["left"]["wheel"]["name"].as_str().expect("name").contains("RUIC519B"), "{}", v["left"]);
+    let v = en15302(&["RUIC519A.dat", "--left-radius", "459mm", "--amplitudes", "3mm"], &out);
+    let t = v["conicity"][0]["en15302"].as_f64().expect("E5");
+    assert!((t - 0.261).abs() < 0.05, "{t}");
+    assert_eq!(v["wheelset"]["nominal_radius_mm"][0], 459.0);
+    // The centre of the motion moves with the radius difference: Delta r(0) = +1 mm.
+    assert!(v["conicity"][0]["centre_mm"].as_f64().expect("centre") < -1.0, "{}", v["conicity"][0]);
+}

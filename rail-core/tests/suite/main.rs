@@ -6,6 +6,7 @@
 mod bad_input;
 mod eigen_models;
 mod eigen_properties;
+mod en15302;
 mod export;
 mod fuzz;
 mod models;

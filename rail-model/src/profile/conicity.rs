@@ -43,9 +43,18 @@
 //! Numerics: `Delta r` is piecewise linear between its samples (jumps are
 //! samples ~1e-9 mm apart), so `S` is exact (piecewise quadratic) and the
 //! turning points are roots of quadratics; `C` is found by bisection on
-//! `y2(C) - y1(C) = 2 y_hat`; the integral uses `y = y_m - a cos t`,
-//! which removes the inverse-square-root end singularities, and composite
-//! 5-point Gauss-Legendre in `t` (400 panels).
+//! `y2(C) - y1(C) = 2 y_hat`; the integral is split at `y0`, each half in
+//! `y = y0 + (yt - y0) sin t`, which removes the inverse-square-root
+//! singularity at the turning point `yt`, by adaptive 5-point
+//! Gauss-Legendre.
+//!
+//! Special cases of `Delta r` (the centre `y0` is the zero crossing nearest
+//! `y = 0`, [`DeltaR::centre`]): where `Delta r` is zero over an interval
+//! (a hollow tread on which neither contact moves, EN 15302 case E4) the
+//! centre is its middle; where `Delta r` falls through its zero (negative
+//! conicity) the centre is unstable. In both a kinematic oscillation about
+//! the centre exists only above a smallest amplitude; below it the result
+//! is [`ConicityError::NoOscillation`] (EN 15302 Annex E reports 0).
 //!
 //! # Linear regression (EN 15302 Annex C)
 //!
@@ -77,6 +86,19 @@ pub enum ConicityError {
     /// `Delta r` falls through its zero (at this `y`, mm).
     #[error("Delta r(y) decreases through its zero at y0 = {0:.4} mm (negative conicity): no kinematic oscillation")]
     Negative(f64),
+    /// No kinematic oscillation of this amplitude about an unstable centre
+    /// (`Delta r` falls through its zero there; see [`equivalent_conicity`]).
+    #[error("no kinematic oscillation of amplitude {amplitude} mm about y0 = {y0:.4} mm: the smallest oscillation about it has amplitude {smallest:.4} mm ({})", if *rising { "Delta r is zero over an interval about y0" } else { "Delta r falls through its zero there: negative conicity" })]
+    NoOscillation {
+        /// Requested amplitude, mm.
+        amplitude: f64,
+        /// Smallest amplitude of an oscillation about `y0`, mm.
+        smallest: f64,
+        /// The centre, mm.
+        y0: f64,
+        /// Whether `Delta r` rises through the centre (a zero interval) or falls.
+        rising: bool,
+    },
     #[error("amplitude {amplitude} mm: the Delta r table (y = {lo} .. {hi} mm) allows at most {max:.4} mm about y0 = {y0:.4} mm")]
     /// The motion would leave the sampled range.
     AmplitudeTooLarge {
@@ -100,6 +122,12 @@ pub enum ConicityError {
         value: f64,
     },
 }
+
+/// Values of `|Delta r|` at or below this (mm) count as zero when the centre
+/// of the motion is sought ([`DeltaR::centre`]): 1 nm, a tenth of the
+/// 0.01 um resolution of the EN 15302 reference profiles and far above the
+/// round-off of the contact search (1e-11 mm).
+pub const ZERO_TOLERANCE_MM: f64 = 1e-6;
 
 /// A rolling-radius-difference function, piecewise linear between samples
 /// (the type serves any sampled function of `y`, e.g. the roll, for
@@ -179,6 +207,28 @@ impl DeltaR {
         Some(self.dr[k] + t * (self.dr[k + 1] - self.dr[k]))
     }
 
+    /// `integral_{a}^{b} Delta r` for `a, b` in the range, exact for the
+    /// piecewise-linear function, without the cancellation of
+    /// `integral(b) - integral(a)` when `a` and `b` are close: the ends are
+    /// integrated within their own segments, the whole segments between
+    /// them from the cumulative sums.
+    fn between(&self, a: f64, b: f64) -> f64 {
+        if a > b {
+            return -self.between(b, a);
+        }
+        let (ka, kb) = (self.segment(a), self.segment(b));
+        let slope = |k: usize| (self.dr[k + 1] - self.dr[k]) / (self.y[k + 1] - self.y[k]);
+        // The integral over [y_k + p, y_k + q] within segment k:
+        // (q - p) (dr_k + m (p + q)/2), exact for the linear piece.
+        let local = |k: usize, p: f64, q: f64| (q - p) * (self.dr[k] + 0.5 * slope(k) * (p + q));
+        if ka == kb {
+            return local(ka, a - self.y[ka], b - self.y[ka]);
+        }
+        let head = local(ka, a - self.y[ka], self.y[ka + 1] - self.y[ka]);
+        let tail = local(kb, 0.0, b - self.y[kb]);
+        head + (self.s[kb] - self.s[ka + 1]) + tail
+    }
+
     /// `integral_{y_first}^{y} Delta r`, exact for the piecewise-linear function.
     fn integral(&self, y: f64) -> f64 {
         let k = self.segment(y);
@@ -189,25 +239,110 @@ impl DeltaR {
 
     /// The zero of `Delta r` nearest `y = 0` where it increases, mm.
     pub fn zero(&self) -> Result<f64, ConicityError> {
-        let mut best: Option<(f64, bool)> = None;
-        for k in 0..self.y.len() - 1 {
-            let (a, b) = (self.dr[k], self.dr[k + 1]);
-            if a == 0.0 && b == 0.0 {
-                continue;
-            }
-            if a * b <= 0.0 {
-                let y0 = self.y[k] + a / (a - b) * (self.y[k + 1] - self.y[k]);
-                if best.is_none() || best.is_some_and(|(bz, _)| y0.abs() < bz.abs()) {
-                    best = Some((y0, b > a));
+        match self.centre()? {
+            (y0, true) => Ok(y0),
+            (y0, false) => Err(ConicityError::Negative(y0)),
+        }
+    }
+
+    /// The centre of the kinematic motion (mm) and whether `Delta r` rises
+    /// through it (`false`: it falls, negative conicity there; see
+    /// [`equivalent_conicity`]). The centre is the zero crossing of `Delta
+    /// r` nearest `y = 0`; where `Delta r` is zero over an interval (within
+    /// [`ZERO_TOLERANCE_MM`]: a hollow tread on which neither contact moves
+    /// over some shifts, EN 15302 case E4) the crossing is that interval and
+    /// the centre its midpoint. Zeros that `Delta r` only touches (the same
+    /// sign on both sides) are not crossings.
+    pub fn centre(&self) -> Result<(f64, bool), ConicityError> {
+        let n = self.y.len();
+        let zero = |k: usize| self.dr[k].abs() <= ZERO_TOLERANCE_MM;
+        // (from, to, sign left, sign right) of each crossing.
+        let mut crossings: Vec<(f64, f64, f64, f64)> = Vec::new();
+        let mut k = 0;
+        while k < n {
+            if zero(k) {
+                let i = k;
+                while k + 1 < n && zero(k + 1) {
+                    k += 1;
                 }
+                if i > 0 && k + 1 < n {
+                    crossings.push((self.y[i], self.y[k], self.dr[i - 1].signum(), self.dr[k + 1].signum()));
+                }
+            } else if k + 1 < n && !zero(k + 1) && self.dr[k] * self.dr[k + 1] < 0.0 {
+                let (a, b) = (self.dr[k], self.dr[k + 1]);
+                let y0 = self.y[k] + a / (a - b) * (self.y[k + 1] - self.y[k]);
+                crossings.push((y0, y0, a.signum(), b.signum()));
+            }
+            k += 1;
+        }
+        let distance = |c: &(f64, f64, f64, f64)| if c.0 <= 0.0 && c.1 >= 0.0 { 0.0 } else { c.0.abs().min(c.1.abs()) };
+        let (lo, hi) = self.range();
+        crossings
+            .iter()
+            .filter(|c| c.2 != c.3)
+            .min_by(|a, b| distance(a).total_cmp(&distance(b)))
+            .map(|c| (0.5 * (c.0 + c.1), c.3 > 0.0))
+            .ok_or(ConicityError::NoZero(lo, hi))
+    }
+
+    /// `integral_{y0}^{yt} dy / sqrt(C - (S(y) - s0))` (its absolute value)
+    /// from the centre `y0` to a turning point `yt`. With `y = y0 + (yt - y0)
+    /// sin t` the inverse-square-root end at `yt` becomes regular; the
+    /// integrand is peaked at `y0` when `C` is small against the barrier of
+    /// an unstable centre, so the rule is adaptive: 5-point Gauss-Legendre
+    /// on 16 panels of `[0, pi/2]`, a panel halved (to depth 30, at most 20,000
+    /// halvings in all) until its
+    /// halves agree with it to 1e-11 of the whole integral times the
+    /// panel's share of the interval.
+    fn quarter(&self, y0: f64, s0: f64, c: f64, yt: f64) -> f64 {
+        let d = yt - y0;
+        // C - S = S(yt) - S(y), integrated between the two points
+        // (`between`), not as a small difference of the cumulative sums.
+        let _ = (s0, c);
+        let f = |t: f64| {
+            let (sn, cs) = t.sin_cos();
+            let gap = self.between(y0 + d * sn, yt);
+            if gap > 0.0 {
+                d.abs() * cs / gap.sqrt()
+            } else {
+                0.0
+            }
+        };
+        let (nodes, weights) = gauss5();
+        let g5 = |a: f64, b: f64| {
+            let (m, h) = (0.5 * (a + b), 0.5 * (b - a));
+            nodes.iter().zip(&weights).map(|(x, w)| w * h * f(m + h * x)).sum::<f64>()
+        };
+        // `budget` bounds the panels halved over the whole integral (a
+        // discontinuous integrand, e.g. at a jump of Delta r, never meets
+        // the tolerance in its panel).
+        fn adapt(
+            g5: &dyn Fn(f64, f64) -> f64,
+            (a, b): (f64, f64),
+            whole: f64,
+            tol: f64,
+            depth: u32,
+            budget: &mut u32,
+        ) -> f64 {
+            let m = 0.5 * (a + b);
+            let (l, r) = (g5(a, m), g5(m, b));
+            if depth >= 30 || *budget == 0 || (l + r - whole).abs() <= tol * (b - a) {
+                l + r
+            } else {
+                *budget -= 1;
+                adapt(g5, (a, m), l, tol, depth + 1, budget) + adapt(g5, (m, b), r, tol, depth + 1, budget)
             }
         }
-        let (lo, hi) = self.range();
-        match best {
-            None => Err(ConicityError::NoZero(lo, hi)),
-            Some((y0, true)) => Ok(y0),
-            Some((y0, false)) => Err(ConicityError::Negative(y0)),
-        }
+        let panels = 16;
+        let dt = 0.5 * PI / panels as f64;
+        let coarse: Vec<f64> = (0..panels).map(|k| g5(k as f64 * dt, (k + 1) as f64 * dt)).collect();
+        let tol = 1e-11 * coarse.iter().sum::<f64>().abs() / (0.5 * PI);
+        let mut budget = 20_000;
+        coarse
+            .iter()
+            .enumerate()
+            .map(|(k, &w)| adapt(&g5, (k as f64 * dt, (k + 1) as f64 * dt), w, tol, 0, &mut budget))
+            .sum()
     }
 
     /// The first `y` beyond `y0` in direction `dir` (+1/-1) where
@@ -266,6 +401,16 @@ impl DeltaR {
 
 /// The equivalent conicity at amplitude `amplitude` (mm) for nominal rolling
 /// radius `r0` (mm) and half contact-point spacing `e0` (mm).
+///
+/// The motion is centred on the zero `y0` of `Delta r` nearest `y = 0`
+/// ([`DeltaR::centre`]). Where `Delta r` falls through that zero (negative
+/// conicity at the centre, a hollow-worn tread), `y0` is an unstable
+/// equilibrium: a kinematic oscillation about it must pass the two
+/// neighbouring stable zeros, so it exists only from a smallest amplitude
+/// `A_min` up (its wavelength grows without bound as the amplitude falls to
+/// `A_min`, and `tan(gamma_e) -> 0`). Below `A_min` the result is
+/// [`ConicityError::NoOscillation`]; the EN 15302 Annex E reference results
+/// for the hollow wheel (case E4) report these amplitudes as 0.
 pub fn equivalent_conicity(dr: &DeltaR, r0: f64, e0: f64, amplitude: f64) -> Result<Conicity, ConicityError> {
     for (what, v) in [
         ("the nominal rolling radius r0 (mm)", r0),
@@ -276,7 +421,7 @@ pub fn equivalent_conicity(dr: &DeltaR, r0: f64, e0: f64, amplitude: f64) -> Res
             return Err(ConicityError::BadParameter { what, value: v });
         }
     }
-    let y0 = dr.zero()?;
+    let (y0, rising) = dr.centre()?;
     let s0 = dr.integral(y0);
     let (lo, hi) = dr.range();
     let too_large = |max: f64| ConicityError::AmplitudeTooLarge { amplitude, lo, hi, max, y0 };
@@ -284,9 +429,16 @@ pub fn equivalent_conicity(dr: &DeltaR, r0: f64, e0: f64, amplitude: f64) -> Res
     let c_max = (dr.s[0] - s0).min(dr.s[dr.s.len() - 1] - s0) * (1.0 - 1e-12);
     let width =
         |c: f64| -> Option<f64> { Some(dr.turning_point(y0, s0, c, 1.0)? - dr.turning_point(y0, s0, c, -1.0)?) };
-    let w_max = width(c_max).unwrap_or(0.0);
+    let w_max = if c_max > 0.0 { width(c_max).unwrap_or(0.0) } else { 0.0 };
     if !(c_max > 0.0) || w_max < 2.0 * amplitude {
         return Err(too_large(0.5 * w_max));
+    }
+    // The smallest motion about the centre, at an energy just above S(y0):
+    // about 0 for a rising zero crossing; the width of the zero interval or
+    // of the unstable well for a flat or falling centre.
+    let w_min = width(c_max * 1e-14).unwrap_or(w_max);
+    if 2.0 * amplitude <= w_min {
+        return Err(ConicityError::NoOscillation { amplitude, smallest: 0.5 * w_min, y0, rising });
     }
     // Bisection on C for y2 - y1 = 2 y_hat (monotone in C).
     let (mut a, mut b) = (0.0, c_max);
@@ -305,21 +457,8 @@ pub fn equivalent_conicity(dr: &DeltaR, r0: f64, e0: f64, amplitude: f64) -> Res
         (Some(p), Some(q)) => (p, q),
         _ => return Err(too_large(0.5 * w_max)),
     };
-    let (ym, half) = (0.5 * (y1 + y2), 0.5 * (y2 - y1));
-    // L/2 = sqrt(e0 r0) * integral_0^pi half sin t / sqrt(C - S) dt.
-    let (nodes, weights) = gauss5();
-    let panels = 400;
-    let dt = PI / panels as f64;
-    let mut integral = 0.0;
-    for p in 0..panels {
-        let t0 = p as f64 * dt;
-        for (x, w) in nodes.iter().zip(weights) {
-            let t = t0 + 0.5 * dt * (1.0 + x);
-            let y = ym - half * t.cos();
-            let gap = (c - (dr.integral(y) - s0)).max(f64::MIN_POSITIVE);
-            integral += 0.5 * dt * w * half * t.sin() / gap.sqrt();
-        }
-    }
+    // L/2 = sqrt(e0 r0) integral_{y1}^{y2} dy / sqrt(C - S), split at y0.
+    let integral = dr.quarter(y0, s0, c, y1) + dr.quarter(y0, s0, c, y2);
     let wavelength = 2.0 * (e0 * r0).sqrt() * integral;
     let tan_gamma_e = (2.0 * PI / wavelength).powi(2) * e0 * r0;
     let regression = regression(dr, y0, amplitude).ok_or_else(|| too_large(0.5 * w_max))?;

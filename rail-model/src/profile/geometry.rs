@@ -59,6 +59,12 @@
 //!    refining every minimum again at each `phi`;
 //! 3. `z_axle` is the common gap (the wheelset is lowered onto the rails).
 //!
+//! With [`RollMode::Zero`] the roll is held at zero instead (step 2 is
+//! skipped): each wheel's contact is the lowest gap over its own rail and
+//! `z_axle` the smaller of the two gaps (the first wheel to touch), the
+//! convention of the EN 15302 Annex E reference `Delta r` functions
+//! (docs/contact-geometry.md, "EN 15302 benchmark").
+//!
 //! A side's contact point is its lowest local minimum; the other minima
 //! are reported as clearances (the flange approaching the gauge corner).
 //! When the lowest minimum changes from one branch to another between two
@@ -179,6 +185,32 @@ pub struct Placement {
     pub gauge_point_u: Option<[f64; 2]>,
 }
 
+/// How the wheelset's roll is found.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum RollMode {
+    /// The rigid wheelset rolls until both wheels touch their rails (the
+    /// roll solves `G_left(phi) = G_right(phi)`): the physical equilibrium,
+    /// what the dynamics needs.
+    #[default]
+    Equilibrium,
+    /// The roll is held at zero and each wheel's contact is the lowest gap
+    /// over its own rail (the wheelset is lowered until the first wheel
+    /// touches; the other keeps a vertical clearance). The EN 15302 Annex E
+    /// reference `Delta r` functions are reproduced this way, not with the
+    /// rolled wheelset (docs/contact-geometry.md, "EN 15302 benchmark").
+    Zero,
+}
+
+impl RollMode {
+    /// `"equilibrium"` or `"zero"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            RollMode::Equilibrium => "equilibrium",
+            RollMode::Zero => "zero",
+        }
+    }
+}
+
 /// Numerical settings of the contact search.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SearchOptions {
@@ -190,11 +222,13 @@ pub struct SearchOptions {
     /// are halved twice more); two local minima closer than that may be seen
     /// as one.
     pub scan_step: f64,
+    /// How the roll is found.
+    pub roll: RollMode,
 }
 
 impl Default for SearchOptions {
     fn default() -> Self {
-        SearchOptions { scan_step: 1.0, refine_band: 0.05 }
+        SearchOptions { scan_step: 1.0, refine_band: 0.05, roll: RollMode::Equilibrium }
     }
 }
 
@@ -770,6 +804,13 @@ impl ContactGeometry {
         let scan_both = |phi: f64| -> Result<[SideMinima; 2], GeometryError> {
             Ok([self.scan(Side::Left, y, phi)?, self.scan(Side::Right, y, phi)?])
         };
+        if self.options.roll == RollMode::Zero {
+            let mut sides = scan_both(0.0)?;
+            for s in Side::BOTH {
+                self.refine(s, y, 0.0, &mut sides[s.index()]);
+            }
+            return Ok((0.0, sides));
+        }
         let mut sides = scan_both(phi0)?;
         let mut phi_scan = phi0;
         let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
@@ -888,7 +929,10 @@ impl ContactGeometry {
         };
         let left = self.contact(Side::Left, y, phi, &sides[0])?;
         let right = self.contact(Side::Right, y, phi, &sides[1])?;
-        let axle_z = sides[0].lowest().map_or(f64::NAN, |k| sides[0].minima[k].gap);
+        // The wheelset lowered onto the rails: with the roll solved both
+        // gaps are equal; with the roll held, the first wheel to touch.
+        let low = |m: &SideMinima| m.lowest().map_or(f64::NAN, |k| m.minima[k].gap);
+        let axle_z = low(&sides[0]).min(low(&sides[1]));
         Ok((ContactState { y, roll: phi, axle_z, left, right }, sides))
     }
 

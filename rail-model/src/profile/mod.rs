@@ -42,7 +42,7 @@ pub mod table;
 
 pub use conicity::{conicity_curve, equivalent_conicity, Conicity, ConicityError, DeltaR};
 pub use geometry::{
-    ContactGeometry, ContactJump, ContactState, ContactSweep, GeometryError, Placement, SearchOptions, Side,
+    ContactGeometry, ContactJump, ContactState, ContactSweep, GeometryError, Placement, RollMode, SearchOptions, Side,
     TrackGeometry, WheelContact, WheelsetGeometry,
 };
 pub use read::{builtin, builtin_names, load, read_file, ProfileError, ProfileOptions};

@@ -70,33 +70,50 @@ pub fn parse_ratio(s: &str) -> Result<f64, String> {
 /// comma-separated list (`30km/h,60km/h`), into speeds in m/s. The grid
 /// includes STOP when it falls on a step (to 1e-9 relative).
 pub fn parse_speed_range(s: &str) -> Result<Vec<f64>, String> {
+    parse_range(s, Dimension::SPEED, "speed", "'20:400:5km/h'", parse_speed)
+}
+
+/// Parses `START:STOP:STEP` with one unit at the end (`1:6:0.5mm`), or a
+/// comma-separated list (`1mm,2mm,3mm`), into lengths in m, as
+/// [`parse_speed_range`] does speeds.
+pub fn parse_length_range(s: &str) -> Result<Vec<f64>, String> {
+    parse_range(s, Dimension::LENGTH, "length", "'1:6:0.5mm'", parse_length)
+}
+
+fn parse_range(
+    s: &str,
+    want: Dimension,
+    what: &str,
+    example: &str,
+    one: fn(&str) -> Result<f64, String>,
+) -> Result<Vec<f64>, String> {
     let t = s.trim();
     if t.contains(':') {
         let parts: Vec<&str> = t.split(':').collect();
         if parts.len() != 3 {
-            return Err(format!("speed range '{s}' must be START:STOP:STEP followed by a unit"));
+            return Err(format!("{what} range '{s}' must be START:STOP:STEP followed by a unit"));
         }
-        let (step, unit) = split_number(parts[2]).map_err(|e| format!("speed range '{s}': {e}"))?;
+        let (step, unit) = split_number(parts[2]).map_err(|e| format!("{what} range '{s}': {e}"))?;
         if unit.is_empty() {
-            return Err(format!("speed range '{s}' needs a unit at the end, e.g. '20:400:5km/h'"));
+            return Err(format!("{what} range '{s}' needs a unit at the end, e.g. {example}"));
         }
-        let factor = parse_dimensioned(&format!("1{unit}"), Dimension::SPEED, "speed", "'20:400:5km/h'")
-            .map_err(|e| format!("speed range '{s}': {e}"))?;
-        let num = |p: &str| p.trim().parse::<f64>().map_err(|_| format!("speed range '{s}': '{p}' is not a number"));
+        let factor = parse_dimensioned(&format!("1{unit}"), want, what, example)
+            .map_err(|e| format!("{what} range '{s}': {e}"))?;
+        let num = |p: &str| p.trim().parse::<f64>().map_err(|_| format!("{what} range '{s}': '{p}' is not a number"));
         let (a, b) = (num(parts[0])?, num(parts[1])?);
         if !(step > 0.0 && step.is_finite() && a.is_finite() && b.is_finite()) {
-            return Err(format!("speed range '{s}': the step must be positive and all values finite"));
+            return Err(format!("{what} range '{s}': the step must be positive and all values finite"));
         }
         if b < a {
-            return Err(format!("speed range '{s}' is empty: STOP {b} < START {a}"));
+            return Err(format!("{what} range '{s}' is empty: STOP {b} < START {a}"));
         }
         let n = ((b - a) / step * (1.0 + 1e-9)).floor() as usize;
         if n > 100_000 {
-            return Err(format!("speed range '{s}' has more than 100000 points"));
+            return Err(format!("{what} range '{s}' has more than 100000 points"));
         }
         return Ok((0..=n).map(|i| (a + i as f64 * step) * factor).collect());
     }
-    t.split(',').map(parse_speed).collect()
+    t.split(',').map(one).collect()
 }
 
 #[cfg(test)]

@@ -22,8 +22,9 @@
 //!   loaded wheelset at `y` takes `F_y = W d(rise)/dy`, `rise` being the axle
 //!   lift `-(z_axle(y) - z_axle(0))`.
 
+use super::conicity::ConicityError;
 use super::conicity::{equivalent_conicity, first_harmonic, Conicity, DeltaR};
-use super::geometry::{ContactGeometry, ContactState, ContactSweep, Side, TrackGeometry, WheelsetGeometry};
+use super::geometry::{ContactGeometry, ContactState, ContactSweep, RollMode, Side, TrackGeometry, WheelsetGeometry};
 use super::read::{load, ProfileOptions};
 use super::{Profile, ProfileKind};
 use crate::plot::{Plot, PlotError, Series};
@@ -35,10 +36,17 @@ use std::path::{Path, PathBuf};
 /// What `rail contact` computes (lengths in mm, angles in rad).
 #[derive(Clone, Debug)]
 pub struct ContactRequest {
-    /// Wheel profile: built-in name or file.
+    /// Wheel profile of both sides: built-in name or file.
     pub wheel: String,
-    /// Rail profile: built-in name or file.
+    /// Rail profile of both sides: built-in name or file.
     pub rail: String,
+    /// Another wheel profile on one side, `[left, right]` (EN 15302 case
+    /// E9: a different profile on each wheel).
+    pub side_wheel: [Option<String>; 2],
+    /// Another rail profile on one side, `[left, right]`.
+    pub side_rail: [Option<String>; 2],
+    /// How the roll is found (the EN 15302 Annex E reference holds it at zero).
+    pub roll: RollMode,
     /// Folder for relative profile paths.
     pub base: Option<PathBuf>,
     /// How profiles are read.
@@ -64,6 +72,9 @@ impl Default for ContactRequest {
         ContactRequest {
             wheel: "s1002".into(),
             rail: "uic60".into(),
+            side_wheel: [None, None],
+            side_rail: [None, None],
+            roll: RollMode::Equilibrium,
             base: None,
             profile: ProfileOptions::default(),
             track: TrackGeometry::default(),
@@ -97,28 +108,77 @@ pub struct LinearParameters {
     pub r0: f64,
 }
 
+/// The conicity of one amplitude: computed, or why not.
+#[derive(Clone, Debug, PartialEq)]
+pub enum AmplitudeConicity {
+    /// The three values.
+    Computed(Conicity),
+    /// There is no kinematic oscillation of this amplitude (a flat or
+    /// falling `Delta r` at the centre; EN 15302 Annex E reports 0):
+    /// the smallest amplitude that has one [mm], and the reason.
+    NoOscillation {
+        /// Smallest amplitude of an oscillation about the centre, mm.
+        smallest_mm: f64,
+        /// The message.
+        reason: String,
+    },
+    /// Not computed (e.g. the amplitude leaves the lateral range): the reason.
+    Failed(String),
+}
+
+impl AmplitudeConicity {
+    fn of(r: Result<Conicity, ConicityError>) -> AmplitudeConicity {
+        match r {
+            Ok(c) => AmplitudeConicity::Computed(c),
+            Err(e @ ConicityError::NoOscillation { smallest, .. }) => {
+                AmplitudeConicity::NoOscillation { smallest_mm: smallest, reason: e.to_string() }
+            }
+            Err(e) => AmplitudeConicity::Failed(e.to_string()),
+        }
+    }
+
+    /// The values, if computed.
+    pub fn computed(&self) -> Option<&Conicity> {
+        match self {
+            AmplitudeConicity::Computed(c) => Some(c),
+            _ => None,
+        }
+    }
+
+    /// Why there are no values, if there are none.
+    pub fn reason(&self) -> Option<&str> {
+        match self {
+            AmplitudeConicity::Computed(_) => None,
+            AmplitudeConicity::NoOscillation { reason, .. } | AmplitudeConicity::Failed(reason) => Some(reason),
+        }
+    }
+}
+
 /// Everything `rail contact` prints and plots.
 #[derive(Clone, Debug)]
 pub struct ContactReport {
     /// The request.
     pub request: ContactRequest,
-    /// Wheel profile as read.
-    pub wheel: Profile,
-    /// Rail profile as read.
-    pub rail: Profile,
+    /// Wheel profiles as read, `[left, right]`.
+    pub wheels: [Profile; 2],
+    /// Rail profiles as read, `[left, right]`.
+    pub rails: [Profile; 2],
     /// The placed geometry.
     pub geometry: ContactGeometry,
     /// The states over the shifts, with the jumps.
     pub sweep: ContactSweep,
-    /// `tan(gamma_e)` at the requested amplitudes; an amplitude the table
-    /// cannot reach holds the reason.
-    pub conicity: Vec<(f64, Result<Conicity, String>)>,
-    /// Parameters at the request's amplitude.
-    pub parameters: LinearParameters,
+    /// `tan(gamma_e)` at the requested amplitudes, each computed on its
+    /// own: one amplitude without an oscillation or out of range does not
+    /// stop the others.
+    pub conicity: Vec<(f64, AmplitudeConicity)>,
+    /// Parameters at the request's amplitude, or why there are none (no
+    /// kinematic oscillation of that amplitude).
+    pub parameters: Result<LinearParameters, String>,
 }
 
 /// Computes the contact geometry, the conicity table and the linear
-/// parameters of a symmetric wheel/rail pair.
+/// parameters of a wheel/rail pair (different profiles and radii per side
+/// where the request gives them).
 pub fn contact_report(req: &ContactRequest) -> Result<ContactReport, String> {
     if !(req.shift > 0.0 && req.shift <= 40.0) {
         return Err(format!("the lateral range must be in (0, 40] mm, got {} mm", req.shift));
@@ -129,10 +189,27 @@ pub fn contact_report(req: &ContactRequest) -> Result<ContactReport, String> {
     if !(req.amplitude > 0.0) {
         return Err(format!("the amplitude must be positive, got {} mm", req.amplitude));
     }
+    if let Some(a) = req.amplitudes.iter().find(|a| !(a.is_finite() && **a > 0.0)) {
+        return Err(format!("the amplitudes must be positive, got {a} mm"));
+    }
     let base = req.base.as_deref();
-    let wheel = load(&req.wheel, base, Some(ProfileKind::Wheel), &req.profile).map_err(|e| e.to_string())?;
-    let rail = load(&req.rail, base, Some(ProfileKind::Rail), &req.profile).map_err(|e| e.to_string())?;
-    let geometry = ContactGeometry::symmetric(&wheel, &rail, &req.track, &req.wheelset).map_err(|e| e.to_string())?;
+    let read = |name: &str, kind| load(name, base, Some(kind), &req.profile).map_err(|e| e.to_string());
+    let both_w = read(&req.wheel, ProfileKind::Wheel)?;
+    let both_r = read(&req.rail, ProfileKind::Rail)?;
+    let side = |over: &Option<String>, both: &Profile, kind| match over {
+        Some(n) => read(n, kind),
+        None => Ok(both.clone()),
+    };
+    let wheels = [
+        side(&req.side_wheel[0], &both_w, ProfileKind::Wheel)?,
+        side(&req.side_wheel[1], &both_w, ProfileKind::Wheel)?,
+    ];
+    let rails =
+        [side(&req.side_rail[0], &both_r, ProfileKind::Rail)?, side(&req.side_rail[1], &both_r, ProfileKind::Rail)?];
+    let mut geometry =
+        ContactGeometry::new([&wheels[0], &wheels[1]], [&rails[0], &rails[1]], &req.track, &req.wheelset)
+            .map_err(|e| e.to_string())?;
+    geometry.options.roll = req.roll;
     let ys: Vec<f64> =
         (0..req.points).map(|i| -req.shift + 2.0 * req.shift * i as f64 / (req.points - 1) as f64).collect();
     let sweep = geometry.sweep(&ys).map_err(|e| e.to_string())?;
@@ -140,9 +217,21 @@ pub fn contact_report(req: &ContactRequest) -> Result<ContactReport, String> {
     let r0 = 0.5 * (geometry.nominal_radius()[0] + geometry.nominal_radius()[1]);
     let l0 = geometry.half_contact_spacing();
     let conicity =
-        req.amplitudes.iter().map(|&a| (a, equivalent_conicity(&dr, r0, l0, a).map_err(|e| e.to_string()))).collect();
-    let a = req.amplitude;
-    let main = equivalent_conicity(&dr, r0, l0, a).map_err(|e| format!("amplitude {a} mm: {e}"))?;
+        req.amplitudes.iter().map(|&a| (a, AmplitudeConicity::of(equivalent_conicity(&dr, r0, l0, a)))).collect();
+    let parameters = linear_parameters(&geometry, &sweep, &dr, req.amplitude);
+    Ok(ContactReport { request: req.clone(), wheels, rails, geometry, sweep, conicity, parameters })
+}
+
+/// The linear parameters at amplitude `a` (mm, module docs).
+fn linear_parameters(
+    geometry: &ContactGeometry,
+    sweep: &ContactSweep,
+    dr: &DeltaR,
+    a: f64,
+) -> Result<LinearParameters, String> {
+    let r0 = 0.5 * (geometry.nominal_radius()[0] + geometry.nominal_radius()[1]);
+    let l0 = geometry.half_contact_spacing();
+    let main = equivalent_conicity(dr, r0, l0, a).map_err(|e| format!("amplitude {a} mm: {e}"))?;
     let y0 = main.centre;
     let harm = |f: &dyn Fn(&ContactState) -> f64| -> Result<f64, String> {
         let d = DeltaR::new(&sweep.samples(f)).map_err(|e| e.to_string())?;
@@ -161,9 +250,7 @@ pub fn contact_report(req: &ContactRequest) -> Result<ContactReport, String> {
         .collect();
     let ds = DeltaR::new(&slope).map_err(|e| e.to_string())?;
     let k_grav_per_load = first_harmonic(&ds, y0, a).ok_or("amplitude leaves the lateral range")? / a * 1000.0;
-    let parameters =
-        LinearParameters { amplitude: a, conicity: main, sigma, epsilon, delta_0, k_grav_per_load, l0, r0 };
-    Ok(ContactReport { request: req.clone(), wheel, rail, geometry, sweep, conicity, parameters })
+    Ok(LinearParameters { amplitude: a, conicity: main, sigma, epsilon, delta_0, k_grav_per_load, l0, r0 })
 }
 
 fn side_json(c: &super::geometry::WheelContact) -> Value {
@@ -183,33 +270,79 @@ fn finite(x: f64) -> Value {
 }
 
 impl ContactReport {
+    /// `s1002` or `A (left) / B (right)` when the sides differ.
+    fn pair_name(p: &[Profile; 2]) -> String {
+        if p[0].name == p[1].name && p[0].source == p[1].source {
+            p[0].name.clone()
+        } else {
+            format!("{} (left) / {} (right)", p[0].name, p[1].name)
+        }
+    }
+
+    /// The nominal radii, `460` or `459 (left) / 460 (right)` mm.
+    fn radii_text(&self) -> String {
+        let r = self.geometry.nominal_radius();
+        if r[0] == r[1] {
+            format!("{}", r[0])
+        } else {
+            format!("{} (left) / {} (right)", r[0], r[1])
+        }
+    }
+
     fn setup_line(&self) -> String {
         let t = &self.request.track;
         let w = &self.request.wheelset;
         format!(
             "{} on {}: gauge {} mm at {} mm below the top of rail, rail inclination {}, flange-back distance {} mm, \
-             r0 {} mm",
-            self.wheel.name,
-            self.rail.name,
-            t.gauge,
-            t.gauge_height,
+             r0 {} mm, roll {}",
+            Self::pair_name(&self.wheels),
+            Self::pair_name(&self.rails),
+            fmt(t.gauge),
+            fmt(t.gauge_height),
             slope_text(t.inclination.tan()),
-            w.back_to_back,
-            self.parameters.r0
+            fmt(w.back_to_back),
+            self.radii_text(),
+            match self.request.roll {
+                RollMode::Equilibrium => "solved (both wheels touch)",
+                RollMode::Zero => "held at zero (EN 15302 Annex E convention)",
+            }
         )
+    }
+
+    fn profile_lines(&self, o: &mut String) {
+        let sides = [("left", &self.wheels[0], &self.rails[0]), ("right", &self.wheels[1], &self.rails[1])];
+        let same = |a: &Profile, b: &Profile| a.source == b.source && a.name == b.name;
+        if same(&self.wheels[0], &self.wheels[1]) {
+            let _ = writeln!(o, "  wheel: {}", self.wheels[0].source);
+        } else {
+            for (n, w, _) in sides {
+                let _ = writeln!(o, "  {n} wheel: {}", w.source);
+            }
+        }
+        if same(&self.rails[0], &self.rails[1]) {
+            let _ = writeln!(o, "  rail:  {}", self.rails[0].source);
+        } else {
+            for (n, _, r) in sides {
+                let _ = writeln!(o, "  {n} rail: {}", r.source);
+            }
+        }
+        let mut notes: Vec<&String> = Vec::new();
+        for n in self.wheels.iter().chain(&self.rails).flat_map(|p| &p.notes).chain(&self.geometry.notes) {
+            if !notes.contains(&n) {
+                notes.push(n);
+            }
+        }
+        for n in notes {
+            let _ = writeln!(o, "  note: {n}");
+        }
     }
 
     /// The summary for the terminal.
     pub fn text(&self, plots: &[PathBuf]) -> String {
         let mut o = String::new();
-        let p = &self.parameters;
         let pl = self.geometry.placement();
         let _ = writeln!(o, "{}", self.setup_line());
-        let _ = writeln!(o, "  wheel: {}", self.wheel.source);
-        let _ = writeln!(o, "  rail:  {}", self.rail.source);
-        for n in self.wheel.notes.iter().chain(&self.rail.notes).chain(&self.geometry.notes) {
-            let _ = writeln!(o, "  note: {n}");
-        }
+        self.profile_lines(&mut o);
         if let Some(g) = pl.gauge_point_u {
             let _ = writeln!(
                 o,
@@ -255,7 +388,7 @@ impl ContactReport {
         );
         for (a, c) in &self.conicity {
             match c {
-                Ok(c) => {
+                AmplitudeConicity::Computed(c) => {
                     let _ = writeln!(
                         o,
                         "  {:>8.2}  {:>10.4}  {:>10.4}  {:>10.4}  {:>12.2}",
@@ -266,16 +399,30 @@ impl ContactReport {
                         c.wavelength / 1000.0
                     );
                 }
-                Err(e) => {
+                AmplitudeConicity::NoOscillation { smallest_mm, .. } => {
+                    let _ = writeln!(
+                        o,
+                        "  {a:>8.2}  no kinematic oscillation of this amplitude (the smallest is {smallest_mm:.3} mm; \
+                         EN 15302 Annex E reports 0)"
+                    );
+                }
+                AmplitudeConicity::Failed(e) => {
                     let _ = writeln!(o, "  {a:>8.2}  {e}");
                 }
             }
         }
-        let _ = writeln!(
-            o,
-            "  at {} mm: lambda_e {:.4}, sigma {:.4}, epsilon {:.4}, delta_0 {:.5} rad, k_grav/W {:.4} 1/m",
-            p.amplitude, p.conicity.tan_gamma_e, p.sigma, p.epsilon, p.delta_0, p.k_grav_per_load
-        );
+        match &self.parameters {
+            Ok(p) => {
+                let _ = writeln!(
+                    o,
+                    "  at {} mm: lambda_e {:.4}, sigma {:.4}, epsilon {:.4}, delta_0 {:.5} rad, k_grav/W {:.4} 1/m",
+                    p.amplitude, p.conicity.tan_gamma_e, p.sigma, p.epsilon, p.delta_0, p.k_grav_per_load
+                );
+            }
+            Err(e) => {
+                let _ = writeln!(o, "  no model parameters: {e}");
+            }
+        }
         for f in plots {
             let _ = writeln!(o, "  wrote {}", f.display());
         }
@@ -289,12 +436,15 @@ impl ContactReport {
         let pl = self.geometry.placement();
         let st = self.sweep.ordered_states();
         let col = |f: &dyn Fn(&ContactState) -> f64| st.iter().map(|s| f(s)).collect::<Vec<f64>>();
-        let p = &self.parameters;
+        let prof = |p: &Profile| json!({"name": p.name, "source": p.source, "notes": p.notes});
         json!({
-            "wheel": {"name": self.wheel.name, "source": self.wheel.source, "notes": self.wheel.notes},
-            "rail": {"name": self.rail.name, "source": self.rail.source, "notes": self.rail.notes},
+            "wheel": prof(&self.wheels[1]),
+            "rail": prof(&self.rails[1]),
+            "left": {"wheel": prof(&self.wheels[0]), "rail": prof(&self.rails[0])},
+            "right": {"wheel": prof(&self.wheels[1]), "rail": prof(&self.rails[1])},
             "notes": self.geometry.notes,
             "units": "lengths mm, angles rad; y positive right, z down, roll positive right side down",
+            "roll": self.request.roll.name(),
             "track": {"gauge_mm": t.gauge, "gauge_height_mm": t.gauge_height, "inclination": t.inclination.tan()},
             "wheelset": {"back_to_back_mm": w.back_to_back, "nominal_radius_mm": self.geometry.nominal_radius()},
             "placement": {"rail_origin_mm": pl.rail_origin, "wheel_origin_mm": pl.wheel_origin,
@@ -313,16 +463,21 @@ impl ContactReport {
                 "delta_r_before_mm": j.before.delta_r(), "delta_r_after_mm": j.after.delta_r(),
             })).collect::<Vec<_>>(),
             "conicity": self.conicity.iter().map(|(a, c)| match c {
-                Ok(c) => json!({"amplitude_mm": a, "en15302": c.tan_gamma_e, "regression": c.regression,
-                                "harmonic": c.harmonic, "wavelength_mm": c.wavelength, "centre_mm": c.centre,
-                                "turning_points_mm": [c.turning.0, c.turning.1]}),
-                Err(e) => json!({"amplitude_mm": a, "error": e}),
+                AmplitudeConicity::Computed(c) => json!({"amplitude_mm": a, "en15302": c.tan_gamma_e,
+                                "regression": c.regression, "harmonic": c.harmonic, "wavelength_mm": c.wavelength,
+                                "centre_mm": c.centre, "turning_points_mm": [c.turning.0, c.turning.1]}),
+                AmplitudeConicity::NoOscillation { smallest_mm, reason } => json!({"amplitude_mm": a,
+                                "no_oscillation": true, "smallest_amplitude_mm": smallest_mm, "error": reason}),
+                AmplitudeConicity::Failed(e) => json!({"amplitude_mm": a, "error": e}),
             }).collect::<Vec<_>>(),
-            "parameters": {
-                "amplitude_mm": p.amplitude, "lambda_e": p.conicity.tan_gamma_e,
-                "lambda_e_regression": p.conicity.regression, "lambda_e_harmonic": p.conicity.harmonic,
-                "sigma": p.sigma, "epsilon": p.epsilon, "delta_0_rad": p.delta_0,
-                "k_grav_per_load_per_m": p.k_grav_per_load, "l0_mm": p.l0, "r0_mm": p.r0,
+            "parameters": match &self.parameters {
+                Ok(p) => json!({
+                    "amplitude_mm": p.amplitude, "lambda_e": p.conicity.tan_gamma_e,
+                    "lambda_e_regression": p.conicity.regression, "lambda_e_harmonic": p.conicity.harmonic,
+                    "sigma": p.sigma, "epsilon": p.epsilon, "delta_0_rad": p.delta_0,
+                    "k_grav_per_load_per_m": p.k_grav_per_load, "l0_mm": p.l0, "r0_mm": p.r0,
+                }),
+                Err(e) => json!({"amplitude_mm": self.request.amplitude, "error": e}),
             },
             "plots": plots.iter().map(|f| f.display().to_string()).collect::<Vec<_>>(),
         })
@@ -348,18 +503,40 @@ impl ContactReport {
 
     /// Parameter lines for a model file (SI units), each with its source.
     pub fn toml(&self) -> String {
-        let p = &self.parameters;
         let t = &self.request.track;
+        let side = |i: usize| {
+            let (w, r) = (&self.request.side_wheel[i], &self.request.side_rail[i]);
+            let mut x = String::new();
+            if let Some(w) = w {
+                let _ = write!(x, " {} wheel {w}", ["left", "right"][i]);
+            }
+            if let Some(r) = r {
+                let _ = write!(x, " {} rail {r}", ["left", "right"][i]);
+            }
+            x
+        };
         let geo = format!(
-            "rail contact {} {} (gauge {} mm at {} mm, rail inclination {}, flange-back distance {} mm, r0 {} mm)",
+            "rail contact {} {}{}{} (gauge {} mm at {} mm, rail inclination {}, flange-back distance {} mm, r0 {} mm, \
+             roll {})",
             self.request.wheel,
             self.request.rail,
+            side(0),
+            side(1),
             t.gauge,
             t.gauge_height,
             slope_text(t.inclination.tan()),
             self.request.wheelset.back_to_back,
-            p.r0
+            self.radii_text(),
+            self.request.roll.name()
         );
+        let mut o = format!("# {}\n", self.setup_line());
+        let p = match &self.parameters {
+            Ok(p) => p,
+            Err(e) => {
+                let _ = writeln!(o, "# no parameters: {e} ({geo})");
+                return o;
+            }
+        };
         let src = format!("{geo}, harmonic linearisation at {} mm amplitude", p.amplitude);
         let line = |name: &str, v: f64, unit: &str, desc: &str, s: &str| {
             format!(
@@ -368,7 +545,6 @@ impl ContactReport {
                 s.replace('"', "'")
             )
         };
-        let mut o = format!("# {}\n", self.setup_line());
         o += &line(
             "lambda_e",
             p.conicity.tan_gamma_e,
@@ -392,12 +568,17 @@ impl ContactReport {
         );
         o += &line("l_0", p.l0 / 1000.0, "m", "half distance between the nominal rolling circles", &geo);
         o += &line("r0", p.r0 / 1000.0, "m", "nominal rolling radius", &geo);
+        let r = self.geometry.nominal_radius();
         let standard_wheelset = (self.request.wheelset.back_to_back
             - (t.gauge - rail_model::profile::model_function::GAUGE_MINUS_BACK_TO_BACK_MM))
             .abs()
             < 1e-9
-            && (p.r0 - 460.0).abs() < 1e-9
-            && (t.gauge_height - 14.0).abs() < 1e-9;
+            && (r[0] - 460.0).abs() < 1e-9
+            && (r[1] - 460.0).abs() < 1e-9
+            && (t.gauge_height - 14.0).abs() < 1e-9
+            && self.request.side_wheel == [None, None]
+            && self.request.side_rail == [None, None]
+            && self.request.roll == RollMode::Equilibrium;
         if standard_wheelset && self.request.profile == ProfileOptions::default() {
             let _ = writeln!(
                 o,
@@ -415,7 +596,13 @@ impl ContactReport {
     /// `s1002/uic60, 1435 mm, 1:40`: short enough for a plot title.
     fn short_label(&self) -> String {
         let t = &self.request.track;
-        format!("{}/{}, {} mm, {}", self.wheel.name, self.rail.name, t.gauge, slope_text(t.inclination.tan()))
+        format!(
+            "{}/{}, {} mm, {}",
+            Self::pair_name(&self.wheels),
+            Self::pair_name(&self.rails),
+            t.gauge,
+            slope_text(t.inclination.tan())
+        )
     }
 
     /// Writes the SVG plots into `dir`, each with a PNG beside it when
@@ -469,7 +656,7 @@ impl ContactReport {
                 .with(Series::line("left rail v", self.sweep.samples(|s| s.left.rail_v))),
         )?;
         let ok: Vec<(f64, &Conicity)> =
-            self.conicity.iter().filter_map(|(a, c)| c.as_ref().ok().map(|c| (*a, c))).collect();
+            self.conicity.iter().filter_map(|(a, c)| c.computed().map(|c| (*a, c))).collect();
         if !ok.is_empty() {
             add(
                 "conicity.svg",
