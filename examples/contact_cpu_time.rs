@@ -38,8 +38,8 @@ fn main() {
     let o = ProfileOptions::default();
     let w = builtin("s1002", &o).expect("built-in s1002").expect("s1002 reads");
     let r = builtin("uic60", &o).expect("built-in uic60").expect("uic60 reads");
-    let g = ContactGeometry::symmetric(&w, &r, &TrackGeometry::default(), &WheelsetGeometry::default())
-        .expect("placement");
+    let g =
+        ContactGeometry::symmetric(&w, &r, &TrackGeometry::default(), &WheelsetGeometry::default()).expect("placement");
     let ys: Vec<f64> = (0..2000).map(|i| -12.0 + 24.0 * i as f64 / 1999.0).collect();
     best("sweep_2000", &mut || {
         black_box(g.sweep(black_box(&ys)).expect("sweep"));

@@ -321,16 +321,49 @@ fn two_thousand_shifts_are_fast() {
 }
 
 #[test]
-fn a_contact_table_interpolates_in_si_units_and_keeps_jumps() {
+fn the_contact_table_interpolates_within_its_stated_error_and_keeps_jumps() {
     let g = manchester();
+    let opts = TableOptions { reach_mm: 8.0, ..TableOptions::default() };
+    let t = WheelsetTable::build(&g, &opts, "s1002/uic60").unwrap();
+    // Jumps stay steps: just either side of each jump the table gives the
+    // states the sweep found there.
     let sw = g.sweep(&shifts(-8.0, 8.0, 401)).unwrap();
-    let t = ContactTable::from_sweep(&sw, "s1002/uic60");
-    let j = &sw.jumps[sw.jumps.len() - 1];
-    let (lo, hi) = (t.at(j.before.y * 1e-3).unwrap(), t.at(j.after.y * 1e-3).unwrap());
-    assert!((lo.delta_r - j.before.delta_r() * 1e-3).abs() < 1e-12);
-    assert!((hi.delta_r - j.after.delta_r() * 1e-3).abs() < 1e-12);
-    let mid = t.at(3e-3).unwrap();
-    let st = g.solve(3.0).unwrap();
-    assert!((mid.delta_r - st.delta_r() * 1e-3).abs() < 1e-6);
+    for j in &sw.jumps {
+        let (lo, hi) = (t.delta_r(j.before.y * 1e-3 - 1e-12).unwrap(), t.delta_r(j.after.y * 1e-3 + 1e-12).unwrap());
+        assert!((lo - j.before.delta_r() * 1e-3).abs() < 1e-9, "{}", j.y);
+        assert!((hi - j.after.delta_r() * 1e-3).abs() < 1e-9, "{}", j.y);
+    }
+    // Midpoints of the grid (the worst place for linear interpolation)
+    // against the direct search, away from jumps; tread (|y| < 4.8 mm) and
+    // flange separately.
+    let h = opts.step_mm;
+    let mut err = [[0.0f64; 3]; 2];
+    for k in 0..400 {
+        let y = -7.99 + 0.04 * k as f64;
+        if sw.jumps.iter().any(|j| (j.y - y).abs() < 2.0 * h) {
+            continue;
+        }
+        let st = g.solve(y).unwrap();
+        let s = t.at(y * 1e-3).unwrap();
+        let (l, r) = (s.contacts[0][0].unwrap(), s.contacts[1][0].unwrap());
+        let e = &mut err[usize::from(y.abs() > 4.8)];
+        e[0] = e[0].max((r.rolling_radius_m - l.rolling_radius_m - st.delta_r() * 1e-3).abs());
+        e[1] = e[1].max(
+            (r.contact_angle_rad - st.right.contact_angle)
+                .abs()
+                .max((l.contact_angle_rad - st.left.contact_angle).abs()),
+        );
+        e[2] = e[2].max((s.roll_rad - st.roll).abs());
+    }
+    // Measured when written (0.02 mm grid): tread 2.0e-8 m, 1.4e-6 rad,
+    // 1.1e-9 rad; flange 2.5e-5 m, 1.4e-3 rad, 1.1e-5 rad (the flange's
+    // Delta r'' is ~10^3 times the tread's). Bounds: about 4x those.
+    let bounds = [[1e-7, 1e-5, 1e-8], [1e-4, 5e-3, 5e-5]];
+    for (e, b) in err.iter().zip(bounds) {
+        for k in 0..3 {
+            assert!(e[k] <= b[k], "interpolation error {err:?} above {bounds:?}");
+        }
+    }
+    assert_eq!(t.jumps.len(), 6, "{:?}", t.jumps);
     assert!(t.at(0.02).is_none());
 }

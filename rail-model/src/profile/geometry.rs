@@ -114,13 +114,19 @@ impl Side {
             Side::Right => "right",
         }
     }
-    const BOTH: [Side; 2] = [Side::Left, Side::Right];
+    /// Both sides, left first.
+    pub const BOTH: [Side; 2] = [Side::Left, Side::Right];
     fn index(self) -> usize {
         match self {
             Side::Left => 0,
             Side::Right => 1,
         }
     }
+}
+
+/// The `[left, right]` array index of a side.
+pub(crate) fn side_index(s: Side) -> usize {
+    s.index()
 }
 
 /// The track: gauge, where it is measured, rail inclination.
@@ -317,6 +323,12 @@ pub struct ContactState {
     pub left: WheelContact,
     /// The right wheel's contact.
     pub right: WheelContact,
+    /// Each wheel's second possible contact `[left, right]`: the next-lowest
+    /// local minimum of its gap (the flange root approaching the gauge
+    /// corner, the tread while the flange touches), with `clearance` its
+    /// vertical gap above the contact. Where it is 0 (at a jump) the wheel
+    /// touches at two points.
+    pub second: [Option<WheelContact>; 2],
 }
 
 impl ContactState {
@@ -879,7 +891,6 @@ impl ContactGeometry {
     }
 
     fn contact(&self, s: Side, y: f64, phi: f64, m: &SideMinima) -> Result<WheelContact, GeometryError> {
-        let i = s.index();
         let low = m.lowest().map(|k| m.minima[k]);
         if let Some(end) = m.ends.iter().find(|e| low.is_none() || low.is_some_and(|l| e.1 < l.gap - 1e-9)) {
             return Err(GeometryError::ContactAtProfileEnd { side: s.name(), y, which: end.2, u: end.0 });
@@ -887,9 +898,32 @@ impl ContactGeometry {
         let Some(mn) = low else {
             return Err(GeometryError::NoOverlap { side: s.name(), y });
         };
+        let clearance =
+            m.minima.iter().filter(|o| (o.u - mn.u).abs() > 1e-9).map(|o| o.gap - mn.gap).min_by(|a, b| a.total_cmp(b));
+        self.contact_at(s, y, phi, mn.u, clearance)
+    }
+
+    /// The next-lowest local minimum of a side (a second possible contact)
+    /// as a contact, its `clearance` the vertical gap above the lowest.
+    fn second_contact(&self, s: Side, y: f64, phi: f64, m: &SideMinima) -> Option<WheelContact> {
+        let lowest = m.minima[m.lowest()?];
+        let second =
+            m.minima.iter().filter(|o| (o.u - lowest.u).abs() > 1e-9).min_by(|a, b| a.gap.total_cmp(&b.gap))?;
+        self.contact_at(s, y, phi, second.u, Some(second.gap - lowest.gap)).ok()
+    }
+
+    /// The contact data of wheel point `u` at `(y, phi)`.
+    fn contact_at(
+        &self,
+        s: Side,
+        y: f64,
+        phi: f64,
+        u: f64,
+        clearance: Option<f64>,
+    ) -> Result<WheelContact, GeometryError> {
+        let i = s.index();
         let sg = s.sign();
         let (c, sn) = (phi.cos(), phi.sin());
-        let u = mn.u;
         let [w, w1, w2] = self.wheels[i].shape.eval(u).ok_or(GeometryError::NoOverlap { side: s.name(), y })?;
         let p = sg * (self.placement.wheel_origin[i] + u);
         let q = self.nominal_radius[i] + w;
@@ -897,8 +931,6 @@ impl ContactGeometry {
         let v = sg * yy - self.placement.rail_origin[i];
         let [zr, zr1, zr2] = self.rails[i].shape.eval(v).ok_or(GeometryError::NoOverlap { side: s.name(), y })?;
         let radius = |slope: f64, curv: f64| (1.0 + slope * slope).powf(1.5) / curv;
-        let clearance =
-            m.minima.iter().filter(|o| (o.u - u).abs() > 1e-9).map(|o| o.gap - mn.gap).min_by(|a, b| a.total_cmp(b));
         Ok(WheelContact {
             wheel_u: u,
             wheel_z: w,
@@ -929,11 +961,13 @@ impl ContactGeometry {
         };
         let left = self.contact(Side::Left, y, phi, &sides[0])?;
         let right = self.contact(Side::Right, y, phi, &sides[1])?;
+        let second =
+            [self.second_contact(Side::Left, y, phi, &sides[0]), self.second_contact(Side::Right, y, phi, &sides[1])];
         // The wheelset lowered onto the rails: with the roll solved both
         // gaps are equal; with the roll held, the first wheel to touch.
         let low = |m: &SideMinima| m.lowest().map_or(f64::NAN, |k| m.minima[k].gap);
         let axle_z = low(&sides[0]).min(low(&sides[1]));
-        Ok((ContactState { y, roll: phi, axle_z, left, right }, sides))
+        Ok((ContactState { y, roll: phi, axle_z, left, right, second }, sides))
     }
 
     /// The contact state at lateral shift `y` (mm).
@@ -950,22 +984,78 @@ impl ContactGeometry {
         if ys.len() < 2 || ys.iter().any(|y| !y.is_finite()) || ys.windows(2).any(|w| w[1] <= w[0]) {
             return Err(GeometryError::BadShifts(format!("{} values", ys.len())));
         }
+        self.sweep_monotone(ys, false).map(|(sw, _)| sw)
+    }
+
+    /// The states from `y = 0` outwards to `+-reach` (mm) in steps of `step`
+    /// on each side, stopping on each side at the first shift that fails
+    /// (the flange climbing off the profiles, a profile end): the sweep in
+    /// increasing `y` over what could be computed, and the reason each side
+    /// stopped (`[negative side, positive side]`, `None` if it reached
+    /// `reach`).
+    pub fn sweep_outward(
+        &self,
+        reach: f64,
+        step: f64,
+    ) -> Result<(ContactSweep, [Option<GeometryError>; 2]), GeometryError> {
+        if !(reach.is_finite() && step.is_finite() && step > 0.0 && reach >= step && reach / step <= 1e6) {
+            return Err(GeometryError::BadShifts(format!("reach {reach} mm in steps of {step} mm")));
+        }
+        let n = (reach / step).round() as usize;
+        let side = |dir: f64| -> Vec<f64> { (0..=n).map(|k| dir * (k as f64 * step).min(reach)).collect() };
+        let (neg, why_neg) = self.sweep_monotone(&side(-1.0), true)?;
+        let (pos, why_pos) = self.sweep_monotone(&side(1.0), true)?;
+        let mut states: Vec<ContactState> = neg.states.into_iter().rev().collect();
+        states.pop();
+        states.extend(pos.states);
+        let mut jumps = neg.jumps;
+        jumps.extend(pos.jumps);
+        jumps.sort_by(|a, b| a.y.total_cmp(&b.y));
+        Ok((ContactSweep { states, jumps }, [why_neg, why_pos]))
+    }
+
+    /// `sweep` over monotone shifts (increasing or decreasing); `tolerant`:
+    /// stop at the first shift that fails and return its error beside the
+    /// states before it (an error at the first shift is returned as such).
+    fn sweep_monotone(
+        &self,
+        ys: &[f64],
+        tolerant: bool,
+    ) -> Result<(ContactSweep, Option<GeometryError>), GeometryError> {
         let mut states: Vec<ContactState> = Vec::with_capacity(ys.len());
         let mut jumps = Vec::new();
         let mut prev: Option<(ContactState, [SideMinima; 2])> = None;
         let mut guess = 0.0;
+        let mut stopped = None;
         for &y in ys {
-            let (st, sides) = self.state(y, guess)?;
+            let (st, sides) = match self.state(y, guess) {
+                Ok(r) => r,
+                Err(e) if tolerant && prev.is_some() => {
+                    stopped = Some(e);
+                    break;
+                }
+                Err(e) => return Err(e),
+            };
             if let Some((pst, _)) = &prev {
                 for s in Side::BOTH {
                     let (b0, b1) = sides[s.index()].basin_of(st.side(s).wheel_u);
                     let up = pst.side(s).wheel_u;
                     let moved = (st.side(s).wheel_u - up).abs() > JUMP_SUSPECT;
                     if moved || !(up > b0 && up < b1) {
-                        if let Some(j) = self.locate_jump(s, pst.clone(), st.clone())? {
-                            jumps.push(j);
+                        let (a, b) = if pst.y < st.y { (pst.clone(), st.clone()) } else { (st.clone(), pst.clone()) };
+                        match self.locate_jump(s, a, b) {
+                            Ok(Some(j)) => jumps.push(j),
+                            Ok(None) => {}
+                            Err(e) if tolerant => {
+                                stopped = Some(e);
+                                break;
+                            }
+                            Err(e) => return Err(e),
                         }
                     }
+                }
+                if stopped.is_some() {
+                    break;
                 }
                 guess = 2.0 * st.roll - pst.roll;
             } else {
@@ -975,14 +1065,14 @@ impl ContactGeometry {
             prev = Some((st, sides));
         }
         jumps.sort_by(|a, b| a.y.total_cmp(&b.y));
-        Ok(ContactSweep { states, jumps })
+        Ok((ContactSweep { states, jumps }, stopped))
     }
 
     /// Bisection in `y` on the change of the contact point `u` between two
     /// states: the half holding most of the change is kept. A jump keeps its
     /// whole change in one half down to a 1e-9 mm interval; a fast but
-    /// continuous motion splits between the halves, and the search stops
-    /// (`None`).
+    /// continuous motion splits between the halves at every level, and after
+    /// five such splits the search stops (`None`).
     fn locate_jump(
         &self,
         s: Side,
@@ -990,6 +1080,12 @@ impl ContactGeometry {
         mut b: ContactState,
     ) -> Result<Option<ContactJump>, GeometryError> {
         let u = |st: &ContactState| st.side(s).wheel_u;
+        // A jump keeps its whole change in one half; a fast continuous
+        // motion splits it. A few split levels are followed into the larger
+        // half (a jump next to a fast motion of the contact, the flange root
+        // running up to the flank, shows up after one or two), then the
+        // change counts as continuous.
+        let mut splits = 0;
         for _ in 0..80 {
             if b.y - a.y <= 1e-9 {
                 break;
@@ -999,7 +1095,10 @@ impl ContactGeometry {
             let (m, _) = self.state(ym, 0.5 * (a.roll + b.roll))?;
             let (left, right) = ((u(&m) - u(&a)).abs(), (u(&b) - u(&m)).abs());
             if left.max(right) < 0.75 * total {
-                return Ok(None);
+                splits += 1;
+                if splits > 4 || total < JUMP_MIN {
+                    return Ok(None);
+                }
             }
             if left > right {
                 b = m;

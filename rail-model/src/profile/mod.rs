@@ -18,7 +18,8 @@
 //! * [`conicity`]: EN 15302 equivalent conicity (kinematic-motion
 //!   integration), the linear-regression and the harmonic-linearisation
 //!   values;
-//! * [`table`]: the nonlinear tables for time-domain simulation.
+//! * [`table`]: contact tables (geometry, Hertz ellipse per unit load and
+//!   Kalker's coefficients of every contact) for the nonlinear dynamics.
 //!
 //! # Profile coordinates
 //!
@@ -47,7 +48,7 @@ pub use geometry::{
 };
 pub use read::{builtin, builtin_names, load, read_file, ProfileError, ProfileOptions};
 pub use spline::CubicSpline;
-pub use table::{ContactTable, TableRow};
+pub use table::{Material, TableContact, TableError, TableOptions, TableState, WheelsetTable};
 
 /// Wheel or rail.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
