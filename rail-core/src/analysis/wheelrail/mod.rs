@@ -10,6 +10,11 @@
 //! model (the linear element, or tables from wheel and rail profiles with a
 //! named creep law) and is the one home of its kinematics and creepages.
 //!
+//! * [`profile`]: the contact from wheel and rail profiles (contact tables,
+//!   `rail_model::profile::table`), with [`normal`] (the normal forces from
+//!   the wheelset's vertical and roll equilibrium) and the creep laws of
+//!   [`creep`] (FASTSIM, Polach, Shen-Hedrick-Elkins).
+//!
 //! # Frame and signs
 //!
 //! The project frame: x forward (the direction of travel), y right, z down;
@@ -32,6 +37,10 @@
 //!   towards +y, vertical positive downwards.
 
 use rail_model::profile::Side;
+
+pub mod creep;
+pub mod normal;
+pub mod profile;
 
 /// Index of the left rail/wheel (negative y) in `[left, right]` arrays.
 pub const LEFT: usize = 0;

@@ -1,0 +1,259 @@
+//! The wheel-rail forces of one wheelset from its contact table (wheel and
+//! rail profiles) and a named creep law: the [`WheelRail`] of wheelsets
+//! whose `[[wheelset]]` names `profiles`.
+//!
+//! # Per contact
+//!
+//! Frame and signs of [`super`] (track-following frame x forward, y right,
+//! z down; side sign `s = -1` left, `+1` right). The wheelset's shift
+//! relative to each rail `y_s = y - u_s` (`u_s` that rail's lateral
+//! irregularity) selects that wheel's contacts from the table; the roll
+//! `phi(y - u_mean)` and its rate `phi' dy/dt` come from the mean. For each
+//! contact `i` with rolling radius `r_i`, contact angle `delta_i` and lever
+//! `(l_y, l_z)` from the axle centre (`l_z` the depth below the axle, about
+//! `r_i`), the wheel rolling at `Omega = v / r0` (`r0` the mean nominal
+//! radius), yaw `psi`, curvature `kappa` (the frame turns at `v kappa`):
+//!
+//! ```text
+//! xi_i   = (r0 - r_i) / r0 - l_y (psi' + v kappa) / v                 longitudinal
+//! eta_i  = (y'/v - psi l_z / r0 - phi' y' l_z / v) / cos(delta_i)       lateral, in the contact plane
+//! phi_i  = -s sin(delta_i) / r0 + (psi'/v + kappa - phi/r0) cos(delta_i)   spin [1/m]
+//! ```
+//!
+//! (the lateral slip of the wheel material at the contact over `v`, taken in
+//! the contact plane: the rigid-contact constraint makes the normal slip
+//! zero, hence `1/cos delta`; the spin is the wheel's angular velocity
+//! about the contact normal, the linear element's `phi_R,L` of
+//! docs/theory-contact.md section 7.2 without its small-angle steps). The
+//! normal forces come from [`super::normal`], the tangential forces
+//! `[T_x, T_y]` from the creep law with the contact's Hertz ellipse at its
+//! normal force (`a = a1 N^(1/3)`, `b = b1 N^(1/3)`) and Kalker's
+//! coefficients from the table; the two are iterated twice (the creep
+//! forces' vertical components change the normal forces).
+//!
+//! # On the wheelset
+//!
+//! The rail's force on the wheel at `i`, track frame:
+//! `F = N (0, -s sin delta, -cos delta) + T_x (1, 0, 0) + T_y (0, cos delta, -s sin delta)`;
+//! the yaw moment `M_z = sum x_i F_y,i - l_y,i F_x,i` with the contact's
+//! longitudinal position on the yawed wheel `x_i = -(l_y,i - s l_z,i tan
+//! delta_i) psi_rel,s` (`psi_rel,s = psi - u_s'/v`, the yaw relative to that
+//! rail; the contact of a yawed wheel moves along the rail, which gives the
+//! gravitational yaw stiffness), the roll moment `M_x = sum l_y F_z - l_z F_y`.
+//! The gravitational stiffness and the flange force are the lateral
+//! components of the normal forces: nothing else is added.
+//!
+//! # Options
+//!
+//! [`ContactModelOptions::roll_rate_creepage`] and
+//! [`ContactModelOptions::load_transfer`] can be turned off to pose the
+//! problem as the linear `[[wheelset]]` element does (it leaves out the
+//! roll-rate part of the lateral creepage and carries `W/2` on each wheel);
+//! the small-amplitude checks use that to compare like with like.
+
+use super::creep::{CreepInput, CreepLaw};
+use super::normal::{self, NormalContact, NormalOptions};
+use super::{ContactPoint, RailPositions, TrackLocal, WheelRail, WheelRailError, WheelsetForces, WheelsetMotion};
+use rail_model::profile::{Side, TableContact, WheelsetTable};
+use std::sync::Arc;
+
+/// What the profile contact includes (module docs).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactModelOptions {
+    /// The roll rate `phi' dy/dt` in the lateral creepage.
+    pub roll_rate_creepage: bool,
+    /// Load transfer between the wheels from the roll equilibrium.
+    pub load_transfer: bool,
+}
+
+impl Default for ContactModelOptions {
+    /// Both on.
+    fn default() -> Self {
+        ContactModelOptions { roll_rate_creepage: true, load_transfer: true }
+    }
+}
+
+impl ContactModelOptions {
+    /// The assumptions of the linear `[[wheelset]]` element: both off.
+    pub const LINEAR_ELEMENT: ContactModelOptions =
+        ContactModelOptions { roll_rate_creepage: false, load_transfer: false };
+}
+
+/// The profile contact of one wheelset (module docs).
+#[derive(Clone, Debug)]
+pub struct ProfileWheelRail {
+    /// The contact table of the wheelset's profiles.
+    pub table: Arc<WheelsetTable>,
+    /// The creep law.
+    pub law: CreepLaw,
+    /// Friction coefficient.
+    pub mu: f64,
+    /// The vertical load the rails carry, `W` [N] (axle load).
+    pub axle_load_n: f64,
+    /// What is included.
+    pub options: ContactModelOptions,
+    /// Table source for the name.
+    label: String,
+}
+
+impl ProfileWheelRail {
+    /// The profile contact with its table, law, friction and axle load.
+    pub fn new(
+        table: Arc<WheelsetTable>,
+        law: CreepLaw,
+        mu: f64,
+        axle_load_n: f64,
+        options: ContactModelOptions,
+    ) -> Result<Self, WheelRailError> {
+        if !(mu.is_finite() && mu > 0.0) {
+            return Err(WheelRailError::OutOfRange(format!("friction coefficient mu = {mu}: expected > 0")));
+        }
+        if !(axle_load_n.is_finite() && axle_load_n > 0.0) {
+            return Err(WheelRailError::OutOfRange(format!("axle load W = {axle_load_n} N: expected > 0")));
+        }
+        let label = table.source.clone();
+        Ok(ProfileWheelRail { table, law, mu, axle_load_n, options, label })
+    }
+
+    fn r0(&self) -> f64 {
+        0.5 * (self.table.nominal_radius_m[0] + self.table.nominal_radius_m[1])
+    }
+}
+
+/// One contact while the forces are formed.
+struct Work {
+    side: usize,
+    c: TableContact,
+    lever: (f64, f64),
+    creepage: [f64; 3],
+    psi_rel: f64,
+    lateral_offset: f64,
+}
+
+impl WheelRail for ProfileWheelRail {
+    fn name(&self) -> String {
+        format!("profiles {}, {}, mu = {}", self.label, self.law.name(), self.mu)
+    }
+
+    fn forces(
+        &self,
+        m: &WheelsetMotion,
+        rails: &RailPositions,
+        track: &TrackLocal,
+        v: f64,
+    ) -> Result<WheelsetForces, WheelRailError> {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(WheelRailError::OutOfRange(format!("speed {v} m/s: the creepages need v > 0")));
+        }
+        for (what, x) in [("y", m.y), ("dy", m.dy), ("yaw", m.yaw), ("dyaw", m.dyaw)] {
+            if !x.is_finite() {
+                return Err(WheelRailError::NotFinite(what));
+            }
+        }
+        let out = |y: f64| {
+            let (lo, hi) = self.table.range();
+            WheelRailError::OutOfRange(format!(
+                "lateral shift {:.3} mm outside the contact table ({:.3} .. {:.3} mm): the flange climbs or the \
+                 profiles end",
+                y * 1e3,
+                lo * 1e3,
+                hi * 1e3
+            ))
+        };
+        let ym = m.y - rails.alignment_m();
+        let mean = self.table.at(ym).ok_or_else(|| out(ym))?;
+        let (phi, dphi) = (mean.roll_rad, mean.roll_slope_rad_m * m.dy);
+        let r0 = self.r0();
+        let kappa = track.curvature_1_m;
+        let mut work: Vec<Work> = Vec::with_capacity(4);
+        for side in 0..2 {
+            let sg = if side == 0 { -1.0 } else { 1.0 };
+            let ys = m.y - rails.lateral_m[side];
+            let st = self.table.at(ys).ok_or_else(|| out(ys))?;
+            let psi_rel = m.yaw - rails.lateral_rate_m_s[side] / v;
+            for c in st.contacts[side].iter().flatten() {
+                let ly = c.track_y_m - ys;
+                let lz = c.track_z_m - st.axle_z_m;
+                let (sd, cd) = c.contact_angle_rad.sin_cos();
+                let xi = (r0 - c.rolling_radius_m) / r0 - ly * (m.dyaw + v * kappa) / v;
+                let roll_rate = if self.options.roll_rate_creepage { dphi * lz / v } else { 0.0 };
+                let eta = (m.dy / v - m.yaw * lz / r0 - roll_rate) / cd;
+                let spin = -sg * sd / r0 + (m.dyaw / v + kappa - phi / r0) * cd;
+                work.push(Work {
+                    side,
+                    c: *c,
+                    lever: (ly, lz),
+                    creepage: [xi, eta, spin],
+                    psi_rel,
+                    lateral_offset: rails.lateral_m[side],
+                });
+            }
+        }
+        let material = self.table.material;
+        let g = material.shear_modulus_pa();
+        let mut nc: Vec<NormalContact> = work
+            .iter()
+            .map(|w| NormalContact {
+                side: w.side,
+                gap_m: w.c.gap_m,
+                angle_rad: w.c.contact_angle_rad,
+                approach1: w.c.approach1,
+                lever_y_m: w.lever.0,
+                lever_z_m: w.lever.1,
+                creep_y_n: 0.0,
+            })
+            .collect();
+        let nopts = NormalOptions { load_transfer: self.options.load_transfer };
+        let mut creep = vec![[0.0f64; 2]; work.len()];
+        let mut sol = normal::solve(&nc, self.axle_load_n, nopts);
+        for pass in 0..2 {
+            for (k, w) in work.iter().enumerate() {
+                let n = sol.normal_n[k];
+                let (a, b) = w.c.semi_axes(n);
+                let input = CreepInput {
+                    creepage: w.creepage,
+                    a_m: a,
+                    b_m: b,
+                    normal_n: n,
+                    mu: self.mu,
+                    shear_modulus_pa: g,
+                    kalker: w.c.kalker,
+                };
+                creep[k] = self.law.forces(&input);
+                nc[k].creep_y_n = creep[k][1];
+            }
+            if pass == 0 {
+                sol = normal::solve(&nc, self.axle_load_n, nopts);
+            }
+        }
+        let mut f = WheelsetForces::default();
+        for (k, w) in work.iter().enumerate() {
+            let n = sol.normal_n[k];
+            let [tx, ty] = creep[k];
+            let (fy, fz) = nc[k].force(n);
+            let sg = if w.side == 0 { -1.0 } else { 1.0 };
+            let (ly, lz) = w.lever;
+            let x = -(ly - sg * lz * w.c.contact_angle_rad.tan()) * w.psi_rel;
+            f.force_y_n += fy;
+            f.force_z_n += fz;
+            f.moment_z_n_m += x * fy - ly * tx;
+            f.moment_x_n_m += ly * fz - lz * fy;
+            let [xi, eta, _] = w.creepage;
+            f.contacts.push(ContactPoint {
+                side: if w.side == 0 { Side::Left } else { Side::Right },
+                normal_force_n: n,
+                contact_angle_rad: w.c.contact_angle_rad,
+                rolling_radius_m: w.c.rolling_radius_m,
+                lateral_position_m: w.c.track_y_m + w.lateral_offset,
+                creepage: w.creepage,
+                creep_force_n: [tx, ty],
+                force_track_n: [tx, fy, fz],
+                wear_number_n: (tx * xi).abs() + (ty * eta).abs(),
+            });
+        }
+        if !(f.force_y_n.is_finite() && f.moment_z_n_m.is_finite() && f.force_z_n.is_finite()) {
+            return Err(WheelRailError::NotFinite("contact force"));
+        }
+        Ok(f)
+    }
+}
