@@ -221,20 +221,26 @@ impl RollMode {
 #[derive(Clone, Debug, PartialEq)]
 pub struct SearchOptions {
     /// Intervals of the coarse scan whose gap may come within this of the
-    /// lowest sample (mm) are resolved at 1/8 of the step.
+    /// lowest sample (mm) are resolved at 1/`fine_divisions` of the step.
     pub refine_band: f64,
     /// Step of the coarse scan of the gap over the wheel, mm. Near the lowest
-    /// gap the scan is 8 times finer (and intervals where `g''` changes sign
+    /// gap the scan is `fine_divisions` times finer (and intervals where `g''` changes sign
     /// are halved twice more); two local minima closer than that may be seen
     /// as one.
     pub scan_step: f64,
     /// How the roll is found.
     pub roll: RollMode,
+    /// Subdivisions of a coarse interval near the lowest gap (the fine
+    /// rescan): 4, i.e. 0.25 mm at the 1 mm step. 8 (the value until
+    /// issue 21) gave the same states to 1e-11 mm and the same jumps on
+    /// S1002/UIC60 (2,000 shifts) and EN 15302 case E1 (1,361 shifts, 32
+    /// jumps) with 27 % more gap evaluations; 2 moved a jump.
+    pub fine_divisions: usize,
 }
 
 impl Default for SearchOptions {
     fn default() -> Self {
-        SearchOptions { scan_step: 1.0, refine_band: 0.05, roll: RollMode::Equilibrium }
+        SearchOptions { scan_step: 1.0, refine_band: 0.05, roll: RollMode::Equilibrium, fine_divisions: 4 }
     }
 }
 
@@ -700,11 +706,12 @@ impl ContactGeometry {
                     continue;
                 }
                 let mut p = a;
-                for j in 1..=8 {
-                    let q = if j == 8 {
+                let nf = self.options.fine_divisions.max(1);
+                for j in 1..=nf {
+                    let q = if j == nf {
                         b
                     } else {
-                        let u = a.0 + h * j as f64 / 8.0;
+                        let u = a.0 + h * j as f64 / nf as f64;
                         match self.gap(s, y, cs, u) {
                             Some(e) => (u, e),
                             None => continue,
