@@ -1,16 +1,12 @@
-//! `rail.contact`: the profile contact geometry of `rail contact`
-//! (`rail_core::inputs::profile::report::contact_report`) as numpy arrays.
-//! The library works in mm; the package is SI, so every length is
-//! returned in m (the library's mm value divided by 1000) and angles in rad.
+//! `rail.contact`: the profile contact geometry of `rail contact --json`
+//! (`rail_core::jobs::contact`, SI: lengths in m, angles in rad) as a dict.
 
 use crate::{to_dict, RailError, Spec};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use rail_core::export::Arrays;
-use rail_core::inputs::profile::geometry::ContactState;
 use rail_core::inputs::profile::read::{load, ProfileError as IrProfileError};
-use rail_core::inputs::profile::report::{contact_report, ContactReport, ContactRequest};
-use rail_core::inputs::profile::{builtin_names, ProfileKind, ProfileOptions, TrackGeometry, WheelsetGeometry};
+use rail_core::inputs::profile::report::ContactRequest;
+use rail_core::inputs::profile::{builtin_names, ProfileKind, ProfileOptions, RollMode, TrackGeometry, WheelsetGeometry};
 use rail_core::units::{parse_length, parse_ratio};
 
 pyo3::create_exception!(
@@ -78,12 +74,22 @@ fn profile_err(e: &IrProfileError) -> PyErr {
     })
 }
 
+/// The profiles and radii of one side that differ from both sides'
+/// (`--left-wheel`, `--right-rail`, `--left-radius`, ... of the CLI).
+struct Sides<'a> {
+    wheel: [Option<&'a str>; 2],
+    rail: [Option<&'a str>; 2],
+    radius: [Option<&'a Spec>; 2],
+}
+
 /// The request of `rail contact` from the keyword arguments (the CLI's
 /// defaults where None).
 #[allow(clippy::too_many_arguments)]
 fn request(
     wheel: &str,
     rail: &str,
+    sides: &Sides,
+    roll: &str,
     gauge: Option<&Spec>,
     gauge_height: Option<&Spec>,
     inclination: Option<&Spec>,
@@ -97,23 +103,32 @@ fn request(
     points: usize,
     smoothing: f64,
     mirror_y: bool,
+    mirror_z: bool,
     unit: Option<&Spec>,
 ) -> PyResult<ContactRequest> {
     let profile = ProfileOptions {
         length_unit_mm: unit.map(|u| mm("unit", Some(u), "")).transpose()?,
         mirror_y,
+        mirror_z,
         smoothing,
         rail_cant: angle("rail_cant", rail_cant, None)?,
         ..ProfileOptions::default()
     };
     let r = mm("radius", radius, "460mm")?;
+    let side_r = |i: usize, what: &str| sides.radius[i].map_or(Ok(r), |x| mm(what, Some(x), ""));
+    let roll = match roll.trim() {
+        "equilibrium" => RollMode::Equilibrium,
+        "zero" => RollMode::Zero,
+        o => return Err(RailError::new_err(format!("roll '{o}': expected 'equilibrium' or 'zero'"))),
+    };
+    let owned = |s: [Option<&str>; 2]| s.map(|x| x.map(str::to_string));
     let defaults = ContactRequest::default();
     Ok(ContactRequest {
         wheel: wheel.to_string(),
         rail: rail.to_string(),
-        side_wheel: defaults.side_wheel,
-        side_rail: defaults.side_rail,
-        roll: defaults.roll,
+        side_wheel: owned(sides.wheel),
+        side_rail: owned(sides.rail),
+        roll,
         base: None,
         profile,
         track: TrackGeometry {
@@ -124,7 +139,7 @@ fn request(
         wheelset: WheelsetGeometry {
             back_to_back: mm("back_to_back", back_to_back, "1360mm")?,
             flange_back: mm("flange_back", flange_back, "-70mm")?,
-            nominal_radius: [r, r],
+            nominal_radius: [side_r(0, "left_radius")?, side_r(1, "right_radius")?],
         },
         shift: mm("shift", shift, "12mm")?,
         points,
@@ -136,79 +151,7 @@ fn request(
     })
 }
 
-/// The report as arrays: lengths in m (mm / 1000), angles in rad.
-fn arrays(r: &ContactReport) -> Arrays {
-    let m = |x: f64| x / 1000.0;
-    let st = r.sweep.ordered_states();
-    let col = |f: &dyn Fn(&ContactState) -> f64| st.iter().map(|s| f(s)).collect::<Vec<f64>>();
-    let mut a = Arrays::new();
-    a.text("wheel", &r.wheels[1].name)
-        .text("rail", &r.rails[1].name)
-        .text("wheel_source", &r.wheels[1].source)
-        .text("rail_source", &r.rails[1].source);
-    let notes: Vec<&String> = r.wheels[1].notes.iter().chain(&r.rails[1].notes).chain(&r.geometry.notes).collect();
-    a.texts("notes", &notes);
-    let t = &r.request.track;
-    a.scalar("gauge_m", m(t.gauge))
-        .scalar("gauge_height_m", m(t.gauge_height))
-        .scalar("inclination", t.inclination.tan());
-    a.vector("nominal_radius_m", &r.geometry.nominal_radius().map(m));
-    // The states over the shifts, the jumps' two sides included.
-    a.vector("y_m", &col(&|s| m(s.y)))
-        .vector("delta_r_m", &col(&|s| m(s.delta_r())))
-        .vector("roll_rad", &col(&|s| s.roll))
-        .vector("axle_z_m", &col(&|s| m(s.axle_z)))
-        .vector("contact_angle_left_rad", &col(&|s| s.left.contact_angle))
-        .vector("contact_angle_right_rad", &col(&|s| s.right.contact_angle))
-        .vector("wheel_u_left_m", &col(&|s| m(s.left.wheel_u)))
-        .vector("wheel_u_right_m", &col(&|s| m(s.right.wheel_u)))
-        .vector("rail_v_left_m", &col(&|s| m(s.left.rail_v)))
-        .vector("rail_v_right_m", &col(&|s| m(s.right.rail_v)));
-    let j = &r.sweep.jumps;
-    let jc =
-        |f: &dyn Fn(&rail_core::inputs::profile::geometry::ContactJump) -> f64| j.iter().map(f).collect::<Vec<_>>();
-    a.texts("jump_side", &j.iter().map(|j| j.side.name()).collect::<Vec<_>>())
-        .vector("jump_y_m", &jc(&|j| m(j.y)))
-        .vector("jump_delta_r_before_m", &jc(&|j| m(j.before.delta_r())))
-        .vector("jump_delta_r_after_m", &jc(&|j| m(j.after.delta_r())))
-        .vector("jump_wheel_u_before_m", &jc(&|j| m(j.before.side(j.side).wheel_u)))
-        .vector("jump_wheel_u_after_m", &jc(&|j| m(j.after.side(j.side).wheel_u)))
-        .vector("jump_rail_v_before_m", &jc(&|j| m(j.before.side(j.side).rail_v)))
-        .vector("jump_rail_v_after_m", &jc(&|j| m(j.after.side(j.side).rail_v)))
-        .vector("jump_contact_angle_before_rad", &jc(&|j| j.before.side(j.side).contact_angle))
-        .vector("jump_contact_angle_after_rad", &jc(&|j| j.after.side(j.side).contact_angle));
-    // Conicity per amplitude by each method; NaN (and the reason in
-    // `conicity_errors`) where the amplitude leaves the lateral range.
-    let cc = |f: &dyn Fn(&rail_core::inputs::profile::conicity::Conicity) -> f64| {
-        r.conicity.iter().map(|(_, c)| c.computed().map_or(f64::NAN, f)).collect::<Vec<_>>()
-    };
-    a.vector("amplitudes_m", &r.conicity.iter().map(|(x, _)| m(*x)).collect::<Vec<_>>())
-        .vector("conicity_en15302", &cc(&|c| c.tan_gamma_e))
-        .vector("conicity_regression", &cc(&|c| c.regression))
-        .vector("conicity_harmonic", &cc(&|c| c.harmonic))
-        .vector("wavelength_m", &cc(&|c| m(c.wavelength)))
-        .vector("conicity_centre_m", &cc(&|c| m(c.centre)))
-        .texts(
-            "conicity_errors",
-            &r.conicity.iter().map(|(_, c)| c.reason().unwrap_or_default().to_string()).collect::<Vec<_>>(),
-        );
-    let Ok(p) = &r.parameters else {
-        return a;
-    };
-    a.scalar("amplitude_m", m(p.amplitude))
-        .scalar("lambda_e", p.conicity.tan_gamma_e)
-        .scalar("lambda_e_regression", p.conicity.regression)
-        .scalar("lambda_e_harmonic", p.conicity.harmonic)
-        .scalar("sigma", p.sigma)
-        .scalar("epsilon", p.epsilon)
-        .scalar("delta_0_rad", p.delta_0)
-        .scalar("k_grav_per_load_per_m", p.k_grav_per_load)
-        .scalar("l0_m", m(p.l0))
-        .scalar("r0_m", m(p.r0));
-    a
-}
-
-/// Wheel-rail contact geometry of a symmetric wheelset on its track, as
+/// Wheel-rail contact geometry of a wheelset on its track, as
 /// `rail contact WHEEL RAIL --json`: the rolling-radius difference, contact
 /// angles, roll and contact points over the lateral shifts, the
 /// contact-point jumps, the equivalent conicity at each of `amplitudes`
@@ -224,20 +167,29 @@ fn arrays(r: &ContactReport) -> Arrays {
 /// `points` steps), amplitudes 1..6 mm. `inclination` and `rail_cant`:
 /// a slope (0.025) or a string (`"1:40"`, the default inclination).
 /// `smoothing`: spline parameter [mm^3] for measured profiles. `unit`: the
-/// length unit of two-column files (default mm).
+/// length unit of two-column files (default mm). `left_wheel`,
+/// `right_wheel`, `left_rail`, `right_rail`, `left_radius`, `right_radius`:
+/// another profile or nominal radius on one side (EN 15302 cases E5-E9).
+/// `roll`: `"equilibrium"` (solved, both wheels touch) or `"zero"` (held:
+/// the EN 15302 Annex E reference convention). `mirror_z`: profile files
+/// with z upwards (the EN 15302 reference profiles).
 ///
-/// Returns a dict, lengths in m and angles in rad: `y_m`, `delta_r_m`,
-/// `roll_rad`, `axle_z_m`, `contact_angle_left_rad`,
-/// `contact_angle_right_rad`, `wheel_u_*_m`, `rail_v_*_m` (one per shift);
-/// `jump_side`, `jump_y_m`, `jump_*_before/after_*`; `amplitudes_m`,
-/// `conicity_en15302`, `conicity_regression`, `conicity_harmonic`,
-/// `wavelength_m`, `conicity_centre_m`, `conicity_errors`; `lambda_e`,
-/// `sigma`, `epsilon`, `delta_0_rad`, `k_grav_per_load_per_m`, `l0_m`,
-/// `r0_m` at `amplitude_m`. Raises `rail.ProfileError` (with file, line,
-/// column) for a profile that cannot be read, `rail.RailError` otherwise.
+/// Returns the dict of `rail contact --json` (SI: lengths in m, angles in
+/// rad): `y_m`, `delta_r_m`, `roll_rad`, `axle_z_m`,
+/// `contact_angle_left_rad`, `contact_angle_right_rad`, `wheel_u_*_m`,
+/// `rail_v_*_m` (one per shift); `jumps` (`side`, `y_m`, `delta_r_m`, ...:
+/// before and after); `conicity` (`amplitude_m`, `en15302`, `regression`,
+/// `harmonic`, `wavelength_m`, `centre_m`, `no_oscillation`,
+/// `smallest_amplitude_m`, `error`; NaN where an amplitude has none);
+/// `parameters` (`lambda_e`, `sigma`, `epsilon`, `delta_0_rad`,
+/// `k_grav_per_load_per_m`, `l0_m`, `r0_m` at `amplitude_m`; None with
+/// `parameters_error` when that amplitude has no kinematic oscillation);
+/// `left`, `right` (each side's profiles and sources), `roll`. Raises
+/// `rail.ProfileError` (with file, line, column) for a profile that cannot
+/// be read, `rail.RailError` otherwise.
 #[pyfunction]
 #[allow(clippy::too_many_arguments)]
-#[pyo3(signature = (wheel = "s1002", rail = "uic60", gauge = None, gauge_height = None, inclination = None, rail_cant = None, back_to_back = None, flange_back = None, radius = None, amplitude = None, amplitudes = None, shift = None, points = 2001, smoothing = 0.0, mirror_y = false, unit = None))]
+#[pyo3(signature = (wheel = "s1002", rail = "uic60", gauge = None, gauge_height = None, inclination = None, rail_cant = None, back_to_back = None, flange_back = None, radius = None, amplitude = None, amplitudes = None, shift = None, points = 2001, smoothing = 0.0, mirror_y = false, unit = None, left_wheel = None, right_wheel = None, left_rail = None, right_rail = None, left_radius = None, right_radius = None, roll = "equilibrium", mirror_z = false))]
 pub(crate) fn contact<'py>(
     py: Python<'py>,
     wheel: &str,
@@ -256,10 +208,25 @@ pub(crate) fn contact<'py>(
     smoothing: f64,
     mirror_y: bool,
     unit: Option<Spec>,
+    left_wheel: Option<&str>,
+    right_wheel: Option<&str>,
+    left_rail: Option<&str>,
+    right_rail: Option<&str>,
+    left_radius: Option<Spec>,
+    right_radius: Option<Spec>,
+    roll: &str,
+    mirror_z: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let sides = Sides {
+        wheel: [left_wheel, right_wheel],
+        rail: [left_rail, right_rail],
+        radius: [left_radius.as_ref(), right_radius.as_ref()],
+    };
     let req = request(
         wheel,
         rail,
+        &sides,
+        roll,
         gauge.as_ref(),
         gauge_height.as_ref(),
         inclination.as_ref(),
@@ -273,20 +240,25 @@ pub(crate) fn contact<'py>(
         points,
         smoothing,
         mirror_y,
+        mirror_z,
         unit.as_ref(),
     )?;
-    let report = py.detach(|| contact_report(&req));
+    let report = py.detach(|| rail_core::jobs::contact::run(&req));
     match report {
-        Ok(r) => to_dict(py, &arrays(&r)),
+        Ok(r) => to_dict(py, &r),
         Err(msg) => {
             // contact_report gives the message only; a profile that does
             // not load is read again for its structured error (file, line, column).
-            for (name, kind) in [(&req.wheel, ProfileKind::Wheel), (&req.rail, ProfileKind::Rail)] {
+            let named = [(Some(&req.wheel), ProfileKind::Wheel), (Some(&req.rail), ProfileKind::Rail)]
+                .into_iter()
+                .chain(req.side_wheel.iter().map(|w| (w.as_ref(), ProfileKind::Wheel)))
+                .chain(req.side_rail.iter().map(|r| (r.as_ref(), ProfileKind::Rail)));
+            for (name, kind) in named.filter_map(|(n, k)| n.map(|n| (n, k))) {
                 if let Err(e) = load(name, None, Some(kind), &req.profile) {
                     return Err(profile_err(&e));
                 }
             }
-            Err(RailError::new_err(msg))
+            Err(RailError::new_err(msg.to_string()))
         }
     }
 }

@@ -14,25 +14,25 @@ fn contact_json_has_jumps_conicity_parameters_and_plots() {
     let dir = tmp("contact-json");
     let out = dir.to_string_lossy().into_owned();
     let v = json(&["contact", "s1002", "uic60", "--json", "--out", &out]);
-    let jumps: Vec<f64> = v["jumps"].as_array().expect("jumps").iter().filter_map(|j| j["y_mm"].as_f64()).collect();
+    let jumps: Vec<f64> =
+        v["jumps"].as_array().expect("jumps").iter().filter_map(|j| j["y_m"].as_f64().map(|y| y * 1e3)).collect();
     assert_eq!(jumps.len(), 6, "{jumps:?}");
     assert!((jumps[3] - 0.2080).abs() < 1e-3 && (jumps[5] - 6.2504).abs() < 1e-3, "{jumps:?}");
     let c3 =
-        v["conicity"].as_array().expect("conicity").iter().find(|c| c["amplitude_mm"] == 3.0).expect("3 mm").clone();
+        v["conicity"].as_array().expect("conicity").iter().find(|c| c["amplitude_m"] == 0.003).expect("3 mm").clone();
     assert!((c3["en15302"].as_f64().expect("en15302") - LAMBDA_3MM).abs() < 5e-4, "{c3}");
     let p = &v["parameters"];
     assert_eq!(p["lambda_e"], c3["en15302"]);
     assert!(p["sigma"].as_f64().expect("sigma") > 0.0 && p["epsilon"].as_f64().expect("epsilon") > 0.0);
     // The shifts: y from -12 to 12 mm, Delta r odd.
-    let y = v["shifts"]["y_mm"].as_array().expect("y");
-    let dr = v["shifts"]["delta_r_mm"].as_array().expect("dr");
+    let y = v["y_m"].as_array().expect("y");
+    let dr = v["delta_r_m"].as_array().expect("dr");
     assert_eq!(y.len(), dr.len());
     let (first, last) = (dr[0].as_f64().expect("dr"), dr[dr.len() - 1].as_f64().expect("dr"));
-    assert!((first + last).abs() < 1e-9 && last > 20.0, "{first} {last}");
-    for f in v["plots"].as_array().expect("plots") {
-        let path = f.as_str().expect("path");
-        let svg = std::fs::read_to_string(path).expect("plot written");
-        assert!(svg.starts_with("<svg"), "{path}");
+    assert!((first + last).abs() < 1e-12 && last > 0.020, "{first} {last}");
+    for f in ["delta_r.svg", "contact_angles.svg", "roll.svg", "profiles.svg"] {
+        let svg = std::fs::read_to_string(dir.join(f)).expect("plot written");
+        assert!(svg.starts_with("<svg"), "{f}");
     }
     assert!(dir.join("contact.csv").exists() && dir.join("delta_r.svg").exists());
     assert!(assert_layout_ok(&[&dir]) >= 3, "the contact plots pass the layout checks");
@@ -185,17 +185,22 @@ fn en15302_hollow_wheel_reports_no_oscillation_per_amplitude_and_computes_the_re
     // to 1.7 mm); 2 and 3 mm are computed (reference 0.293 and 0.489, band
     // +-0.05: models/profiles/en15302/ben_E4.dat). The command does not fail.
     let dir = tmp("contact-e4");
-    let v = en15302(&["RUIC519I.dat", "--amplitudes", "1mm,2mm,3mm"], &dir.to_string_lossy());
+    let v = en15302(&["RUIC519I.dat", "--amplitudes", "1mm,2mm,3mm", "--amplitude", "1mm"], &dir.to_string_lossy());
     let c = v["conicity"].as_array().expect("conicity");
     assert_eq!(c.len(), 3, "{c:?}");
     assert_eq!(c[0]["no_oscillation"], true, "{}", c[0]);
-    let smallest = c[0]["smallest_amplitude_mm"].as_f64().expect("smallest");
+    let smallest = c[0]["smallest_amplitude_m"].as_f64().expect("smallest") * 1e3;
     assert!((smallest - 1.7).abs() < 0.1, "{smallest}");
+    assert!(c[0]["en15302"].is_null() && c[0]["error"].is_string(), "{}", c[0]);
+    // The model parameters at 1 mm do not exist either: null, with the reason.
+    assert!(v["parameters"].is_null(), "{}", v["parameters"]);
+    assert!(v["parameters_error"].as_str().expect("reason").contains("1 mm"), "{}", v["parameters_error"]);
     for (row, want) in [(&c[1], 0.293), (&c[2], 0.489)] {
         let t = row["en15302"].as_f64().expect("computed");
         assert!((t - want).abs() < 0.05, "{row}");
     }
     assert_eq!(v["roll"], "zero");
+    assert_eq!(c[1]["no_oscillation"], false);
 }
 
 #[test]
@@ -207,11 +212,11 @@ fn en15302_mixed_pair_and_radii_from_the_cli() {
     let v = en15302(&["RUIC519A.dat", "--left-wheel", "@RUIC519B.dat", "--amplitudes", "3mm"], &out);
     let t = v["conicity"][0]["en15302"].as_f64().expect("E9");
     assert!((t - 0.132).abs() < 0.05, "{t}");
-    assert!(v["left"]["wheel"]["name"].as_str().expect("name").contains("RUIC519B"), "{}", v["left"]);
+    assert!(v["left"]["wheel"].as_str().expect("name").contains("RUIC519B"), "{}", v["left"]);
     let v = en15302(&["RUIC519A.dat", "--left-radius", "459mm", "--amplitudes", "3mm"], &out);
     let t = v["conicity"][0]["en15302"].as_f64().expect("E5");
     assert!((t - 0.261).abs() < 0.05, "{t}");
-    assert_eq!(v["wheelset"]["nominal_radius_mm"][0], 459.0);
+    assert_eq!(v["nominal_radius_m"][0], 0.459);
     // The centre of the motion moves with the radius difference: Delta r(0) = +1 mm.
-    assert!(v["conicity"][0]["centre_mm"].as_f64().expect("centre") < -1.0, "{}", v["conicity"][0]);
+    assert!(v["conicity"][0]["centre_m"].as_f64().expect("centre") < -1e-3, "{}", v["conicity"][0]);
 }

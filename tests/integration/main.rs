@@ -4,11 +4,14 @@
 
 mod cli;
 mod cli_export;
+mod cli_fit;
 mod cli_outputs;
 mod cli_response;
 mod cli_simulate;
 mod cli_stability;
+mod cli_views;
 mod contact;
+mod docs;
 mod generated;
 mod robustness;
 mod ui;

@@ -24,6 +24,7 @@
 //! so.
 
 pub mod discretize;
+pub mod elements;
 pub mod job;
 pub mod linear;
 pub mod nonlinear;
@@ -60,9 +61,6 @@ pub enum SimulationError {
     #[error("{0}")]
     /// A comfort evaluation of the records failed.
     Comfort(#[from] crate::comfort_time::ComfortError),
-    #[error("{0}")]
-    /// A plot could not be drawn or written.
-    Plot(#[from] crate::report::plot::PlotError),
     #[error("linear critical speed: {0}")]
     /// The linear stability sweep beside the ramp failed.
     Stability(#[from] Box<crate::stability::StabilityError>),
@@ -154,7 +152,7 @@ pub fn simulate_linear(
     geometry: &InputGeometry,
     req: &LinearRequest,
 ) -> Result<TimeHistory, SimulationError> {
-    simulate_linear_with(sys, geometry, req, Dyn(2 * sys.ndof()), Dyn(sys.ninput()))
+    simulate_linear_with(sys, geometry, req, Dyn(sys.nstate()), Dyn(sys.ninput()))
 }
 
 /// Simulates `sys` (`M q'' + C q' + K q = B u + B_rate u'` at the request's
@@ -237,7 +235,9 @@ mod tests {
         let spectrum = TrackSpectrum::by_name("erri-high-alignment").expect("spectrum");
         let spec = SynthesisSpec {
             band: (0.05, 0.3),
-            length_m: 100.0,
+            // 16384 samples: the period any FFT length allows, kept from
+            // the radix-2 days so that the expected values stay those measured.
+            length_m: 16384.0 * v * 1e-3,
             step_m: v * 1e-3,
             amplitudes: Amplitudes::Deterministic,
             seed: 4,
@@ -340,7 +340,8 @@ mod monte_carlo {
         let h = 1e-3;
         let spec = |amplitudes, seed| SynthesisSpec {
             band: (grid.start_hz / v, grid.stop_hz / v),
-            length_m: 60.0 * v,
+            // T = 65.536 s (2^16 steps), the period of the documented measurements.
+            length_m: 65_536.0 * v * h,
             step_m: v * h,
             amplitudes,
             seed,
