@@ -163,7 +163,7 @@ pub fn run(a: &ContactArgs) -> anyhow::Result<()> {
     };
     let c = rail_core::jobs::contact::run(&req)?;
     let report = &c.report;
-    let plots = report.write_plots(&a.out, a.png)?;
+    let plots = rail_core::report::figures::write_all(&a.out, rail_core::report::figures::contact(&c), a.png)?;
     let csv = report.csv();
     let csv_path = a.out.join("contact.csv");
     std::fs::write(&csv_path, &csv).with_context(|| format!("cannot write '{}'", csv_path.display()))?;

@@ -468,6 +468,89 @@ pub fn fit(r: &crate::jobs::fit::FitResult) -> Vec<(String, Plot)> {
     vec![("residuals.svg".into(), residuals), ("singular_values.svg".into(), singular)]
 }
 
+/// The plots of `rail contact` (lengths mm, angles deg, as the profile
+/// files): `delta_r.svg` (Delta r(y) with the contact-point jumps),
+/// `contact_angles.svg`, `roll.svg`, `contact_points.svg` (positions on
+/// wheel and rail: the jumps show), `conicity.svg` (the three methods over
+/// the amplitudes that have an oscillation) and `profiles.svg` (the right
+/// wheel and rail of the centred wheelset with the contact point).
+pub fn contact(c: &crate::jobs::contact::Contact) -> Vec<(String, Plot)> {
+    use crate::inputs::profile::geometry::{ContactState, Side};
+    let r = &c.report;
+    let title = r.short_label();
+    let jumps = |f: &dyn Fn(&ContactState) -> f64| -> Vec<(f64, f64)> {
+        r.sweep.jumps.iter().flat_map(|j| [(j.before.y, f(&j.before)), (j.after.y, f(&j.after))]).collect()
+    };
+    let deg = 1.0_f64.to_degrees();
+    let mut plots = vec![
+        (
+            "delta_r.svg".to_string(),
+            Plot::new(
+                format!("Rolling-radius difference: {title}"),
+                "lateral shift y [mm]",
+                "Delta r = r_R - r_L [mm]",
+            )
+            .with(Series::line("Delta r", r.sweep.samples(|s| s.delta_r())))
+            .with(Series::scatter("contact-point jumps", jumps(&|s| s.delta_r()))),
+        ),
+        (
+            "contact_angles.svg".to_string(),
+            Plot::new(format!("Contact angles: {title}"), "lateral shift y [mm]", "contact angle [deg]")
+                .with(Series::line("left", r.sweep.samples(|s| s.left.contact_angle * deg)))
+                .with(Series::line("right", r.sweep.samples(|s| s.right.contact_angle * deg))),
+        ),
+        (
+            "roll.svg".to_string(),
+            Plot::new(format!("Wheelset roll: {title}"), "lateral shift y [mm]", "roll [mrad] (right side down +)")
+                .with(Series::line("roll", r.sweep.samples(|s| s.roll * 1000.0))),
+        ),
+        (
+            "contact_points.svg".to_string(),
+            Plot::new(format!("Contact points: {title}"), "lateral shift y [mm]", "position on the profile [mm]")
+                .with(Series::line("right wheel u", r.sweep.samples(|s| s.right.wheel_u)))
+                .with(Series::line("right rail v", r.sweep.samples(|s| s.right.rail_v)))
+                .with(Series::line("left wheel u", r.sweep.samples(|s| s.left.wheel_u)))
+                .with(Series::line("left rail v", r.sweep.samples(|s| s.left.rail_v))),
+        ),
+    ];
+    let ok: Vec<_> = r.conicity.iter().filter_map(|(a, c)| c.computed().map(|c| (*a, c))).collect();
+    if !ok.is_empty() {
+        plots.push((
+            "conicity.svg".to_string(),
+            Plot::new(format!("Equivalent conicity: {title}"), "amplitude [mm]", "tan gamma_e [-]")
+                .with(Series::line("EN 15302 integration", ok.iter().map(|(a, c)| (*a, c.tan_gamma_e)).collect()))
+                .with(Series::line("linear regression", ok.iter().map(|(a, c)| (*a, c.regression)).collect()))
+                .with(Series::line("harmonic linearisation", ok.iter().map(|(a, c)| (*a, c.harmonic)).collect())),
+        ));
+    }
+    // The right wheel and rail at y = 0 in track coordinates (z up in the
+    // plot: -Z), with the contact point.
+    let g = &r.geometry;
+    let pl = g.placement();
+    let rail_pts: Vec<(f64, f64)> =
+        g.rail(Side::Right).points.iter().map(|p| (pl.rail_origin[1] + p[0], -(p[1] - pl.rail_top[1]))).collect();
+    let mut profiles = Plot::new(format!("Right wheel and rail, centred: {title}"), "track y [mm]", "height [mm]")
+        .with(Series::line("rail (inclined)", rail_pts));
+    if let Ok(s) = g.solve(0.0) {
+        let (cs, sn) = (s.roll.cos(), s.roll.sin());
+        let r0 = g.nominal_radius()[1];
+        let wheel_pts: Vec<(f64, f64)> = g
+            .wheel(Side::Right)
+            .points
+            .iter()
+            .map(|p| {
+                let (pp, q) = (pl.wheel_origin[1] + p[0], r0 + p[1]);
+                (s.y + pp * cs - q * sn, -(s.axle_z + pp * sn + q * cs))
+            })
+            .collect();
+        profiles = profiles
+            .with(Series::line("wheel", wheel_pts))
+            .with(Series::scatter("contact", vec![(s.right.track_y, -s.right.rail_z)]));
+    }
+    plots.push(("profiles.svg".to_string(), profiles));
+    plots
+}
+
 /// The bifurcation diagram of a ramp, with the linear and nonlinear critical speeds.
 pub fn bifurcation(r: &crate::jobs::hunting::Hunting) -> Plot {
     let pts: Vec<(f64, f64)> = r.points.iter().map(|p| (p.speed_m_s * 3.6, p.amplitude_m * 1e3)).collect();

@@ -1,6 +1,7 @@
-//! `rail contact`: the contact geometry of a wheel/rail pair as text, CSV,
-//! model-parameter lines and SVG plots, from one call to
-//! [`contact_report`] (its JSON and arrays: `crate::jobs::contact`).
+//! `rail contact`: the contact geometry of a wheel/rail pair, from one call
+//! to [`contact_report`], with its text, CSV and model-parameter lines (its
+//! JSON and arrays: `crate::jobs::contact`; its plots:
+//! `crate::report::figures::contact`).
 //!
 //! # Linear parameters for the models
 //!
@@ -24,13 +25,11 @@
 
 use super::conicity::ConicityError;
 use super::conicity::{equivalent_conicity, first_harmonic, Conicity, DeltaR};
-use super::geometry::{ContactGeometry, ContactState, ContactSweep, RollMode, Side, TrackGeometry, WheelsetGeometry};
+use super::geometry::{ContactGeometry, ContactState, ContactSweep, RollMode, TrackGeometry, WheelsetGeometry};
 use super::read::{load, ProfileOptions};
 use super::{Profile, ProfileKind};
-use crate::plot::{Plot, PlotError, Series};
-use std::f64::consts::PI;
 use std::fmt::Write;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// What `rail contact` computes (lengths in mm, angles in rad).
 #[derive(Clone, Debug)]
@@ -523,7 +522,7 @@ impl ContactReport {
     }
 
     /// `s1002/uic60, 1435 mm, 1:40`: short enough for a plot title.
-    fn short_label(&self) -> String {
+    pub fn short_label(&self) -> String {
         let t = &self.request.track;
         format!(
             "{}/{}, {} mm, {}",
@@ -532,100 +531,6 @@ impl ContactReport {
             t.gauge,
             slope_text(t.inclination.tan())
         )
-    }
-
-    /// Writes the SVG plots into `dir`, each with a PNG beside it when
-    /// `png` (embedded font, [`crate::report::png`]); returns the SVG paths.
-    pub fn write_plots(&self, dir: &Path, png: bool) -> Result<Vec<PathBuf>, PlotError> {
-        std::fs::create_dir_all(dir).map_err(|e| PlotError::Write {
-            title: "contact geometry".into(),
-            path: dir.display().to_string(),
-            message: e.to_string(),
-        })?;
-        let s = self.sweep.samples(|s| s.delta_r());
-        let mut plots = Vec::new();
-        let title = self.short_label();
-        let jumps = |f: &dyn Fn(&ContactState) -> f64| -> Vec<(f64, f64)> {
-            self.sweep.jumps.iter().flat_map(|j| [(j.before.y, f(&j.before)), (j.after.y, f(&j.after))]).collect()
-        };
-        let mut add = |name: &str, plot: Plot| -> Result<(), PlotError> {
-            let path = dir.join(name);
-            plot.write(&path, png)?;
-            plots.push(path);
-            Ok(())
-        };
-        add(
-            "delta_r.svg",
-            Plot::new(
-                format!("Rolling-radius difference: {title}"),
-                "lateral shift y [mm]",
-                "Delta r = r_R - r_L [mm]",
-            )
-            .with(Series::line("Delta r", s))
-            .with(Series::scatter("contact-point jumps", jumps(&|s| s.delta_r()))),
-        )?;
-        let deg = 180.0 / PI;
-        add(
-            "contact_angles.svg",
-            Plot::new(format!("Contact angles: {title}"), "lateral shift y [mm]", "contact angle [deg]")
-                .with(Series::line("left", self.sweep.samples(|s| s.left.contact_angle * deg)))
-                .with(Series::line("right", self.sweep.samples(|s| s.right.contact_angle * deg))),
-        )?;
-        add(
-            "roll.svg",
-            Plot::new(format!("Wheelset roll: {title}"), "lateral shift y [mm]", "roll [mrad] (right side down +)")
-                .with(Series::line("roll", self.sweep.samples(|s| s.roll * 1000.0))),
-        )?;
-        add(
-            "contact_points.svg",
-            Plot::new(format!("Contact points: {title}"), "lateral shift y [mm]", "position on the profile [mm]")
-                .with(Series::line("right wheel u", self.sweep.samples(|s| s.right.wheel_u)))
-                .with(Series::line("right rail v", self.sweep.samples(|s| s.right.rail_v)))
-                .with(Series::line("left wheel u", self.sweep.samples(|s| s.left.wheel_u)))
-                .with(Series::line("left rail v", self.sweep.samples(|s| s.left.rail_v))),
-        )?;
-        let ok: Vec<(f64, &Conicity)> =
-            self.conicity.iter().filter_map(|(a, c)| c.computed().map(|c| (*a, c))).collect();
-        if !ok.is_empty() {
-            add(
-                "conicity.svg",
-                Plot::new(format!("Equivalent conicity: {title}"), "amplitude [mm]", "tan gamma_e [-]")
-                    .with(Series::line("EN 15302 integration", ok.iter().map(|(a, c)| (*a, c.tan_gamma_e)).collect()))
-                    .with(Series::line("linear regression", ok.iter().map(|(a, c)| (*a, c.regression)).collect()))
-                    .with(Series::line("harmonic linearisation", ok.iter().map(|(a, c)| (*a, c.harmonic)).collect())),
-            )?;
-        }
-        add("profiles.svg", self.profiles_plot(&title))?;
-        Ok(plots)
-    }
-
-    /// The right wheel and rail at y = 0 in track coordinates (z up in the
-    /// plot: -Z), with the contact point.
-    fn profiles_plot(&self, title: &str) -> Plot {
-        let g = &self.geometry;
-        let pl = g.placement();
-        let rail = g.rail(Side::Right);
-        let rail_pts: Vec<(f64, f64)> =
-            rail.points.iter().map(|p| (pl.rail_origin[1] + p[0], -(p[1] - pl.rail_top[1]))).collect();
-        let mut plot = Plot::new(format!("Right wheel and rail, centred: {title}"), "track y [mm]", "height [mm]")
-            .with(Series::line("rail (inclined)", rail_pts));
-        if let Ok(c) = g.solve(0.0) {
-            let (cs, sn) = (c.roll.cos(), c.roll.sin());
-            let r0 = g.nominal_radius()[1];
-            let wheel_pts: Vec<(f64, f64)> = g
-                .wheel(Side::Right)
-                .points
-                .iter()
-                .map(|p| {
-                    let (pp, q) = (pl.wheel_origin[1] + p[0], r0 + p[1]);
-                    (c.y + pp * cs - q * sn, -(c.axle_z + pp * sn + q * cs))
-                })
-                .collect();
-            plot = plot
-                .with(Series::line("wheel", wheel_pts))
-                .with(Series::scatter("contact", vec![(c.right.track_y, -c.right.rail_z)]));
-        }
-        plot
     }
 }
 
