@@ -11,28 +11,12 @@
 //! CPU time of the process is what a shared, loaded machine does not
 //! inflate. Run: `cargo run --release --example contact_cpu_time`.
 
+#[path = "../benches/common/cpu_time.rs"]
+mod cpu_time;
+use cpu_time::best;
 use rail_core::inputs::profile::report::{contact_report, ContactRequest};
 use rail_core::inputs::profile::{builtin, ContactGeometry, ProfileOptions, TrackGeometry, WheelsetGeometry};
 use std::hint::black_box;
-
-fn cpu_seconds() -> f64 {
-    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
-    // SAFETY: clock_gettime writes the timespec it is given.
-    unsafe { libc::clock_gettime(libc::CLOCK_PROCESS_CPUTIME_ID, &mut ts) };
-    ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
-}
-
-fn best(label: &str, f: &mut dyn FnMut()) -> f64 {
-    let (mut b, mut wall) = (f64::INFINITY, f64::INFINITY);
-    for _ in 0..10 {
-        let (c0, w0) = (cpu_seconds(), std::time::Instant::now());
-        f();
-        b = b.min(cpu_seconds() - c0);
-        wall = wall.min(w0.elapsed().as_secs_f64());
-    }
-    println!("{label}: {:.2} ms CPU, {:.2} ms wall (best of 10 each)", b * 1e3, wall * 1e3);
-    b
-}
 
 fn main() {
     let o = ProfileOptions::default();
