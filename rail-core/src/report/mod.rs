@@ -6,6 +6,7 @@
 
 pub mod check;
 pub mod compare;
+pub mod contact;
 pub mod csv;
 pub mod export;
 pub mod figures;
