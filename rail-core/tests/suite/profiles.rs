@@ -367,3 +367,41 @@ fn the_contact_table_interpolates_within_its_stated_error_and_keeps_jumps() {
     assert_eq!(t.jumps.len(), 6, "{:?}", t.jumps);
     assert!(t.at(0.02).is_none());
 }
+
+#[test]
+fn frictionless_profile_contact_gives_the_gravitational_stiffness_of_the_table() {
+    // Virtual work on the rigid wheelset that follows the rails: with no
+    // tangential force (mu -> 0) the normal forces do no work on a shift dy
+    // that keeps both contacts, so their resultant satisfies
+    // F_y dy + F_z dz + M_x dphi = 0 with M_x = 0 (roll equilibrium) and the
+    // rails carrying the load, F_z = -W: F_y = W dz_axle/dy (z down). The
+    // normal forces come from the contact angles and positions
+    // (analysis/wheelrail/normal.rs), the slope from the axle heights of the
+    // table: two routes through the geometry that must agree. They agree to
+    // 1e-5 relative at 1-4 mm (S1002/UIC60, W = 100 kN); tolerance 0.1 % for
+    // the interpolation between the table's states.
+    use rail_core::analysis::wheelrail::creep::CreepLaw;
+    use rail_core::analysis::wheelrail::profile::{ContactModelOptions, ProfileWheelRail};
+    use rail_core::analysis::wheelrail::{RailPositions, TrackLocal, WheelRail, WheelsetMotion};
+    let g = manchester();
+    let opts = TableOptions { reach_mm: 8.0, ..TableOptions::default() };
+    let table = std::sync::Arc::new(WheelsetTable::build(&g, &opts, "s1002/uic60").unwrap());
+    let w = 100e3;
+    let law = CreepLaw::parse("fastsim").unwrap();
+    let c = ProfileWheelRail::new(table.clone(), law, 1e-9, w, ContactModelOptions::default()).unwrap();
+    for y_mm in [1.0, 2.0, 3.0, -3.0, 4.0] {
+        let y = y_mm * 1e-3;
+        // The slope by a central difference over +-0.01 mm of the table's heights.
+        let h = 1e-5;
+        let dz = (table.at(y + h).unwrap().axle_z_m - table.at(y - h).unwrap().axle_z_m) / (2.0 * h);
+        let m = WheelsetMotion { y, ..WheelsetMotion::default() };
+        let f = c.forces(&m, &RailPositions::default(), &TrackLocal::default(), 30.0).unwrap();
+        let want = w * dz;
+        // One contact per wheel here (at 4.5 mm the right flange root takes a
+        // share by elastic approach and the rigid table slope no longer applies).
+        assert_eq!(f.contacts.len(), 2, "y {y_mm} mm");
+        assert!((f.force_y_n - want).abs() < 1e-3 * want.abs(), "y {y_mm} mm: F_y {} N, W dz/dy {want} N", f.force_y_n);
+        // Restoring: the wheelset climbs as it shifts.
+        assert!(f.force_y_n * y <= 0.0, "y {y_mm} mm: F_y {}", f.force_y_n);
+    }
+}
