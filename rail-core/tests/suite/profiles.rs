@@ -405,3 +405,43 @@ fn frictionless_profile_contact_gives_the_gravitational_stiffness_of_the_table()
         assert!(f.force_y_n * y <= 0.0, "y {y_mm} mm: F_y {}", f.force_y_n);
     }
 }
+
+#[test]
+fn profile_contact_lateral_creep_force_is_kalkers_at_small_creepage() {
+    // A small lateral velocity on S1002/UIC60 at y = 2 mm (one contact per
+    // wheel), FASTSIM far from saturation (mu = 1e6: the linear range), the
+    // linear element's assumptions (no roll-rate creepage, W/2 per wheel):
+    // each contact's lateral creepage grows by (dy/v)/cos(delta) (taken in
+    // the contact plane, analysis/wheelrail/profile.rs) and its lateral creep
+    // force by Kalker's linear -G a b C22 times that (Kalker 1967; a, b and
+    // C22 from the table at the contact's normal force). Creepage to 1e-9;
+    // force to 0.5 %: FASTSIM's 24 x 24 discretisation (0.07 % here; the
+    // flexibility L2 is Kalker's, so only the grid differs).
+    use rail_core::analysis::wheelrail::creep::CreepLaw;
+    use rail_core::analysis::wheelrail::profile::{ContactModelOptions, ProfileWheelRail};
+    use rail_core::analysis::wheelrail::{RailPositions, TrackLocal, WheelRail, WheelsetMotion};
+    let g = manchester();
+    let opts = TableOptions { reach_mm: 4.0, ..TableOptions::default() };
+    let table = std::sync::Arc::new(WheelsetTable::build(&g, &opts, "s1002/uic60").unwrap());
+    let law = CreepLaw::parse("fastsim").unwrap();
+    let c = ProfileWheelRail::new(table.clone(), law, 1e6, 100e3, ContactModelOptions::LINEAR_ELEMENT).unwrap();
+    let (y, v, dy) = (2e-3, 30.0, 1e-4);
+    let at = |dy: f64| {
+        let m = WheelsetMotion { y, dy, ..WheelsetMotion::default() };
+        c.forces(&m, &RailPositions::default(), &TrackLocal::default(), v).unwrap()
+    };
+    let (f0, f1) = (at(0.0), at(dy));
+    assert_eq!((f0.contacts.len(), f1.contacts.len()), (2, 2));
+    let state = table.at(y).unwrap();
+    let gm = table.material.shear_modulus_pa();
+    for (i, (p0, p1)) in f0.contacts.iter().zip(&f1.contacts).enumerate() {
+        let tc = state.contacts[i][0].unwrap();
+        let d_eta = (dy / v) / tc.contact_angle_rad.cos();
+        let got_eta = p1.creepage[1] - p0.creepage[1];
+        assert!((got_eta - d_eta).abs() < 1e-9 * d_eta, "contact {i}: d eta {got_eta} against {d_eta}");
+        let (a, b) = tc.semi_axes(p1.normal_force_n);
+        let want = -gm * a * b * tc.kalker[1] * d_eta;
+        let got = p1.creep_force_n[1] - p0.creep_force_n[1];
+        assert!((got - want).abs() < 5e-3 * want.abs(), "contact {i}: dT_y {got} N against Kalker's {want} N");
+    }
+}
