@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import rail
-from conftest import assert_views_agree, cli_json, run_cli
+from conftest import ROOT, assert_views_agree, cli_json, run_cli
 
 
 def check_against(j, py):
@@ -45,6 +45,29 @@ def test_options_equal_the_cli(tmp_path):
     np.testing.assert_array_equal(t["conicity"]["amplitude_m"], [0.002, 0.005])
     assert t["conicity"]["en15302"][0] == pytest.approx(py["conicity"]["en15302"][1], abs=0.2)
     assert "s1002" in rail.profile_names() and "uic60" in rail.profile_names()
+
+
+
+def test_sides_roll_and_no_oscillation_equal_the_cli(tmp_path):
+    # EN 15302 case E9 (wheel B left, A right, roll held at zero) and the
+    # hollow wheel I of E4 at 1 mm (no kinematic oscillation: None with the
+    # reason, 3 mm computed), as tests/integration/contact.rs runs them.
+    d = ROOT / "models" / "profiles" / "en15302"
+    cli = ["--mirror-z", "--inclination", "0", "--gauge", "1435.16mm", "--roll", "zero", "--shift", "7.1mm",
+           "--points", "143", "--amplitudes", "1mm,3mm", "--out", tmp_path]
+    kw = dict(mirror_z=True, inclination="0", gauge="1435.16mm", roll="zero", shift="7.1mm", points=143,
+              amplitudes=["1mm", "3mm"])
+    j = cli_json("contact", d / "RUIC519A.dat", d / "SUIC519A.dat", "--left-wheel", d / "RUIC519B.dat", *cli)
+    py = rail.contact(str(d / "RUIC519A.dat"), str(d / "SUIC519A.dat"), left_wheel=str(d / "RUIC519B.dat"), **kw)
+    check_against(j, py)
+    assert py["roll"] == "zero" and "RUIC519B" in py["left"]["wheel"] and "RUIC519A" in py["right"]["wheel"]
+    j = cli_json("contact", d / "RUIC519I.dat", d / "SUIC519A.dat", "--amplitude", "1mm", *cli)
+    py = rail.contact(str(d / "RUIC519I.dat"), str(d / "SUIC519A.dat"), amplitude="1mm", **kw)
+    check_against(j, py)
+    # A missing value is NaN in the dict (rail_core::export::tree), a bool 1.0/0.0.
+    assert np.isnan(py["parameters"]) and "1 mm" in py["parameters_error"]
+    assert list(py["conicity"]["no_oscillation"]) == [1.0, 0.0]
+    assert np.isnan(py["conicity"]["en15302"][0]) and 0.44 < py["conicity"]["en15302"][1] < 0.54
 
 
 def test_profile_errors_carry_file_line_column(tmp_path):

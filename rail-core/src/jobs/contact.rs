@@ -2,25 +2,32 @@
 //! ([`crate::inputs::profile::report::contact_report`]) as one result in
 //! SI units (lengths in m, angles in rad).
 
-use super::{finish, finite, JobError};
+use super::{finish, finite, About, JobError};
 use crate::inputs::profile::builtin_names;
 use crate::inputs::profile::geometry::{ContactJump, ContactState};
-use crate::inputs::profile::report::{contact_report, ContactReport, ContactRequest};
+use crate::inputs::profile::report::{contact_report, AmplitudeConicity, ContactReport, ContactRequest};
+use crate::inputs::profile::Profile;
 use serde::Serialize;
 
 /// The result of `rail contact`.
 #[derive(Clone, Debug, Serialize)]
 pub struct Contact {
-    /// Wheel profile name.
+    /// `model`: the pair (`s1002/uic60`, or the sides' names where they
+    /// differ); `provenance`: the profiles' sources and the methods;
+    /// `notes`: remarks on the profiles and their placement.
+    #[serde(flatten)]
+    pub about: About,
+    /// Wheel profile name (`A (left) / B (right)` where the sides differ).
     pub wheel: String,
-    /// Rail profile name.
+    /// Rail profile name (likewise).
     pub rail: String,
-    /// Where the wheel profile comes from.
-    pub wheel_source: String,
-    /// Where the rail profile comes from.
-    pub rail_source: String,
-    /// Remarks on the profiles and their placement.
-    pub notes: Vec<String>,
+    /// The left wheel and rail (negative y).
+    pub left: SidePair,
+    /// The right wheel and rail (positive y).
+    pub right: SidePair,
+    /// How the roll is found: `equilibrium` (solved so that both wheels
+    /// touch) or `zero` (held; the EN 15302 Annex E reference convention).
+    pub roll: String,
     /// Conventions of the result.
     pub units: String,
     /// Track gauge [m].
@@ -57,11 +64,38 @@ pub struct Contact {
     pub jumps: Vec<Jump>,
     /// Equivalent conicity per amplitude.
     pub conicity: Vec<ConicityAt>,
-    /// The linear model parameters at the request's amplitude.
-    pub parameters: Parameters,
+    /// The linear model parameters at the request's amplitude; `None` when
+    /// that amplitude has no kinematic oscillation (`parameters_error` says why).
+    pub parameters: Option<Parameters>,
+    /// Why there are no parameters.
+    pub parameters_error: Option<String>,
     /// The full report, for the text, CSV, TOML and plot views.
     #[serde(skip)]
     pub report: ContactReport,
+}
+
+/// The profiles of one side.
+#[derive(Clone, Debug, Serialize)]
+pub struct SidePair {
+    /// Wheel profile name.
+    pub wheel: String,
+    /// Where the wheel profile comes from.
+    pub wheel_source: String,
+    /// Rail profile name.
+    pub rail: String,
+    /// Where the rail profile comes from.
+    pub rail_source: String,
+}
+
+impl SidePair {
+    fn of(w: &Profile, r: &Profile) -> SidePair {
+        SidePair {
+            wheel: w.name.clone(),
+            wheel_source: w.source.clone(),
+            rail: r.name.clone(),
+            rail_source: r.source.clone(),
+        }
+    }
 }
 
 /// A contact-point jump.
@@ -96,6 +130,12 @@ pub struct ConicityAt {
     pub wavelength_m: Option<f64>,
     /// Centre of the oscillation [m].
     pub centre_m: Option<f64>,
+    /// No kinematic oscillation of this amplitude exists (a flat or
+    /// falling Delta r at the centre, e.g. a hollow-worn wheel; EN 15302
+    /// Annex E reports 0 there): the values are `None`, the others computed.
+    pub no_oscillation: bool,
+    /// The smallest amplitude that has an oscillation [m], when `no_oscillation`.
+    pub smallest_amplitude_m: Option<f64>,
     /// Why this amplitude has no conicity.
     pub error: Option<String>,
 }
@@ -134,16 +174,53 @@ pub fn run(req: &ContactRequest) -> Result<Contact, JobError> {
     let col = |f: &dyn Fn(&ContactState) -> f64| st.iter().map(|s| f(s)).collect::<Vec<f64>>();
     let pair = |j: &ContactJump, f: &dyn Fn(&ContactState) -> f64| [f(&j.before), f(&j.after)];
     let t = &r.request.track;
-    let p = &r.parameters;
     let nr = r.geometry.nominal_radius();
+    let [wl, wr] = &r.wheels;
+    let [rl, rr] = &r.rails;
+    let mut about = About {
+        model: format!("{}/{}", ContactReport::pair_name(&r.wheels), ContactReport::pair_name(&r.rails)),
+        ..About::default()
+    };
+    for (side, w, rail) in [("left", wl, rl), ("right", wr, rr)] {
+        about.provenance.push(format!("{side} wheel: {}", w.source));
+        about.provenance.push(format!("{side} rail: {}", rail.source));
+    }
+    about.provenance.push(format!(
+        "roll {}; conicity: EN 15302 kinematic integration, linear regression and harmonic linearisation of Delta r",
+        r.request.roll.name()
+    ));
+    for n in wl.notes.iter().chain(&wr.notes).chain(&rl.notes).chain(&rr.notes).chain(&r.geometry.notes) {
+        if !about.notes.contains(n) {
+            about.notes.push(n.clone());
+        }
+    }
+    let (parameters, parameters_error) = match &r.parameters {
+        Ok(p) => (
+            Some(Parameters {
+                amplitude_m: m(p.amplitude),
+                lambda_e: p.conicity.tan_gamma_e,
+                lambda_e_regression: p.conicity.regression,
+                lambda_e_harmonic: p.conicity.harmonic,
+                sigma: p.sigma,
+                epsilon: p.epsilon,
+                delta_0_rad: p.delta_0,
+                k_grav_per_load_per_m: p.k_grav_per_load,
+                l0_m: m(p.l0),
+                r0_m: m(p.r0),
+            }),
+            None,
+        ),
+        Err(e) => (None, Some(e.clone())),
+    };
     finish(
         "contact",
         Contact {
-            wheel: r.wheel.name.clone(),
-            rail: r.rail.name.clone(),
-            wheel_source: r.wheel.source.clone(),
-            rail_source: r.rail.source.clone(),
-            notes: r.wheel.notes.iter().chain(&r.rail.notes).chain(&r.geometry.notes).cloned().collect(),
+            about,
+            wheel: ContactReport::pair_name(&r.wheels),
+            rail: ContactReport::pair_name(&r.rails),
+            left: SidePair::of(wl, rl),
+            right: SidePair::of(wr, rr),
+            roll: r.request.roll.name().into(),
             units: "lengths m, angles rad; y positive right, z down, roll positive right side down".into(),
             gauge_m: m(t.gauge),
             gauge_height_m: m(t.gauge_height),
@@ -177,38 +254,35 @@ pub fn run(req: &ContactRequest) -> Result<Contact, JobError> {
                 .conicity
                 .iter()
                 .map(|(a, c)| match c {
-                    Ok(c) => ConicityAt {
+                    AmplitudeConicity::Computed(c) => ConicityAt {
                         amplitude_m: m(*a),
                         en15302: finite(c.tan_gamma_e),
                         regression: finite(c.regression),
                         harmonic: finite(c.harmonic),
                         wavelength_m: finite(m(c.wavelength)),
                         centre_m: finite(m(c.centre)),
+                        no_oscillation: false,
+                        smallest_amplitude_m: None,
                         error: None,
                     },
-                    Err(e) => ConicityAt {
+                    other => ConicityAt {
                         amplitude_m: m(*a),
                         en15302: None,
                         regression: None,
                         harmonic: None,
                         wavelength_m: None,
                         centre_m: None,
-                        error: Some(e.clone()),
+                        no_oscillation: matches!(other, AmplitudeConicity::NoOscillation { .. }),
+                        smallest_amplitude_m: match other {
+                            AmplitudeConicity::NoOscillation { smallest_mm, .. } => finite(m(*smallest_mm)),
+                            _ => None,
+                        },
+                        error: other.reason().map(str::to_string),
                     },
                 })
                 .collect(),
-            parameters: Parameters {
-                amplitude_m: m(p.amplitude),
-                lambda_e: p.conicity.tan_gamma_e,
-                lambda_e_regression: p.conicity.regression,
-                lambda_e_harmonic: p.conicity.harmonic,
-                sigma: p.sigma,
-                epsilon: p.epsilon,
-                delta_0_rad: p.delta_0,
-                k_grav_per_load_per_m: p.k_grav_per_load,
-                l0_m: m(p.l0),
-                r0_m: m(p.r0),
-            },
+            parameters,
+            parameters_error,
             report: r,
         },
     )

@@ -7,6 +7,7 @@ mod bad_input;
 mod crossings;
 mod eigen_models;
 mod eigen_properties;
+mod en15302;
 mod export;
 mod fit;
 mod fuzz;

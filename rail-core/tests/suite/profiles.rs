@@ -321,16 +321,127 @@ fn two_thousand_shifts_are_fast() {
 }
 
 #[test]
-fn a_contact_table_interpolates_in_si_units_and_keeps_jumps() {
+fn the_contact_table_interpolates_within_its_stated_error_and_keeps_jumps() {
     let g = manchester();
+    let opts = TableOptions { reach_mm: 8.0, ..TableOptions::default() };
+    let t = WheelsetTable::build(&g, &opts, "s1002/uic60").unwrap();
+    // Jumps stay steps: just either side of each jump the table gives the
+    // states the sweep found there.
     let sw = g.sweep(&shifts(-8.0, 8.0, 401)).unwrap();
-    let t = ContactTable::from_sweep(&sw, "s1002/uic60");
-    let j = &sw.jumps[sw.jumps.len() - 1];
-    let (lo, hi) = (t.at(j.before.y * 1e-3).unwrap(), t.at(j.after.y * 1e-3).unwrap());
-    assert!((lo.delta_r - j.before.delta_r() * 1e-3).abs() < 1e-12);
-    assert!((hi.delta_r - j.after.delta_r() * 1e-3).abs() < 1e-12);
-    let mid = t.at(3e-3).unwrap();
-    let st = g.solve(3.0).unwrap();
-    assert!((mid.delta_r - st.delta_r() * 1e-3).abs() < 1e-6);
+    for j in &sw.jumps {
+        let (lo, hi) = (t.delta_r(j.before.y * 1e-3 - 1e-12).unwrap(), t.delta_r(j.after.y * 1e-3 + 1e-12).unwrap());
+        assert!((lo - j.before.delta_r() * 1e-3).abs() < 1e-9, "{}", j.y);
+        assert!((hi - j.after.delta_r() * 1e-3).abs() < 1e-9, "{}", j.y);
+    }
+    // Midpoints of the grid (the worst place for linear interpolation)
+    // against the direct search, away from jumps; tread (|y| < 4.8 mm) and
+    // flange separately.
+    let h = opts.step_mm;
+    let mut err = [[0.0f64; 3]; 2];
+    for k in 0..400 {
+        let y = -7.99 + 0.04 * k as f64;
+        if sw.jumps.iter().any(|j| (j.y - y).abs() < 2.0 * h) {
+            continue;
+        }
+        let st = g.solve(y).unwrap();
+        let s = t.at(y * 1e-3).unwrap();
+        let (l, r) = (s.contacts[0][0].unwrap(), s.contacts[1][0].unwrap());
+        let e = &mut err[usize::from(y.abs() > 4.8)];
+        e[0] = e[0].max((r.rolling_radius_m - l.rolling_radius_m - st.delta_r() * 1e-3).abs());
+        e[1] = e[1].max(
+            (r.contact_angle_rad - st.right.contact_angle)
+                .abs()
+                .max((l.contact_angle_rad - st.left.contact_angle).abs()),
+        );
+        e[2] = e[2].max((s.roll_rad - st.roll).abs());
+    }
+    // Measured when written (0.02 mm grid): tread 2.0e-8 m, 1.4e-6 rad,
+    // 1.1e-9 rad; flange 2.5e-5 m, 1.4e-3 rad, 1.1e-5 rad (the flange's
+    // Delta r'' is ~10^3 times the tread's). Bounds: about 4x those.
+    let bounds = [[1e-7, 1e-5, 1e-8], [1e-4, 5e-3, 5e-5]];
+    for (e, b) in err.iter().zip(bounds) {
+        for k in 0..3 {
+            assert!(e[k] <= b[k], "interpolation error {err:?} above {bounds:?}");
+        }
+    }
+    assert_eq!(t.jumps.len(), 6, "{:?}", t.jumps);
     assert!(t.at(0.02).is_none());
+}
+
+#[test]
+fn frictionless_profile_contact_gives_the_gravitational_stiffness_of_the_table() {
+    // Virtual work on the rigid wheelset that follows the rails: with no
+    // tangential force (mu -> 0) the normal forces do no work on a shift dy
+    // that keeps both contacts, so their resultant satisfies
+    // F_y dy + F_z dz + M_x dphi = 0 with M_x = 0 (roll equilibrium) and the
+    // rails carrying the load, F_z = -W: F_y = W dz_axle/dy (z down). The
+    // normal forces come from the contact angles and positions
+    // (analysis/wheelrail/normal.rs), the slope from the axle heights of the
+    // table: two routes through the geometry that must agree. They agree to
+    // 1e-5 relative at 1-4 mm (S1002/UIC60, W = 100 kN); tolerance 0.1 % for
+    // the interpolation between the table's states.
+    use rail_core::analysis::wheelrail::creep::CreepLaw;
+    use rail_core::analysis::wheelrail::profile::{ContactModelOptions, ProfileWheelRail};
+    use rail_core::analysis::wheelrail::{RailPositions, TrackLocal, WheelRail, WheelsetMotion};
+    let g = manchester();
+    let opts = TableOptions { reach_mm: 8.0, ..TableOptions::default() };
+    let table = std::sync::Arc::new(WheelsetTable::build(&g, &opts, "s1002/uic60").unwrap());
+    let w = 100e3;
+    let law = CreepLaw::parse("fastsim").unwrap();
+    let c = ProfileWheelRail::new(table.clone(), law, 1e-9, w, ContactModelOptions::default()).unwrap();
+    for y_mm in [1.0, 2.0, 3.0, -3.0, 4.0] {
+        let y = y_mm * 1e-3;
+        // The slope by a central difference over +-0.01 mm of the table's heights.
+        let h = 1e-5;
+        let dz = (table.at(y + h).unwrap().axle_z_m - table.at(y - h).unwrap().axle_z_m) / (2.0 * h);
+        let m = WheelsetMotion { y, ..WheelsetMotion::default() };
+        let f = c.forces(&m, &RailPositions::default(), &TrackLocal::default(), 30.0).unwrap();
+        let want = w * dz;
+        // One contact per wheel here (at 4.5 mm the right flange root takes a
+        // share by elastic approach and the rigid table slope no longer applies).
+        assert_eq!(f.contacts.len(), 2, "y {y_mm} mm");
+        assert!((f.force_y_n - want).abs() < 1e-3 * want.abs(), "y {y_mm} mm: F_y {} N, W dz/dy {want} N", f.force_y_n);
+        // Restoring: the wheelset climbs as it shifts.
+        assert!(f.force_y_n * y <= 0.0, "y {y_mm} mm: F_y {}", f.force_y_n);
+    }
+}
+
+#[test]
+fn profile_contact_lateral_creep_force_is_kalkers_at_small_creepage() {
+    // A small lateral velocity on S1002/UIC60 at y = 2 mm (one contact per
+    // wheel), FASTSIM far from saturation (mu = 1e6: the linear range), the
+    // linear element's assumptions (no roll-rate creepage, W/2 per wheel):
+    // each contact's lateral creepage grows by (dy/v)/cos(delta) (taken in
+    // the contact plane, analysis/wheelrail/profile.rs) and its lateral creep
+    // force by Kalker's linear -G a b C22 times that (Kalker 1967; a, b and
+    // C22 from the table at the contact's normal force). Creepage to 1e-9;
+    // force to 0.5 %: FASTSIM's 24 x 24 discretisation (0.07 % here; the
+    // flexibility L2 is Kalker's, so only the grid differs).
+    use rail_core::analysis::wheelrail::creep::CreepLaw;
+    use rail_core::analysis::wheelrail::profile::{ContactModelOptions, ProfileWheelRail};
+    use rail_core::analysis::wheelrail::{RailPositions, TrackLocal, WheelRail, WheelsetMotion};
+    let g = manchester();
+    let opts = TableOptions { reach_mm: 4.0, ..TableOptions::default() };
+    let table = std::sync::Arc::new(WheelsetTable::build(&g, &opts, "s1002/uic60").unwrap());
+    let law = CreepLaw::parse("fastsim").unwrap();
+    let c = ProfileWheelRail::new(table.clone(), law, 1e6, 100e3, ContactModelOptions::LINEAR_ELEMENT).unwrap();
+    let (y, v, dy) = (2e-3, 30.0, 1e-4);
+    let at = |dy: f64| {
+        let m = WheelsetMotion { y, dy, ..WheelsetMotion::default() };
+        c.forces(&m, &RailPositions::default(), &TrackLocal::default(), v).unwrap()
+    };
+    let (f0, f1) = (at(0.0), at(dy));
+    assert_eq!((f0.contacts.len(), f1.contacts.len()), (2, 2));
+    let state = table.at(y).unwrap();
+    let gm = table.material.shear_modulus_pa();
+    for (i, (p0, p1)) in f0.contacts.iter().zip(&f1.contacts).enumerate() {
+        let tc = state.contacts[i][0].unwrap();
+        let d_eta = (dy / v) / tc.contact_angle_rad.cos();
+        let got_eta = p1.creepage[1] - p0.creepage[1];
+        assert!((got_eta - d_eta).abs() < 1e-9 * d_eta, "contact {i}: d eta {got_eta} against {d_eta}");
+        let (a, b) = tc.semi_axes(p1.normal_force_n);
+        let want = -gm * a * b * tc.kalker[1] * d_eta;
+        let got = p1.creep_force_n[1] - p0.creep_force_n[1];
+        assert!((got - want).abs() < 5e-3 * want.abs(), "contact {i}: dT_y {got} N against Kalker's {want} N");
+    }
 }

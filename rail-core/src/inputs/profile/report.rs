@@ -1,6 +1,7 @@
-//! `rail contact`: the contact geometry of a wheel/rail pair as text, CSV,
-//! model-parameter lines and SVG plots, from one call to
-//! [`contact_report`] (its JSON and arrays: `crate::jobs::contact`).
+//! `rail contact`: the contact geometry of a wheel/rail pair, from one call
+//! to [`contact_report`] (its JSON and arrays: `crate::jobs::contact`; its
+//! text, CSV and model-parameter lines: `crate::report::contact`; its
+//! plots: `crate::report::figures::contact`).
 //!
 //! # Linear parameters for the models
 //!
@@ -22,22 +23,27 @@
 //!   loaded wheelset at `y` takes `F_y = W d(rise)/dy`, `rise` being the axle
 //!   lift `-(z_axle(y) - z_axle(0))`.
 
+use super::conicity::ConicityError;
 use super::conicity::{equivalent_conicity, first_harmonic, Conicity, DeltaR};
-use super::geometry::{ContactGeometry, ContactState, ContactSweep, Side, TrackGeometry, WheelsetGeometry};
+use super::geometry::{ContactGeometry, ContactState, ContactSweep, RollMode, TrackGeometry, WheelsetGeometry};
 use super::read::{load, ProfileOptions};
 use super::{Profile, ProfileKind};
-use crate::plot::{Plot, PlotError, Series};
-use std::f64::consts::PI;
-use std::fmt::Write;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// What `rail contact` computes (lengths in mm, angles in rad).
 #[derive(Clone, Debug)]
 pub struct ContactRequest {
-    /// Wheel profile: built-in name or file.
+    /// Wheel profile of both sides: built-in name or file.
     pub wheel: String,
-    /// Rail profile: built-in name or file.
+    /// Rail profile of both sides: built-in name or file.
     pub rail: String,
+    /// Another wheel profile on one side, `[left, right]` (EN 15302 case
+    /// E9: a different profile on each wheel).
+    pub side_wheel: [Option<String>; 2],
+    /// Another rail profile on one side, `[left, right]`.
+    pub side_rail: [Option<String>; 2],
+    /// How the roll is found (the EN 15302 Annex E reference holds it at zero).
+    pub roll: RollMode,
     /// Folder for relative profile paths.
     pub base: Option<PathBuf>,
     /// How profiles are read.
@@ -63,6 +69,9 @@ impl Default for ContactRequest {
         ContactRequest {
             wheel: "s1002".into(),
             rail: "uic60".into(),
+            side_wheel: [None, None],
+            side_rail: [None, None],
+            roll: RollMode::Equilibrium,
             base: None,
             profile: ProfileOptions::default(),
             track: TrackGeometry::default(),
@@ -96,28 +105,77 @@ pub struct LinearParameters {
     pub r0: f64,
 }
 
+/// The conicity of one amplitude: computed, or why not.
+#[derive(Clone, Debug, PartialEq)]
+pub enum AmplitudeConicity {
+    /// The three values.
+    Computed(Conicity),
+    /// There is no kinematic oscillation of this amplitude (a flat or
+    /// falling `Delta r` at the centre; EN 15302 Annex E reports 0):
+    /// the smallest amplitude that has one [mm], and the reason.
+    NoOscillation {
+        /// Smallest amplitude of an oscillation about the centre, mm.
+        smallest_mm: f64,
+        /// The message.
+        reason: String,
+    },
+    /// Not computed (e.g. the amplitude leaves the lateral range): the reason.
+    Failed(String),
+}
+
+impl AmplitudeConicity {
+    fn of(r: Result<Conicity, ConicityError>) -> AmplitudeConicity {
+        match r {
+            Ok(c) => AmplitudeConicity::Computed(c),
+            Err(e @ ConicityError::NoOscillation { smallest, .. }) => {
+                AmplitudeConicity::NoOscillation { smallest_mm: smallest, reason: e.to_string() }
+            }
+            Err(e) => AmplitudeConicity::Failed(e.to_string()),
+        }
+    }
+
+    /// The values, if computed.
+    pub fn computed(&self) -> Option<&Conicity> {
+        match self {
+            AmplitudeConicity::Computed(c) => Some(c),
+            _ => None,
+        }
+    }
+
+    /// Why there are no values, if there are none.
+    pub fn reason(&self) -> Option<&str> {
+        match self {
+            AmplitudeConicity::Computed(_) => None,
+            AmplitudeConicity::NoOscillation { reason, .. } | AmplitudeConicity::Failed(reason) => Some(reason),
+        }
+    }
+}
+
 /// Everything `rail contact` prints and plots.
 #[derive(Clone, Debug)]
 pub struct ContactReport {
     /// The request.
     pub request: ContactRequest,
-    /// Wheel profile as read.
-    pub wheel: Profile,
-    /// Rail profile as read.
-    pub rail: Profile,
+    /// Wheel profiles as read, `[left, right]`.
+    pub wheels: [Profile; 2],
+    /// Rail profiles as read, `[left, right]`.
+    pub rails: [Profile; 2],
     /// The placed geometry.
     pub geometry: ContactGeometry,
     /// The states over the shifts, with the jumps.
     pub sweep: ContactSweep,
-    /// `tan(gamma_e)` at the requested amplitudes; an amplitude the table
-    /// cannot reach holds the reason.
-    pub conicity: Vec<(f64, Result<Conicity, String>)>,
-    /// Parameters at the request's amplitude.
-    pub parameters: LinearParameters,
+    /// `tan(gamma_e)` at the requested amplitudes, each computed on its
+    /// own: one amplitude without an oscillation or out of range does not
+    /// stop the others.
+    pub conicity: Vec<(f64, AmplitudeConicity)>,
+    /// Parameters at the request's amplitude, or why there are none (no
+    /// kinematic oscillation of that amplitude).
+    pub parameters: Result<LinearParameters, String>,
 }
 
 /// Computes the contact geometry, the conicity table and the linear
-/// parameters of a symmetric wheel/rail pair.
+/// parameters of a wheel/rail pair (different profiles and radii per side
+/// where the request gives them).
 pub fn contact_report(req: &ContactRequest) -> Result<ContactReport, String> {
     if !(req.shift > 0.0 && req.shift <= 40.0) {
         return Err(format!("the lateral range must be in (0, 40] mm, got {} mm", req.shift));
@@ -128,10 +186,27 @@ pub fn contact_report(req: &ContactRequest) -> Result<ContactReport, String> {
     if !(req.amplitude > 0.0) {
         return Err(format!("the amplitude must be positive, got {} mm", req.amplitude));
     }
+    if let Some(a) = req.amplitudes.iter().find(|a| !(a.is_finite() && **a > 0.0)) {
+        return Err(format!("the amplitudes must be positive, got {a} mm"));
+    }
     let base = req.base.as_deref();
-    let wheel = load(&req.wheel, base, Some(ProfileKind::Wheel), &req.profile).map_err(|e| e.to_string())?;
-    let rail = load(&req.rail, base, Some(ProfileKind::Rail), &req.profile).map_err(|e| e.to_string())?;
-    let geometry = ContactGeometry::symmetric(&wheel, &rail, &req.track, &req.wheelset).map_err(|e| e.to_string())?;
+    let read = |name: &str, kind| load(name, base, Some(kind), &req.profile).map_err(|e| e.to_string());
+    let both_w = read(&req.wheel, ProfileKind::Wheel)?;
+    let both_r = read(&req.rail, ProfileKind::Rail)?;
+    let side = |over: &Option<String>, both: &Profile, kind| match over {
+        Some(n) => read(n, kind),
+        None => Ok(both.clone()),
+    };
+    let wheels = [
+        side(&req.side_wheel[0], &both_w, ProfileKind::Wheel)?,
+        side(&req.side_wheel[1], &both_w, ProfileKind::Wheel)?,
+    ];
+    let rails =
+        [side(&req.side_rail[0], &both_r, ProfileKind::Rail)?, side(&req.side_rail[1], &both_r, ProfileKind::Rail)?];
+    let mut geometry =
+        ContactGeometry::new([&wheels[0], &wheels[1]], [&rails[0], &rails[1]], &req.track, &req.wheelset)
+            .map_err(|e| e.to_string())?;
+    geometry.options.roll = req.roll;
     let ys: Vec<f64> =
         (0..req.points).map(|i| -req.shift + 2.0 * req.shift * i as f64 / (req.points - 1) as f64).collect();
     let sweep = geometry.sweep(&ys).map_err(|e| e.to_string())?;
@@ -139,9 +214,21 @@ pub fn contact_report(req: &ContactRequest) -> Result<ContactReport, String> {
     let r0 = 0.5 * (geometry.nominal_radius()[0] + geometry.nominal_radius()[1]);
     let l0 = geometry.half_contact_spacing();
     let conicity =
-        req.amplitudes.iter().map(|&a| (a, equivalent_conicity(&dr, r0, l0, a).map_err(|e| e.to_string()))).collect();
-    let a = req.amplitude;
-    let main = equivalent_conicity(&dr, r0, l0, a).map_err(|e| format!("amplitude {a} mm: {e}"))?;
+        req.amplitudes.iter().map(|&a| (a, AmplitudeConicity::of(equivalent_conicity(&dr, r0, l0, a)))).collect();
+    let parameters = linear_parameters(&geometry, &sweep, &dr, req.amplitude);
+    Ok(ContactReport { request: req.clone(), wheels, rails, geometry, sweep, conicity, parameters })
+}
+
+/// The linear parameters at amplitude `a` (mm, module docs).
+fn linear_parameters(
+    geometry: &ContactGeometry,
+    sweep: &ContactSweep,
+    dr: &DeltaR,
+    a: f64,
+) -> Result<LinearParameters, String> {
+    let r0 = 0.5 * (geometry.nominal_radius()[0] + geometry.nominal_radius()[1]);
+    let l0 = geometry.half_contact_spacing();
+    let main = equivalent_conicity(dr, r0, l0, a).map_err(|e| format!("amplitude {a} mm: {e}"))?;
     let y0 = main.centre;
     let harm = |f: &dyn Fn(&ContactState) -> f64| -> Result<f64, String> {
         let d = DeltaR::new(&sweep.samples(f)).map_err(|e| e.to_string())?;
@@ -160,316 +247,16 @@ pub fn contact_report(req: &ContactRequest) -> Result<ContactReport, String> {
         .collect();
     let ds = DeltaR::new(&slope).map_err(|e| e.to_string())?;
     let k_grav_per_load = first_harmonic(&ds, y0, a).ok_or("amplitude leaves the lateral range")? / a * 1000.0;
-    let parameters =
-        LinearParameters { amplitude: a, conicity: main, sigma, epsilon, delta_0, k_grav_per_load, l0, r0 };
-    Ok(ContactReport { request: req.clone(), wheel, rail, geometry, sweep, conicity, parameters })
+    Ok(LinearParameters { amplitude: a, conicity: main, sigma, epsilon, delta_0, k_grav_per_load, l0, r0 })
 }
 
 impl ContactReport {
-    fn setup_line(&self) -> String {
-        let t = &self.request.track;
-        let w = &self.request.wheelset;
-        format!(
-            "{} on {}: gauge {} mm at {} mm below the top of rail, rail inclination {}, flange-back distance {} mm, \
-             r0 {} mm",
-            self.wheel.name,
-            self.rail.name,
-            t.gauge,
-            t.gauge_height,
-            slope_text(t.inclination.tan()),
-            w.back_to_back,
-            self.parameters.r0
-        )
+    /// `s1002` or `A (left) / B (right)` when the sides differ.
+    pub fn pair_name(p: &[Profile; 2]) -> String {
+        if p[0].name == p[1].name && p[0].source == p[1].source {
+            p[0].name.clone()
+        } else {
+            format!("{} (left) / {} (right)", p[0].name, p[1].name)
+        }
     }
-
-    /// The summary for the terminal.
-    pub fn text(&self, plots: &[PathBuf]) -> String {
-        let mut o = String::new();
-        let p = &self.parameters;
-        let pl = self.geometry.placement();
-        let _ = writeln!(o, "{}", self.setup_line());
-        let _ = writeln!(o, "  wheel: {}", self.wheel.source);
-        let _ = writeln!(o, "  rail:  {}", self.rail.source);
-        for n in self.wheel.notes.iter().chain(&self.rail.notes).chain(&self.geometry.notes) {
-            let _ = writeln!(o, "  note: {n}");
-        }
-        if let Some(g) = pl.gauge_point_u {
-            let _ = writeln!(
-                o,
-                "  placement: rail gauge point u = {:.3} mm -> rail origin at {:.3} mm, wheel origin at {:.3} mm from the centre",
-                g[1], pl.rail_origin[1], pl.wheel_origin[1]
-            );
-        }
-        let c0 = self.geometry.solve(0.0).ok();
-        if let Some(c) = &c0 {
-            let _ = writeln!(
-                o,
-                "  centred: contact on the wheel at u = {:.3} mm, on the rail at v = {:.3} mm, contact angle {:.5} rad",
-                c.right.wheel_u, c.right.rail_v, c.right.contact_angle
-            );
-        }
-        if self.sweep.jumps.is_empty() {
-            let _ = writeln!(o, "  no contact-point jumps in +-{} mm", self.request.shift);
-        }
-        for j in &self.sweep.jumps {
-            let (b, a) = (j.before.side(j.side), j.after.side(j.side));
-            let _ = writeln!(
-                o,
-                "  jump of the {} contact at y = {:+.6} mm: wheel u {:.3} -> {:.3} mm, rail v {:.3} -> {:.3} mm, \
-                 Delta r {:.4} -> {:.4} mm, contact angle {:.4} -> {:.4} rad",
-                j.side.name(),
-                j.y,
-                b.wheel_u,
-                a.wheel_u,
-                b.rail_v,
-                a.rail_v,
-                j.before.delta_r(),
-                j.after.delta_r(),
-                b.contact_angle,
-                a.contact_angle
-            );
-        }
-        let _ =
-            writeln!(o, "  equivalent conicity (EN 15302 integration / linear regression / harmonic linearisation):");
-        let _ = writeln!(
-            o,
-            "  {:>8}  {:>10}  {:>10}  {:>10}  {:>12}",
-            "A [mm]", "EN 15302", "regression", "harmonic", "L [m]"
-        );
-        for (a, c) in &self.conicity {
-            match c {
-                Ok(c) => {
-                    let _ = writeln!(
-                        o,
-                        "  {:>8.2}  {:>10.4}  {:>10.4}  {:>10.4}  {:>12.2}",
-                        a,
-                        c.tan_gamma_e,
-                        c.regression,
-                        c.harmonic,
-                        c.wavelength / 1000.0
-                    );
-                }
-                Err(e) => {
-                    let _ = writeln!(o, "  {a:>8.2}  {e}");
-                }
-            }
-        }
-        let _ = writeln!(
-            o,
-            "  at {} mm: lambda_e {:.4}, sigma {:.4}, epsilon {:.4}, delta_0 {:.5} rad, k_grav/W {:.4} 1/m",
-            p.amplitude, p.conicity.tan_gamma_e, p.sigma, p.epsilon, p.delta_0, p.k_grav_per_load
-        );
-        for f in plots {
-            let _ = writeln!(o, "  wrote {}", f.display());
-        }
-        o
-    }
-
-    /// One row per shift (the jumps' two sides included), lengths mm, angles rad.
-    pub fn csv(&self) -> String {
-        let mut o = String::from(
-            "y_mm,delta_r_mm,roll_rad,axle_z_mm,\
-             wheel_u_left_mm,rail_v_left_mm,r_left_mm,contact_angle_left_rad,clearance_left_mm,\
-             wheel_u_right_mm,rail_v_right_mm,r_right_mm,contact_angle_right_rad,clearance_right_mm\n",
-        );
-        for s in self.sweep.ordered_states() {
-            let _ = write!(o, "{},{},{},{}", s.y, s.delta_r(), s.roll, s.axle_z);
-            for c in [&s.left, &s.right] {
-                let cl = c.clearance.map(|x| x.to_string()).unwrap_or_default();
-                let _ = write!(o, ",{},{},{},{},{}", c.wheel_u, c.rail_v, c.rolling_radius, c.contact_angle, cl);
-            }
-            o.push('\n');
-        }
-        o
-    }
-
-    /// Parameter lines for a model file (SI units), each with its source.
-    pub fn toml(&self) -> String {
-        let p = &self.parameters;
-        let t = &self.request.track;
-        let geo = format!(
-            "rail contact {} {} (gauge {} mm at {} mm, rail inclination {}, flange-back distance {} mm, r0 {} mm)",
-            self.request.wheel,
-            self.request.rail,
-            t.gauge,
-            t.gauge_height,
-            slope_text(t.inclination.tan()),
-            self.request.wheelset.back_to_back,
-            p.r0
-        );
-        let src = format!("{geo}, harmonic linearisation at {} mm amplitude", p.amplitude);
-        let line = |name: &str, v: f64, unit: &str, desc: &str, s: &str| {
-            format!(
-                "{name} = {{ value = {}, unit = \"{unit}\", description = \"{desc}\", source = \"{}\" }}\n",
-                fmt(v),
-                s.replace('"', "'")
-            )
-        };
-        let mut o = format!("# {}\n", self.setup_line());
-        o += &line(
-            "lambda_e",
-            p.conicity.tan_gamma_e,
-            "-",
-            &format!("equivalent conicity at {} mm amplitude", p.amplitude),
-            &format!(
-                "EN 15302 kinematic integration of Delta r(y) at {} mm amplitude, {geo}; linear regression {:.4}, harmonic {:.4}",
-                p.amplitude,
-                p.conicity.regression, p.conicity.harmonic
-            ),
-        );
-        o += &line("sigma", p.sigma, "-", "wheelset roll coefficient, phi = -sigma y / l_0", &src);
-        o += &line("epsilon", p.epsilon, "-", "contact-angle parameter, delta_R - delta_L = 2 epsilon y / l_0", &src);
-        o += &line("delta_0", p.delta_0, "rad", "contact angle of the centred wheelset", &geo);
-        o += &line(
-            "k_grav_per_load",
-            p.k_grav_per_load,
-            "1/m",
-            "gravitational stiffness per axle load, F_y / W = k y (virtual work on the axle rise)",
-            &src,
-        );
-        o += &line("l_0", p.l0 / 1000.0, "m", "half distance between the nominal rolling circles", &geo);
-        o += &line("r0", p.r0 / 1000.0, "m", "nominal rolling radius", &geo);
-        let standard_wheelset = (self.request.wheelset.back_to_back
-            - (t.gauge - rail_model::profile::model_function::GAUGE_MINUS_BACK_TO_BACK_MM))
-            .abs()
-            < 1e-9
-            && (p.r0 - 460.0).abs() < 1e-9
-            && (t.gauge_height - 14.0).abs() < 1e-9;
-        if standard_wheelset && self.request.profile == ProfileOptions::default() {
-            let _ = writeln!(
-                o,
-                "# or, computed when the model loads: lambda_e = {{ value = \"conicity('{}', '{}', {}, {}, {})\", unit = \"-\" }}",
-                self.request.wheel,
-                self.request.rail,
-                fmt(t.gauge / 1000.0),
-                ratio_text(t.inclination.tan()),
-                fmt(p.amplitude / 1000.0)
-            );
-        }
-        o
-    }
-
-    /// `s1002/uic60, 1435 mm, 1:40`: short enough for a plot title.
-    fn short_label(&self) -> String {
-        let t = &self.request.track;
-        format!("{}/{}, {} mm, {}", self.wheel.name, self.rail.name, t.gauge, slope_text(t.inclination.tan()))
-    }
-
-    /// Writes the SVG plots into `dir`, each with a PNG beside it when
-    /// `png` (embedded font, [`crate::report::png`]); returns the SVG paths.
-    pub fn write_plots(&self, dir: &Path, png: bool) -> Result<Vec<PathBuf>, PlotError> {
-        std::fs::create_dir_all(dir).map_err(|e| PlotError::Write {
-            title: "contact geometry".into(),
-            path: dir.display().to_string(),
-            message: e.to_string(),
-        })?;
-        let s = self.sweep.samples(|s| s.delta_r());
-        let mut plots = Vec::new();
-        let title = self.short_label();
-        let jumps = |f: &dyn Fn(&ContactState) -> f64| -> Vec<(f64, f64)> {
-            self.sweep.jumps.iter().flat_map(|j| [(j.before.y, f(&j.before)), (j.after.y, f(&j.after))]).collect()
-        };
-        let mut add = |name: &str, plot: Plot| -> Result<(), PlotError> {
-            let path = dir.join(name);
-            plot.write(&path, png)?;
-            plots.push(path);
-            Ok(())
-        };
-        add(
-            "delta_r.svg",
-            Plot::new(
-                format!("Rolling-radius difference: {title}"),
-                "lateral shift y [mm]",
-                "Delta r = r_R - r_L [mm]",
-            )
-            .with(Series::line("Delta r", s))
-            .with(Series::scatter("contact-point jumps", jumps(&|s| s.delta_r()))),
-        )?;
-        let deg = 180.0 / PI;
-        add(
-            "contact_angles.svg",
-            Plot::new(format!("Contact angles: {title}"), "lateral shift y [mm]", "contact angle [deg]")
-                .with(Series::line("left", self.sweep.samples(|s| s.left.contact_angle * deg)))
-                .with(Series::line("right", self.sweep.samples(|s| s.right.contact_angle * deg))),
-        )?;
-        add(
-            "roll.svg",
-            Plot::new(format!("Wheelset roll: {title}"), "lateral shift y [mm]", "roll [mrad] (right side down +)")
-                .with(Series::line("roll", self.sweep.samples(|s| s.roll * 1000.0))),
-        )?;
-        add(
-            "contact_points.svg",
-            Plot::new(format!("Contact points: {title}"), "lateral shift y [mm]", "position on the profile [mm]")
-                .with(Series::line("right wheel u", self.sweep.samples(|s| s.right.wheel_u)))
-                .with(Series::line("right rail v", self.sweep.samples(|s| s.right.rail_v)))
-                .with(Series::line("left wheel u", self.sweep.samples(|s| s.left.wheel_u)))
-                .with(Series::line("left rail v", self.sweep.samples(|s| s.left.rail_v))),
-        )?;
-        let ok: Vec<(f64, &Conicity)> =
-            self.conicity.iter().filter_map(|(a, c)| c.as_ref().ok().map(|c| (*a, c))).collect();
-        if !ok.is_empty() {
-            add(
-                "conicity.svg",
-                Plot::new(format!("Equivalent conicity: {title}"), "amplitude [mm]", "tan gamma_e [-]")
-                    .with(Series::line("EN 15302 integration", ok.iter().map(|(a, c)| (*a, c.tan_gamma_e)).collect()))
-                    .with(Series::line("linear regression", ok.iter().map(|(a, c)| (*a, c.regression)).collect()))
-                    .with(Series::line("harmonic linearisation", ok.iter().map(|(a, c)| (*a, c.harmonic)).collect())),
-            )?;
-        }
-        add("profiles.svg", self.profiles_plot(&title))?;
-        Ok(plots)
-    }
-
-    /// The right wheel and rail at y = 0 in track coordinates (z up in the
-    /// plot: -Z), with the contact point.
-    fn profiles_plot(&self, title: &str) -> Plot {
-        let g = &self.geometry;
-        let pl = g.placement();
-        let rail = g.rail(Side::Right);
-        let rail_pts: Vec<(f64, f64)> =
-            rail.points.iter().map(|p| (pl.rail_origin[1] + p[0], -(p[1] - pl.rail_top[1]))).collect();
-        let mut plot = Plot::new(format!("Right wheel and rail, centred: {title}"), "track y [mm]", "height [mm]")
-            .with(Series::line("rail (inclined)", rail_pts));
-        if let Ok(c) = g.solve(0.0) {
-            let (cs, sn) = (c.roll.cos(), c.roll.sin());
-            let r0 = g.nominal_radius()[1];
-            let wheel_pts: Vec<(f64, f64)> = g
-                .wheel(Side::Right)
-                .points
-                .iter()
-                .map(|p| {
-                    let (pp, q) = (pl.wheel_origin[1] + p[0], r0 + p[1]);
-                    (c.y + pp * cs - q * sn, -(c.axle_z + pp * sn + q * cs))
-                })
-                .collect();
-            plot = plot
-                .with(Series::line("wheel", wheel_pts))
-                .with(Series::scatter("contact", vec![(c.right.track_y, -c.right.rail_z)]));
-        }
-        plot
-    }
-}
-
-fn slope_text(x: f64) -> String {
-    if x > 0.0 {
-        format!("1:{}", (1000.0 / x).round() / 1000.0)
-    } else {
-        "none".into()
-    }
-}
-
-/// `1/40` when the slope is one over a whole number, else the number.
-fn ratio_text(x: f64) -> String {
-    let n = 1.0 / x;
-    if x > 0.0 && (n - n.round()).abs() < 1e-9 {
-        format!("1/{}", n.round())
-    } else {
-        fmt(x)
-    }
-}
-
-fn fmt(x: f64) -> String {
-    let s = format!("{x:.6e}");
-    let v: f64 = s.parse().unwrap_or(x);
-    format!("{v}")
 }
