@@ -6,7 +6,9 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rail_core::inputs::profile::read::{load, ProfileError as IrProfileError};
 use rail_core::inputs::profile::report::ContactRequest;
-use rail_core::inputs::profile::{builtin_names, ProfileKind, ProfileOptions, RollMode, TrackGeometry, WheelsetGeometry};
+use rail_core::inputs::profile::{
+    builtin_names, ProfileKind, ProfileOptions, RollMode, TrackGeometry, WheelsetGeometry,
+};
 use rail_core::units::{parse_length, parse_ratio};
 
 pyo3::create_exception!(

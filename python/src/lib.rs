@@ -222,15 +222,6 @@ impl Model {
     fn ir(&self) -> &IrModel {
         &self.asm.model
     }
-
-    fn stability_result(&self, speeds: Option<Vec<f64>>, tolerance: Option<f64>) -> Res<jobs::stability::Stability> {
-        let req = jobs::stability::Request {
-            speeds_m_s: speeds.unwrap_or_else(default_speeds),
-            tolerance_m_s: tolerance.unwrap_or(rail_core::stability::DEFAULT_SPEED_TOLERANCE),
-            shapes_at_m_s: Vec::new(),
-        };
-        Ok(jobs::stability::run(&self.asm, &self.params, &req, &mut |_, _| {})?.0)
-    }
 }
 
 #[pymethods]
@@ -416,7 +407,8 @@ impl Model {
             tolerance_m_s: tolerance.unwrap_or(rail_core::stability::DEFAULT_SPEED_TOLERANCE),
             shapes_at_m_s: shapes_at.unwrap_or_default(),
         };
-        let r = py.detach(|| jobs::stability::run(&self.asm, &self.params, &req, &mut |_, _| {})).map_err(Fail::from)?;
+        let r =
+            py.detach(|| jobs::stability::run(&self.asm, &self.params, &req, &mut |_, _| {})).map_err(Fail::from)?;
         to_dict(py, &r.0)
     }
 
@@ -432,8 +424,13 @@ impl Model {
         // The critical speed alone (stability::critical_speed): the same
         // number as `stability()`, without the modes above the onset.
         let speeds = speeds.unwrap_or_else(default_speeds);
-        let crit = stability::StabilityCriterion::with_speed_tolerance(tolerance.unwrap_or(stability::DEFAULT_SPEED_TOLERANCE));
-        let r = py.detach(|| stability::critical_speed(&self.asm, &self.params, &speeds, &crit)).map_err(Fail::from)?;
+        let crit = rail_core::stability::StabilityCriterion::with_speed_tolerance(
+            tolerance.unwrap_or(rail_core::stability::DEFAULT_SPEED_TOLERANCE),
+        );
+        let r = py
+            .detach(|| rail_core::stability::critical_speed(&self.asm, &self.params, &speeds, &crit))
+            .map_err(JobError::from)
+            .map_err(Fail::from)?;
         Ok(r.speed())
     }
 
@@ -498,11 +495,10 @@ impl Model {
         input: &str,
     ) -> PyResult<Bound<'py, PyDict>> {
         let req = response_request(psd, output, f_min, f_max, points, spacing, refine, formula, method, input);
-        let r = py
-            .detach(|| -> Res<jobs::response::Response> {
-                let pr = jobs::response::Problem::new(&self.asm, &self.params, &req)?;
-                Ok(jobs::response::run(&self.asm, &self.params, &pr, speed)?)
-            })?;
+        let r = py.detach(|| -> Res<jobs::response::Response> {
+            let pr = jobs::response::Problem::new(&self.asm, &self.params, &req)?;
+            Ok(jobs::response::run(&self.asm, &self.params, &pr, speed)?)
+        })?;
         to_dict(py, &r)
     }
 
@@ -559,6 +555,40 @@ impl Model {
         }
     }
 
+    /// Model updating, as `rail fit MODEL --data DATA --vary ... --json`
+    /// (docs/fit.md): weighted least squares of `vary` (parameter names) to
+    /// the measured-data file `data` (path), with `bounds` {name: (lo, hi)}
+    /// [SI], an optional prior weight, the identifiability before and after
+    /// (`identifiability_before`/`_after`: singular values, combinations,
+    /// correlations) and per-parameter 95 % intervals. The updated model
+    /// file is not written (`rail fit` does that).
+    #[pyo3(signature = (data, vary, bounds = None, prior_weight = None, max_iterations = 200, identified_within = 1.0))]
+    #[allow(clippy::too_many_arguments)]
+    fn fit<'py>(
+        &self,
+        py: Python<'py>,
+        data: std::path::PathBuf,
+        vary: Vec<String>,
+        bounds: Option<std::collections::BTreeMap<String, (f64, f64)>>,
+        prior_weight: Option<f64>,
+        max_iterations: usize,
+        identified_within: f64,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let measured = rail_core::analysis::fit::data::MeasuredData::from_path(&data).map_err(Fail::from)?;
+        let options = jobs::fit::FitOptions {
+            vary,
+            bounds: bounds.unwrap_or_default().into_iter().map(|(k, (lo, hi))| (k, lo, hi)).collect(),
+            overrides: self.overrides.clone(),
+            prior_weight,
+            max_iterations,
+            identified_within,
+            profile: None,
+            profile_points: 11,
+        };
+        let r = py.detach(|| jobs::fit::run(&self.asm, &measured, &options)).map_err(Fail::from)?;
+        to_dict(py, &r)
+    }
+
     /// State-space form at `speed` [m/s], as `rail statespace --json`: `A`,
     /// `B`, `B_rate`, `C`, `D`, `D_rate`, `B0`, `D0`, `states` (x = [q; q']),
     /// `inputs`, `outputs`. `outputs`: specs such as `c.y`, `vel(c.y)`,
@@ -570,8 +600,8 @@ impl Model {
         speed: f64,
         outputs: Option<Vec<String>>,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let r = jobs::statespace::run(&self.asm, &self.params, speed, &outputs.unwrap_or_default())
-            .map_err(Fail::from)?;
+        let r =
+            jobs::statespace::run(&self.asm, &self.params, speed, &outputs.unwrap_or_default()).map_err(Fail::from)?;
         to_dict(py, &r)
     }
 

@@ -118,6 +118,22 @@ def test_study(emu17, tmp_path):
     assert (tmp_path / "s.svg").stat().st_size > 1000
 
 
+def test_fit(emu17, tmp_path):
+    """docs/fit.md's worked example: six parameters from ten synthetic
+    frequencies (docs/examples/emu17_modal.toml) through both front ends."""
+    from conftest import ROOT
+
+    data = str(ROOT / "docs" / "examples" / "emu17_modal.toml")
+    vary = ["J_cz", "J_cx", "k_sy", "J_bz", "k_px", "k_py"]
+    j, npz = both(tmp_path, "fit", "emu17", "--data", data, "--vary", ",".join(vary),
+                  "--write", tmp_path / "m.toml", "--plots", tmp_path)
+    py = emu17.fit(data, vary)
+    assert_views_agree(drop(j), drop(py))
+    assert py["converged"] and py["measured_values"] == 10
+    z = np.load(npz)
+    np.testing.assert_array_equal(z["parameters__fitted_value_si"], py["parameters__fitted_value_si"])
+
+
 def test_frf(emu17, tmp_path):
     j, npz = both(tmp_path, "frf", "emu17", "--speed", "80km/h", "--input", "w1.u", "--plot", tmp_path / "f.svg")
     z = np.load(npz)
