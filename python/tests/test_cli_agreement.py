@@ -131,7 +131,7 @@ def test_fit(emu17, tmp_path):
     assert_views_agree(drop(j), drop(py))
     assert py["converged"] and py["measured_values"] == 10
     z = np.load(npz)
-    np.testing.assert_array_equal(z["parameters__fitted_value_si"], py["parameters__fitted_value_si"])
+    np.testing.assert_array_equal(z["parameters__fitted_value_si"], py["parameters"]["fitted_value_si"])
 
 
 def test_frf(emu17, tmp_path):

@@ -41,7 +41,10 @@ def test_study_on_a_local_cluster(emu17, tmp_path):
         "--vary", "k_px=" + ",".join(f"{x:e}" for x in GRID["k_px"]),
         "--vary", "lambda_e=" + ",".join(f"{x:e}" for x in GRID["lambda_e"]),
         "--speeds", f"{SPEEDS_KMH}km/h", "--plot", tmp_path / "study.svg",
-    )["rows"]
+    )
+    # The study's JSON is column-wise (one array per parameter and quantity).
+    cols = ("k_px", "lambda_e", "critical_speed_m_s")
+    want = [dict(zip(cols, row)) for row in zip(*(want[k] for k in cols))]
     variants = [dict(zip(GRID, values)) for values in itertools.product(*GRID.values())]
     cluster = distributed.LocalCluster(
         n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
