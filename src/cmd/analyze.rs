@@ -631,7 +631,7 @@ fn speed_section(
         },
     );
     sec.para(match vck {
-        Some(v) => format!("Linear critical speed {v:.1} km/h (first onset of instability, rail_core::stability::root_locus, the routine of rail stability, bisection to 0.001 km/h): above it the model hunts and has no stationary random response; the shaded range marks it."),
+        Some(v) => format!("Linear critical speed {v:.1} km/h (first onset of instability, rail_core::stability::root_locus, the routine of rail stability, the crossing bracketed to 0.001 km/h by following the crossing mode (docs/stability.md)): above it the model hunts and has no stationary random response; the shaded range marks it."),
         None => format!("All speeds {:.0}-{:.0} km/h are stable.", range.0, range.1),
     });
     // Ride figures only for a translational output (an angle has no ride index).
@@ -721,6 +721,6 @@ fn stability_section(
             rows,
         );
     }
-    sec.provenance(vec![("eigenvalues".into(), "balanced Hessenberg-QR of A(v) = [0 I; -M^-1 K(v) -M^-1 C(v)] (rail_core::damped), critical speed by bisection on max Re(lambda) (rail_core::stability::root_locus)".into())]);
+    sec.provenance(vec![("eigenvalues".into(), "balanced Hessenberg-QR of A(v) = [0 I; -M^-1 K(v) -M^-1 C(v)] (rail_core::damped), critical speed: the onset bracketed to the tolerance by following the crossing mode with Newton on its eigenpair, decompositions at the ends (rail_core::stability::root_locus, docs/stability.md)".into())]);
     Ok(())
 }

@@ -15,7 +15,7 @@ pub struct StateSpace {
     pub speed_m_s: f64,
     /// The equations.
     pub form: String,
-    /// State names, `x = [q; q']`.
+    /// State names, `x = [q; q']` and then the suspension elements' internal states.
     pub states: Vec<String>,
     /// Input names.
     pub inputs: Vec<String>,
@@ -63,7 +63,7 @@ pub fn run(asm: &Assembler, p: &[f64], v: f64, outputs: &[String]) -> Result<Sta
         StateSpace {
             about: About::linear(asm).from_("rail_core::statespace::state_space"),
             speed_m_s: v,
-            form: "x' = A x + B u + B_rate u', y = C x + D u + D_rate u'; x = [q; q']; without u': z = x - B_rate u, \
+            form: "x' = A x + B u + B_rate u', y = C x + D u + D_rate u'; x = [q; q'] and the suspension elements' internal states, if any; without u': z = x - B_rate u, \
                    z' = A z + B0 u, y = C z + D0 u + D_rate u'"
                 .into(),
             states: ss.states,
