@@ -311,6 +311,21 @@ pub struct FlangeData {
     pub stiffness: Expr,
 }
 
+/// The profile pair of a `[[wheelset]]` (`profiles = { ... }`), placed on
+/// the track: the contact the nonlinear analyses take from the geometry
+/// (curving, stability in a curve, the whole-track run); the linear
+/// analyses keep the table's linear numbers.
+#[derive(Clone, Debug)]
+pub struct WheelsetProfiles {
+    /// The placed profiles (mm, frames of [`crate::profile::geometry`]).
+    pub geometry: crate::profile::geometry::ContactGeometry,
+    /// The creep law's name (`fastsim`, `polach` or `shen`).
+    pub creep_law: String,
+    /// What the pair is, for provenance: profiles and their sources, gauge,
+    /// inclination, flange-back distance, radii.
+    pub description: String,
+}
+
 /// One body of a `[[wheelset]]` table, with the table's contact data as
 /// expressions in the parameters (docs/model-format.md, "Wheelset element";
 /// the forces are derived in docs/theory-contact.md section 7).
@@ -352,6 +367,8 @@ pub struct WheelsetElement {
     pub vertical_damping: Option<Expr>,
     /// The flange, if described.
     pub flange: Option<FlangeData>,
+    /// The wheel and rail profiles, if named (`profiles = { ... }`).
+    pub profiles: Option<WheelsetProfiles>,
     /// Where the body is named in the table.
     pub location: Location,
 }

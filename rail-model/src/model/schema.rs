@@ -487,12 +487,51 @@ pub(crate) struct RawWheelset {
     /// nonlinear analyses.
     #[serde(default)]
     pub(crate) flange: Option<Spanned<RawFlange>>,
+    /// Wheel and rail profiles for the analyses that take the contact from
+    /// the geometry (curving, the whole-track run).
+    #[serde(default)]
+    pub(crate) profiles: Option<Spanned<RawProfiles>>,
     #[serde(default)]
     pub(crate) source: Option<String>,
     /// Free text for the reader; not used.
     #[serde(default)]
     #[allow(dead_code)]
     pub(crate) note: Option<String>,
+}
+
+/// `profiles = { wheel, rail, ... }` of a `[[wheelset]]`: the profile pair
+/// and its placement, with the keys and defaults of `rail contact`.
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawProfiles {
+    pub(crate) wheel: SName,
+    pub(crate) rail: SName,
+    #[serde(default)]
+    pub(crate) left_wheel: Option<SName>,
+    #[serde(default)]
+    pub(crate) right_wheel: Option<SName>,
+    #[serde(default)]
+    pub(crate) left_rail: Option<SName>,
+    #[serde(default)]
+    pub(crate) right_rail: Option<SName>,
+    #[serde(default)]
+    pub(crate) gauge: Option<SName>,
+    #[serde(default)]
+    pub(crate) gauge_height: Option<SName>,
+    #[serde(default)]
+    pub(crate) inclination: Option<SName>,
+    #[serde(default)]
+    pub(crate) back_to_back: Option<SName>,
+    #[serde(default)]
+    pub(crate) flange_back: Option<SName>,
+    #[serde(default)]
+    pub(crate) radius: Option<SName>,
+    #[serde(default)]
+    pub(crate) left_radius: Option<SName>,
+    #[serde(default)]
+    pub(crate) right_radius: Option<SName>,
+    #[serde(default)]
+    pub(crate) creep: Option<SName>,
 }
 
 /// `flange = { clearance, angle, stiffness }` of a `[[wheelset]]`.

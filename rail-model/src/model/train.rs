@@ -272,6 +272,7 @@ impl Vehicle {
                     angle: e(&f.angle),
                     stiffness: e(&f.stiffness),
                 }),
+                profiles: w.profiles.clone(),
                 location: w.location.clone(),
             })
             .collect()

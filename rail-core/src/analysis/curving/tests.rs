@@ -317,3 +317,47 @@ fn wheel_loads_from_equilibrium_and_from_contact_springs_agree() {
         }
     }
 }
+
+/// A free wheelset on S1002/UIC60 profile contact (FASTSIM, mu = 0.3, the
+/// defaults of `profiles = { ... }`, through `laws_of`) at the balance
+/// speed of canted curves steers nearly radially: its rolling radii differ
+/// by about the pure-rolling `2 r0 l_0 / R` (the closed form of the linear
+/// test above; r0 = 476 mm, l_0 = 750 mm the pair's half distance of the
+/// nominal rolling circles), the outer (left) wheel on the larger radius,
+/// the wheelset shifted outwards and within the tread (no flange: below
+/// the first tread-to-flange-root jump at 4.85 mm).
+///
+/// Not to round-off: the profile contact turns the wheels at `v / r0`
+/// (analysis/wheelrail/profile.rs), while the mean of the S1002 rolling
+/// radii at the shift is about 0.15 mm above r0, so both wheels carry a
+/// common longitudinal creepage (about -3.4e-4 at 1200 m); the two
+/// contacts' creep coefficients differ (different curvatures), so the yaw
+/// balance needs a differential creepage too and Delta r comes out 7.1-8.3 %
+/// above the closed form (the same with mu = 1e6, so not saturation).
+/// Tolerance 10 %; a sign or lever error in the chain moves it by far more.
+#[test]
+fn free_wheelset_on_profiles_steers_radially() {
+    let file = include_str!("../../../../models/wheelset_free.toml").replace(
+        "gravitational_yaw = false",
+        "gravitational_yaw = false\naxle_load = \"m_axle*g\"\nprofiles = { wheel = \"s1002\", rail = \"uic60\", radius = \"476mm\" }",
+    );
+    let (asm, p) = crate::test_models::load(&file, "wheelset_free.toml");
+    let laws = vehicle::laws_of(&asm.model, &p, None, None).expect("laws");
+    let name = laws[0].1.name();
+    assert!(name.contains("s1002/uic60") && name.contains("FASTSIM") && name.contains("mu = 0.3"), "{name}");
+    let veh = Vehicle::new(&asm, &p, laws).expect("vehicle");
+    let (r0, l0) = (0.476, 0.75);
+    for (r, h) in [(1200.0, 0.05), (800.0, 0.08)] {
+        let base = 1.5f64;
+        let theta = (h / base).asin();
+        let vb = (G * theta.tan() * r).sqrt();
+        let eq = solve(&veh, &Conditions::curve(r, true, h, base, vb), None, &Newton::default()).expect("equilibrium");
+        let st = state(&veh, &eq, h, base, &LIMITS).expect("state");
+        let w = &st.wheelsets[0];
+        let dr = w.wheels[0].rolling_radius_m - w.wheels[1].rolling_radius_m;
+        let want = 2.0 * r0 * l0 / r;
+        assert!((dr - want).abs() < 0.10 * want, "R {r}: Delta r {dr} against {want}");
+        assert!(w.lateral_position_m < -0.5e-3 && w.lateral_position_m > -4.8e-3, "R {r}: y {}", w.lateral_position_m);
+        assert!(w.wheels.iter().all(|x| !x.flange_contact), "R {r}: flange contact");
+    }
+}

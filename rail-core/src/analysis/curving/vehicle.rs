@@ -19,6 +19,8 @@
 //! so in a steady curve with constant cant only `Y_i` and `Psi_i` differ
 //! between bodies.
 
+use crate::analysis::wheelrail::creep::CreepLaw;
+use crate::analysis::wheelrail::profile::{ContactModelOptions, ProfileWheelRail};
 use crate::analysis::wheelrail::{
     linear::LinearWheelRail, RailPositions, TrackLocal, WheelRail, WheelRailError, WheelsetForces, WheelsetLoad,
     WheelsetMotion,
@@ -27,6 +29,8 @@ use crate::assemble::Assembler;
 use crate::inputs::geometry::DesignPoint;
 use crate::model::{Dof, DofKind, Model, StateRef};
 use nalgebra::DMatrix;
+use rail_model::profile::{TableOptions, WheelsetTable};
+use std::sync::Arc;
 
 /// Standard gravity [m/s^2] (CGPM 1901).
 pub const G: f64 = 9.80665;
@@ -116,10 +120,16 @@ pub type Laws = Vec<(usize, Box<dyn WheelRail>)>;
 
 /// The wheel-rail law of every `[[wheelset]]` body of `model`: the one
 /// place that chooses the contact law of the curving, the curve stability
-/// and the whole-track runs. Here the linear element, its creep saturated
-/// at `mu` if given, with `flange` replacing the element's own if given.
-/// (Where a wheelset names wheel and rail profiles, the profile contact of
-/// issue 22 is the law to build here.)
+/// and the whole-track runs.
+///
+/// - A wheelset whose table names `profiles`: the profile contact
+///   ([`ProfileWheelRail`]) on the pair's contact table
+///   (`WheelsetTable::build` with its default options, +-12 mm in 0.02 mm
+///   steps), the table's creep law (FASTSIM unless `creep` names another),
+///   friction `mu` or [`PROFILE_MU_DEFAULT`], the element's axle load; the
+///   flange is the profiles' (`flange` is not used).
+/// - Otherwise the linear element, its creep saturated at `mu` if given,
+///   with `flange` replacing the element's own if given.
 pub fn laws_of(
     model: &Model,
     params: &[f64],
@@ -127,8 +137,30 @@ pub fn laws_of(
     flange: Option<crate::analysis::wheelrail::linear::LinearFlange>,
 ) -> Result<Laws, String> {
     let mut laws: Laws = Vec::new();
+    // Wheelsets with the same pair share one table.
+    let mut tables: Vec<(String, Arc<WheelsetTable>)> = Vec::new();
     for e in &model.wheelsets {
-        let mut law = LinearWheelRail::from_element(model, params, e)?.with_friction(mu);
+        let linear = LinearWheelRail::from_element(model, params, e)?;
+        if let Some(p) = &e.profiles {
+            let table = match tables.iter().find(|(d, _)| *d == p.description) {
+                Some((_, t)) => t.clone(),
+                None => {
+                    let t = WheelsetTable::build(&p.geometry, &TableOptions::default(), p.description.clone())
+                        .map_err(|err| format!("wheelset '{}': contact table of {}: {err}", e.name, p.description))?;
+                    let t = Arc::new(t);
+                    tables.push((p.description.clone(), t.clone()));
+                    t
+                }
+            };
+            let law = CreepLaw::parse(&p.creep_law).map_err(|m| format!("wheelset '{}': {m}", e.name))?;
+            let w = linear.axle_load_n;
+            let c =
+                ProfileWheelRail::new(table, law, mu.unwrap_or(PROFILE_MU_DEFAULT), w, ContactModelOptions::default())
+                    .map_err(|err| format!("wheelset '{}': {err}", e.name))?;
+            laws.push((e.body, Box::new(c)));
+            continue;
+        }
+        let mut law = linear.with_friction(mu);
         if flange.is_some() {
             law = law.with_flange(flange);
         }
@@ -136,6 +168,11 @@ pub fn laws_of(
     }
     Ok(laws)
 }
+
+/// The friction coefficient of the profile contact where `--mu` is not
+/// given: 0.3, the Manchester Contact Benchmark's (Shackleton & Iwnicki,
+/// Vehicle System Dynamics 46 (2008) 129-149), dry rail.
+pub const PROFILE_MU_DEFAULT: f64 = 0.3;
 
 /// The law the model's linear matrices stand for: the linear element of
 /// every `[[wheelset]]` body, no saturation, no flange (a linear run's

@@ -135,6 +135,19 @@ impl WheelRail for ProfileWheelRail {
         format!("profiles {}, {}, mu = {}", self.label, self.law.name(), self.mu)
     }
 
+    /// The largest contact angle of the table (the flange flank's, where
+    /// the table reaches flange contact).
+    fn flange_angle_rad(&self) -> Option<f64> {
+        let max = self
+            .table
+            .states()
+            .iter()
+            .flat_map(|st| st.contacts.iter().flat_map(|side| side.iter().flatten()))
+            .map(|c| c.contact_angle_rad.abs())
+            .fold(0.0f64, f64::max);
+        (max > 0.0).then_some(max)
+    }
+
     fn forces(
         &self,
         m: &WheelsetMotion,

@@ -39,14 +39,23 @@
 //! lateral models keep the one input `u` they always had.
 
 use super::super::diagnostics::ModelError;
-use super::super::ir::{Body, ContactForce, Dof, DofKind, FlangeData, Input, StateRef, TrackChannel, WheelsetElement};
-use super::super::schema::{RawWheelset, SExpr};
+use super::super::ir::{
+    Body, ContactForce, Dof, DofKind, FlangeData, Input, StateRef, TrackChannel, WheelsetElement, WheelsetProfiles,
+};
+use super::super::schema::{RawProfiles, RawWheelset, SExpr, SName};
 use super::{Builder, Scope};
+use crate::profile::{self, ContactGeometry, ProfileKind, ProfileOptions, TrackGeometry, WheelsetGeometry};
 use crate::symbolic::{linear_in, Expr, Func};
 use indexmap::IndexMap;
 
 /// The state and input symbols a wheelset force is written in.
 const VARS: [&str; 14] = ["y", "psi", "dy", "dpsi", "z", "dz", "phi", "dphi", "u", "du", "u_z", "du_z", "u_c", "du_c"];
+
+/// A length in mm rounded to 1 nm for messages (a unit conversion leaves
+/// 476.00000000000006).
+fn round_um(x: f64) -> f64 {
+    (x * 1e6).round() / 1e6
+}
 
 /// The contact data of one `[[wheelset]]` table, as expressions in the parameters.
 struct Data {
@@ -165,6 +174,13 @@ impl Builder<'_> {
         let mut used: Vec<usize> = Vec::new();
         for rw in raws {
             let data = self.wheelset_data(rw, pindex)?;
+            let profiles = rw.profiles.as_ref().map(|p| self.wheelset_profiles(p.get_ref())).transpose()?;
+            if let (Some(p), None) = (&rw.profiles, &data.axle_load) {
+                return Err(src.error(
+                    p.span(),
+                    "`profiles` needs the axle load the rails carry: give `axle_load` (W, both wheels) or `normal_load` (N, one wheel)",
+                ));
+            }
             let (fy_plane, mz) = data.forces();
             let (fz, mx, fy_c) = data.vertical();
             let name = rw.name.clone().unwrap_or_else(|| "wheelset".into());
@@ -237,6 +253,7 @@ impl Builder<'_> {
                     vertical_stiffness: data.vertical_stiffness.clone(),
                     vertical_damping: data.vertical_damping.clone(),
                     flange: data.flange.clone(),
+                    profiles: profiles.clone(),
                     location: src.location(bname.span().start),
                 });
                 for (target, kind, e) in forces {
@@ -285,6 +302,87 @@ impl Builder<'_> {
             }
         }
         Ok(())
+    }
+
+    /// The profile pair of `profiles = { ... }`, loaded (built-in names or
+    /// files relative to the model file) and placed on the track, with the
+    /// defaults of `rail contact` (1435 mm gauge at 14 mm, 1:40, 1360 mm
+    /// back-to-back, flange back -70 mm, radius 460 mm, FASTSIM).
+    fn wheelset_profiles(&self, p: &RawProfiles) -> Result<WheelsetProfiles, ModelError> {
+        let src = self.src;
+        let mm = |v: &Option<SName>, default: f64, what: &str| -> Result<f64, ModelError> {
+            match v {
+                None => Ok(default),
+                Some(s) => crate::units::parse_length(s.get_ref())
+                    .map(|m| m * 1e3)
+                    .map_err(|e| src.error(s.span(), format!("profiles `{what}`: {e}"))),
+            }
+        };
+        let (td, wd) = (TrackGeometry::default(), WheelsetGeometry::default());
+        let inclination = match &p.inclination {
+            None => td.inclination,
+            Some(s) => crate::units::parse_ratio(s.get_ref())
+                .map(f64::atan)
+                .map_err(|e| src.error(s.span(), format!("profiles `inclination`: {e}")))?,
+        };
+        let track = TrackGeometry {
+            gauge: mm(&p.gauge, td.gauge, "gauge")?,
+            gauge_height: mm(&p.gauge_height, td.gauge_height, "gauge_height")?,
+            inclination,
+        };
+        let radius = mm(&p.radius, wd.nominal_radius[0], "radius")?;
+        let wheelset = WheelsetGeometry {
+            back_to_back: mm(&p.back_to_back, wd.back_to_back, "back_to_back")?,
+            flange_back: mm(&p.flange_back, wd.flange_back, "flange_back")?,
+            nominal_radius: [mm(&p.left_radius, radius, "left_radius")?, mm(&p.right_radius, radius, "right_radius")?],
+        };
+        let opts = ProfileOptions::default();
+        let load = |s: &SName, kind: ProfileKind| {
+            profile::load(s.get_ref(), self.base, Some(kind), &opts)
+                .map_err(|e| src.error(s.span(), format!("profiles: {}", e.brief())))
+        };
+        let wheels = [
+            load(p.left_wheel.as_ref().unwrap_or(&p.wheel), ProfileKind::Wheel)?,
+            load(p.right_wheel.as_ref().unwrap_or(&p.wheel), ProfileKind::Wheel)?,
+        ];
+        let rails = [
+            load(p.left_rail.as_ref().unwrap_or(&p.rail), ProfileKind::Rail)?,
+            load(p.right_rail.as_ref().unwrap_or(&p.rail), ProfileKind::Rail)?,
+        ];
+        let geometry = ContactGeometry::new([&wheels[0], &wheels[1]], [&rails[0], &rails[1]], &track, &wheelset)
+            .map_err(|e| src.error(p.wheel.span(), format!("profiles: {e}")))?;
+        let creep_law = match &p.creep {
+            None => "fastsim".to_string(),
+            Some(c) => {
+                let name = c.get_ref().trim().to_ascii_lowercase();
+                if !["fastsim", "polach", "shen"].contains(&name.as_str()) {
+                    return Err(src.error(
+                        c.span(),
+                        format!("profiles `creep` = '{}': expected fastsim, polach or shen", c.get_ref()),
+                    ));
+                }
+                name
+            }
+        };
+        let pair = |w: &profile::Profile, r: &profile::Profile| format!("{}/{}", w.name, r.name);
+        let sides = if wheels[0].name == wheels[1].name && rails[0].name == rails[1].name {
+            pair(&wheels[0], &rails[0])
+        } else {
+            format!("left {}, right {}", pair(&wheels[0], &rails[0]), pair(&wheels[1], &rails[1]))
+        };
+        let description = format!(
+            "{sides}, gauge {} mm, inclination {}, back-to-back {} mm, radii {}/{} mm",
+            round_um(track.gauge),
+            if track.inclination == 0.0 {
+                "0".to_string()
+            } else {
+                format!("1:{}", round_um(1.0 / track.inclination.tan()))
+            },
+            round_um(wheelset.back_to_back),
+            round_um(wheelset.nominal_radius[0]),
+            round_um(wheelset.nominal_radius[1])
+        );
+        Ok(WheelsetProfiles { geometry, creep_law, description })
     }
 
     /// The table's keys as expressions in the parameters, with the defaults
