@@ -184,3 +184,95 @@ fn track_analyses_refuse_models_with_suspension_elements() {
         assert!(err.contains("suspension elements") && err.contains("do not include them"), "{args:?}: {err}");
     }
 }
+
+/// The coach on S1002/UIC60 profile contact named in its model file
+/// (issue 22; models/emu17_s1002.toml): curving in a canted 600 m curve and
+/// a short nonlinear whole-track run. Checks: the provenance names the pair
+/// and the law of every wheelset; the quasi-static force balance of the
+/// whole vehicle in the track plane, `-sum(Sum Y) = M a_q` (M = 31 t: car
+/// 19.8 t, two bogies 2.4 t, four wheelsets 1.6 t, the Appendix), to 1e-6
+/// (Newton's residual forces are below 1e-3 N of 5.2 kN); the Nadal limit
+/// from the table's largest contact angle, S1002's flange flank of about
+/// 70 deg (EN 13715; 1.3416 at exactly 70 deg, mu 0.3), within 0.02; the
+/// leading wheelset's shift the same order as the linear element's (the
+/// same file without `profiles`, its numbers the pair's 3 mm
+/// linearisation, saturated at the same mu): ratio within 0.5-2.
+#[test]
+fn curving_and_whole_track_with_profile_contact() {
+    let m = "models/emu17_s1002.toml";
+    let args = ["curving", m, "--radius", "600m", "--cant", "100mm", "--speeds", "80km/h", "--json"];
+    let j = json(&args);
+    let contact = j["contact"].as_array().expect("contact");
+    assert_eq!(contact.len(), 4);
+    for c in contact {
+        let c = c.as_str().expect("str");
+        assert!(
+            c.contains("profiles s1002/uic60, gauge 1435 mm") && c.contains("FASTSIM") && c.contains("mu = 0.3"),
+            "{c}"
+        );
+    }
+    let s = &j["points"][0]["state"];
+    let a_q = s["track_plane_acceleration_m_s2"].as_f64().expect("a_q");
+    let ws = s["wheelsets"].as_array().expect("wheelsets");
+    let sum: f64 = ws.iter().map(|w| w["sum_y_n"].as_f64().expect("Sum Y")).sum();
+    let want = 31_000.0 * a_q;
+    assert!(a_q > 0.1 && (-sum - want).abs() < 1e-6 * want, "Sum Y {sum} N, M a_q {want} N");
+    let w1 = &ws[0];
+    let lim = w1["wheels"][0]["nadal_limit"].as_f64().expect("Nadal");
+    assert!((lim - 1.3416).abs() < 0.02, "Nadal limit {lim}");
+    let yq = w1["wheels"][0]["y_over_q"].as_f64().expect("Y/Q");
+    assert!(yq > 0.0 && yq < lim, "Y/Q {yq}");
+    let y_profile = w1["lateral_position_m"].as_f64().expect("y");
+    let d = tmp("profile_contact");
+    let text = std::fs::read_to_string(m).expect("model");
+    let linear = d.join("emu17_linear.toml");
+    std::fs::write(&linear, text.lines().filter(|l| !l.starts_with("profiles =")).collect::<Vec<_>>().join("\n"))
+        .expect("write");
+    let lin = linear.to_str().expect("path");
+    let jl =
+        json(&["curving", lin, "--radius", "600m", "--cant", "100mm", "--speeds", "80km/h", "--mu", "0.3", "--json"]);
+    assert!(jl["contact"][0].as_str().expect("str").contains("linear [[wheelset]]"), "{}", jl["contact"][0]);
+    let y_linear = jl["points"][0]["state"]["wheelsets"][0]["lateral_position_m"].as_f64().expect("y");
+    let ratio = y_profile / y_linear;
+    assert!(y_profile < 0.0 && (0.5..2.0).contains(&ratio), "y1 profile {y_profile} m, linear {y_linear} m");
+    // The nonlinear whole-track run on the profiles (Shen-Hedrick-Elkins,
+    // the cheap law, named by the file's `creep` key): 65 m at 80 km/h.
+    let shen = d.join("emu17_shen.toml");
+    std::fs::write(&shen, text.replace("radius = \"476mm\" }", "radius = \"476mm\", creep = \"shen\" }"))
+        .expect("write");
+    let out = d.join("out");
+    let js = json(&[
+        "simulate",
+        shen.to_str().expect("path"),
+        "--nonlinear",
+        "--speed",
+        "80km/h",
+        "--rate",
+        "100Hz",
+        "--curve",
+        "600m",
+        "--cant",
+        "100mm",
+        "--transition",
+        "20m",
+        "--curve-length",
+        "20m",
+        "--straight",
+        "5m",
+        "--out",
+        out.to_str().expect("path"),
+        "--json",
+    ]);
+    let c = js["contact"][0].as_str().expect("contact");
+    assert!(c.contains("s1002/uic60") && c.contains("Shen-Hedrick-Elkins"), "{c}");
+    // The leading outer wheel in the body of the curve against the
+    // quasi-static curving of the same file: within 20 % (the curve body
+    // with every wheelset on it is 2.5 m of a 20 m curve, entered from a
+    // 20 m transition, so the transient has not died out; 9 % seen).
+    let yq_run = js["sections"][0]["wheels"][0]["y_over_q"]["max"].as_f64().expect("Y/Q");
+    let shen_path = shen.to_str().expect("path");
+    let jq = json(&["curving", shen_path, "--radius", "600m", "--cant", "100mm", "--speeds", "80km/h", "--json"]);
+    let yq_static = jq["points"][0]["state"]["wheelsets"][0]["wheels"][0]["y_over_q"].as_f64().expect("Y/Q");
+    assert!((yq_run - yq_static).abs() < 0.2 * yq_static, "Y/Q run {yq_run}, quasi-static {yq_static}");
+    let _ = std::fs::remove_dir_all(&d);
+}

@@ -830,6 +830,38 @@ k23 = { value = "kalker_f23(W/2, r, Rw, Rr, E, nu)", source = "test" }
     }
 
     #[test]
+    fn profiles_are_placed_and_bad_ones_located() {
+        // The pair of `profiles = { ... }` is loaded and placed when the
+        // file is read, with rail contact's defaults (1360 mm back-to-back,
+        // flange back -70 mm: the nominal circles at +-750 mm).
+        let line = "profiles = { wheel = \"s1002\", rail = \"uic60\", gauge = \"1435mm\", inclination = \"1:40\" }\n";
+        let m = model(&format!("{ELEMENT}{line}"));
+        let p = m.wheelsets[0].profiles.as_ref().expect("profiles");
+        assert_eq!(p.creep_law, "fastsim");
+        assert!(p.description.starts_with("s1002/uic60, gauge 1435 mm, inclination 1:40"), "{}", p.description);
+        assert!((p.geometry.half_contact_spacing() - 750.0).abs() < 1e-9);
+        // A profile name that is neither built in nor a file, and a gauge
+        // that is not a length: at the value, file:line:column.
+        let at = |from: &str, bad: &str, needle: &str| {
+            let text = format!("{HEAD}{ELEMENT}{}", line.replace(from, bad));
+            let e = Model::from_str(&text, "t.toml").expect_err(bad);
+            assert!(e.message().contains(needle), "{e}");
+            let loc = e.location().expect("located");
+            let col = text.lines().last().and_then(|l| l.find(bad)).expect("col") + 1;
+            assert_eq!((loc.line, loc.column), (text.lines().count(), col), "{e}");
+        };
+        at("\"s1002\"", "\"s1003\"", "neither a file nor a built-in profile");
+        at("\"1435mm\"", "\"1435kg\"", "length");
+        let e = err(&format!("{ELEMENT}{}", line.replace(" }", ", creep = \"kalker\" }")));
+        assert!(e.message().contains("expected fastsim, polach or shen"), "{e}");
+        let e = err(&format!(
+            "{}{line}",
+            ELEMENT.replace("axle_load = \"W\"\n", "gravitational_lateral = false\ngravitational_yaw = false\n")
+        ));
+        assert!(e.message().contains("needs the axle load"), "{e}");
+    }
+
+    #[test]
     fn bad_tables_are_located_errors() {
         // A body without yaw: at the body's name in `bodies`.
         let text = format!("{HEAD}{ELEMENT}").replace("dofs = [\"y\", \"yaw\"]", "dofs = [\"y\"]");
