@@ -86,6 +86,7 @@ pub fn run(asm: &Assembler, p: &[f64], req: &Request) -> Result<Hunting, JobErro
         "hunting",
         Hunting {
             about: About::full_characteristics(asm)
+                .linear_contact_of(&asm.model)
                 .from_(
                     "ramp method: speed decreasing at a constant rate from an unstable start, amplitude over a window",
                 )

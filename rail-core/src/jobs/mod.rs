@@ -215,6 +215,20 @@ impl About {
         self.notes.push(what.into());
         self
     }
+
+    /// For the analyses that take the `[[wheelset]]` element's linear
+    /// numbers: a note when the model's wheelsets also name profiles,
+    /// which this analysis does not use (docs/model-format.md, "Profiles").
+    pub fn linear_contact_of(self, model: &Model) -> About {
+        let named = model.wheelsets.iter().filter(|e| e.profiles.is_some()).count();
+        if named == 0 {
+            return self;
+        }
+        self.note(format!(
+            "the profiles of {named} of the {} wheelsets are not used here: this analysis takes the [[wheelset]] element's linear numbers; the profile contact is in rail curving, rail stability --radius and rail simulate --nonlinear --curve/--track",
+            model.wheelsets.len()
+        ))
+    }
 }
 
 /// Checks that every number of `result` is finite and returns it; the

@@ -268,7 +268,8 @@ where
     let about = match r.nonlinear_stats {
         None => About::linear(asm),
         Some(_) => About::full_characteristics(asm),
-    };
+    }
+    .linear_contact_of(&asm.model);
     let mut about = about
         .from_(format!(
             "track: '{}' synthesized ({} amplitudes, seed {}), {}",
