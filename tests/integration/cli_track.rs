@@ -299,3 +299,32 @@ fn curving_and_whole_track_with_profile_contact() {
     );
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// `profiles` paths are relative to the model file, not to the working
+/// directory, and a side may carry its own wheel (a copy of the S1002
+/// file here, standing for a worn one); a missing file is an error at its
+/// value with the path tried.
+#[test]
+fn profile_files_are_relative_to_the_model_file() {
+    let d = tmp("profile_paths");
+    std::fs::create_dir_all(d.join("sub")).expect("dir");
+    std::fs::copy("models/profiles/MBench_S1002_v3.prw", d.join("sub/worn.prw")).expect("copy");
+    let line = "gravitational_yaw = false\naxle_load = \"m_axle*g\"\nprofiles = { wheel = \"s1002\", right_wheel = \"sub/worn.prw\", rail = \"uic60\", radius = \"476mm\" }";
+    let text =
+        std::fs::read_to_string("models/wheelset_free.toml").expect("model").replace("gravitational_yaw = false", line);
+    let m = d.join("m.toml");
+    std::fs::write(&m, &text).expect("write");
+    let path = m.to_str().expect("path");
+    let args = ["curving", path, "--radius", "1200m", "--cant", "50mm", "--speeds", "60km/h", "--json"];
+    let j = json(&args);
+    let c = j["contact"][0].as_str().expect("contact");
+    assert!(c.contains("left s1002/uic60, right worn.prw/uic60"), "{c}");
+    assert!(j["points"][0]["error"].is_null(), "{}", j["points"][0]);
+    std::fs::write(&m, text.replace("sub/worn.prw", "sub/wrn.prw")).expect("write");
+    let err = fails(&args);
+    assert!(
+        err.contains("m.toml:") && err.contains("sub/wrn.prw") && err.contains("neither a file nor a built-in"),
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(&d);
+}
