@@ -236,6 +236,12 @@ pub fn curving(job: &CurvingJob) -> Result<CurvingResult, JobError> {
         format!("Nadal: (tan gamma - mu) / (1 + mu tan gamma) with the flange angle gamma and mu = {}; Prud'homme: {} (10 kN + P/3), P the static axle load", job.limits.nadal_mu, job.limits.prudhomme_alpha),
         "the car body's quasi-static lateral acceleration is that of the track plane seen in the car body's own frame (its roll relative to the track included), outwards positive".to_string(),
     ]);
+    if job.flange.is_some() && model.wheelsets.iter().any(|e| e.profiles.is_some()) {
+        notes.push(
+            "--flange-* are not used by the wheelsets with profiles: their flange contact comes from the geometry"
+                .into(),
+        );
+    }
     if job.mu.is_none() && model.wheelsets.iter().any(|e| e.profiles.is_none()) {
         notes.push("linear creep (no saturation): in sharp curves the creep forces may exceed mu Q; give --mu for the saturated law".into());
     }
