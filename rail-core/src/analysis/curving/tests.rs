@@ -323,20 +323,22 @@ fn wheel_loads_from_equilibrium_and_from_contact_springs_agree() {
 /// speed of canted curves steers nearly radially: its rolling radii differ
 /// by about the pure-rolling `2 r0 l_0 / R` (the closed form of the linear
 /// test above; r0 = 476 mm, l_0 = 750 mm the pair's half distance of the
-/// nominal rolling circles), the outer (left) wheel on the larger radius,
-/// the wheelset shifted outwards and within the tread (no flange: below
-/// the first tread-to-flange-root jump at 4.85 mm).
+/// nominal rolling circles), the wheelset shifted outwards, on the tread.
 ///
-/// Not to round-off: the profile contact turns the wheels at `v / r0`
-/// (analysis/wheelrail/profile.rs), while the mean of the S1002 rolling
-/// radii at the shift is about 0.15 mm above r0, so both wheels carry a
-/// common longitudinal creepage (about -3.4e-4 at 1200 m); the two
-/// contacts' creep coefficients differ (different curvatures), so the yaw
-/// balance needs a differential creepage too and Delta r comes out 7.1-8.3 %
-/// above the closed form (the same with mu = 1e6, so not saturation).
-/// Tolerance 10 %; a sign or lever error in the chain moves it by far more.
+/// With the wheels turning at `v / r0` (the default) Delta r is 7.1-8.3 %
+/// above the closed form: the mean S1002 rolling radius at the shift is
+/// about 0.15 mm above r0, so both wheels carry a common longitudinal
+/// creepage, and with unequal creep coefficients on the two contacts the
+/// yaw balance needs a differential creepage too (the same with mu = 1e6,
+/// so not saturation); tolerance 10 %. With `free_wheel_speed` (wheels at
+/// `v / r_m`, analysis/wheelrail/profile.rs) it is 0.01-0.1 %; tolerance
+/// 1 % (the contacts' levers are the contact points', not the nominal
+/// circles', and the spin creep leaves small longitudinal creepages).
 #[test]
 fn free_wheelset_on_profiles_steers_radially() {
+    use crate::analysis::wheelrail::creep::CreepLaw;
+    use crate::analysis::wheelrail::profile::{ContactModelOptions, ProfileWheelRail};
+    use crate::analysis::wheelrail::WheelRail;
     let file = include_str!("../../../../models/wheelset_free.toml").replace(
         "gravitational_yaw = false",
         "gravitational_yaw = false\naxle_load = \"m_axle*g\"\nprofiles = { wheel = \"s1002\", rail = \"uic60\", radius = \"476mm\" }",
@@ -345,19 +347,35 @@ fn free_wheelset_on_profiles_steers_radially() {
     let laws = vehicle::laws_of(&asm.model, &p, None, None).expect("laws");
     let name = laws[0].1.name();
     assert!(name.contains("s1002/uic60") && name.contains("FASTSIM") && name.contains("mu = 0.3"), "{name}");
-    let veh = Vehicle::new(&asm, &p, laws).expect("vehicle");
+    let e = &asm.model.wheelsets[0];
+    let pair = e.profiles.as_ref().expect("profiles");
+    let table =
+        rail_model::profile::WheelsetTable::build(&pair.geometry, &Default::default(), "s1002/uic60").expect("table");
+    let w = super::super::wheelrail::linear::LinearWheelRail::from_element(&asm.model, &p, e).expect("law").axle_load_n;
+    let free = ContactModelOptions { free_wheel_speed: true, ..ContactModelOptions::default() };
+    let law = ProfileWheelRail::new(std::sync::Arc::new(table), CreepLaw::parse("fastsim").expect("law"), 0.3, w, free)
+        .expect("law");
+    let free_laws: vehicle::Laws = vec![(e.body, Box::new(law) as Box<dyn WheelRail>)];
     let (r0, l0) = (0.476, 0.75);
-    for (r, h) in [(1200.0, 0.05), (800.0, 0.08)] {
-        let base = 1.5f64;
-        let theta = (h / base).asin();
-        let vb = (G * theta.tan() * r).sqrt();
-        let eq = solve(&veh, &Conditions::curve(r, true, h, base, vb), None, &Newton::default()).expect("equilibrium");
-        let st = state(&veh, &eq, h, base, &LIMITS).expect("state");
-        let w = &st.wheelsets[0];
-        let dr = w.wheels[0].rolling_radius_m - w.wheels[1].rolling_radius_m;
-        let want = 2.0 * r0 * l0 / r;
-        assert!((dr - want).abs() < 0.10 * want, "R {r}: Delta r {dr} against {want}");
-        assert!(w.lateral_position_m < -0.5e-3 && w.lateral_position_m > -4.8e-3, "R {r}: y {}", w.lateral_position_m);
-        assert!(w.wheels.iter().all(|x| !x.flange_contact), "R {r}: flange contact");
+    for (laws, tol) in [(laws, 0.10), (free_laws, 0.01)] {
+        let veh = Vehicle::new(&asm, &p, laws).expect("vehicle");
+        for (r, h) in [(1200.0, 0.05), (800.0, 0.08)] {
+            let base = 1.5f64;
+            let theta = (h / base).asin();
+            let vb = (G * theta.tan() * r).sqrt();
+            let c = Conditions::curve(r, true, h, base, vb);
+            let eq = solve(&veh, &c, None, &Newton::default()).expect("equilibrium");
+            let st = state(&veh, &eq, h, base, &LIMITS).expect("state");
+            let w = &st.wheelsets[0];
+            let dr = w.wheels[0].rolling_radius_m - w.wheels[1].rolling_radius_m;
+            let want = 2.0 * r0 * l0 / r;
+            assert!((dr - want).abs() < tol * want, "R {r}, tolerance {tol}: Delta r {dr} against {want}");
+            assert!(
+                w.lateral_position_m < -0.5e-3 && w.lateral_position_m > -4.8e-3,
+                "R {r}: y {}",
+                w.lateral_position_m
+            );
+            assert!(w.wheels.iter().all(|x| !x.flange_contact), "R {r}: flange contact");
+        }
     }
 }

@@ -15,7 +15,7 @@
 //! radius), yaw `psi`, curvature `kappa` (the frame turns at `v kappa`):
 //!
 //! ```text
-//! xi_i   = (r0 - r_i) / r0 - l_y (psi' + v kappa) / v                 longitudinal
+//! xi_i   = (r_m - r_i) / r_m - l_y (psi' + v kappa) / v              longitudinal
 //! eta_i  = (y'/v - psi l_z / r0 - phi' y' l_z / v) / cos(delta_i)       lateral, in the contact plane
 //! phi_i  = -s sin(delta_i) / r0 + (psi'/v + kappa - phi/r0) cos(delta_i)   spin [1/m]
 //! ```
@@ -30,6 +30,24 @@
 //! normal force (`a = a1 N^(1/3)`, `b = b1 N^(1/3)`) and Kalker's
 //! coefficients from the table; the two are iterated twice (the creep
 //! forces' vertical components change the normal forces).
+//!
+//! The wheels turn at `Omega = v / r_m`, `r_m` the mean of the two wheels'
+//! (first) rolling radii at the wheelset's shift
+//! ([`ContactModelOptions::free_wheel_speed`]): the models have no pitch
+//! DOF, and a freely rolling axle takes the speed at which its two wheels'
+//! longitudinal creep forces cancel, which for equal creep coefficients is
+//! `v / r_m`. With `Omega = v / r0` instead, a profile whose mean rolling
+//! radius rises with the shift (S1002: 0.15 mm at 1 mm) carries a common
+//! longitudinal creepage, a braking or driving force the lateral models
+//! have no DOF to take, and a free wheelset in a curve at balance speed
+//! misses the pure-rolling `Delta r = 2 r0 l_0 / R` by 7-8 % (0.1 % with
+//! `r_m`: `free_wheelset_on_profiles_steers_radially`). For a coned profile
+//! `r_m = r0` and the two agree. It is off by default: in flange contact
+//! `r_m` (of the first contact of each wheel) is not the free axle's speed
+//! (that follows from the longitudinal force balance of all contacts), and
+//! the coach's curving equilibrium at 600 m with it was not plausible
+//! (leading wheelset yawed inwards); a pitch DOF or the force balance is
+//! the proper treatment.
 //!
 //! # On the wheelset
 //!
@@ -64,19 +82,24 @@ pub struct ContactModelOptions {
     pub roll_rate_creepage: bool,
     /// Load transfer between the wheels from the roll equilibrium.
     pub load_transfer: bool,
+    /// The wheels turn at `v / r_m`, `r_m` the mean rolling radius at the
+    /// shift (module docs), rather than at `v / r0`.
+    pub free_wheel_speed: bool,
 }
 
 impl Default for ContactModelOptions {
-    /// Both on.
+    /// The roll-rate creepage and the load transfer on; the wheel speed
+    /// `v / r0` (`free_wheel_speed` off: see the module docs for why it is
+    /// not yet the default).
     fn default() -> Self {
-        ContactModelOptions { roll_rate_creepage: true, load_transfer: true }
+        ContactModelOptions { roll_rate_creepage: true, load_transfer: true, free_wheel_speed: false }
     }
 }
 
 impl ContactModelOptions {
-    /// The assumptions of the linear `[[wheelset]]` element: both off.
+    /// The assumptions of the linear `[[wheelset]]` element: all off.
     pub const LINEAR_ELEMENT: ContactModelOptions =
-        ContactModelOptions { roll_rate_creepage: false, load_transfer: false };
+        ContactModelOptions { roll_rate_creepage: false, load_transfer: false, free_wheel_speed: false };
 }
 
 /// The profile contact of one wheelset (module docs).
@@ -177,6 +200,17 @@ impl WheelRail for ProfileWheelRail {
         let mean = self.table.at(ym).ok_or_else(|| out(ym))?;
         let (phi, dphi) = (mean.roll_rad, mean.roll_slope_rad_m * m.dy);
         let r0 = self.r0();
+        // The wheel speed's radius (module docs).
+        let rm = if self.options.free_wheel_speed {
+            let r: Vec<f64> = mean.contacts.iter().filter_map(|s| s[0]).map(|c| c.rolling_radius_m).collect();
+            if r.is_empty() {
+                r0
+            } else {
+                r.iter().sum::<f64>() / r.len() as f64
+            }
+        } else {
+            r0
+        };
         let kappa = track.curvature_1_m;
         let mut work: Vec<Work> = Vec::with_capacity(4);
         for side in 0..2 {
@@ -188,7 +222,7 @@ impl WheelRail for ProfileWheelRail {
                 let ly = c.track_y_m - ys;
                 let lz = c.track_z_m - st.axle_z_m;
                 let (sd, cd) = c.contact_angle_rad.sin_cos();
-                let xi = (r0 - c.rolling_radius_m) / r0 - ly * (m.dyaw + v * kappa) / v;
+                let xi = (rm - c.rolling_radius_m) / rm - ly * (m.dyaw + v * kappa) / v;
                 let roll_rate = if self.options.roll_rate_creepage { dphi * lz / v } else { 0.0 };
                 let eta = (m.dy / v - m.yaw * lz / r0 - roll_rate) / cd;
                 let spin = -sg * sd / r0 + (m.dyaw / v + kappa - phi / r0) * cd;
