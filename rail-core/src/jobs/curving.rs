@@ -142,10 +142,7 @@ pub fn curving(job: &CurvingJob) -> Result<CurvingResult, JobError> {
     for v in &job.speeds_m_s {
         crate::model::Model::check_speed(*v)?;
     }
-    let build = || -> Result<Vehicle, String> {
-        Vehicle::new(job.asm, job.params, laws_of(model, job.params, job.mu, job.flange)?)
-    };
-    let veh = build()?;
+    let veh = Vehicle::new(job.asm, job.params, laws_of(model, job.params, job.mu, job.flange)?)?;
     let (base, base_source) = match (job.cant_base_m, veh.rail_head_distance_m()) {
         (Some(b), _) => (b, "given".to_string()),
         (None, Some(b)) => (b, format!("the model's rail-head distance 2 l_0 = {b} m (the first [[wheelset]])")),
@@ -157,23 +154,23 @@ pub fn curving(job: &CurvingJob) -> Result<CurvingResult, JobError> {
     let contact: Vec<String> = veh.wheelsets.iter().map(|w| format!("{}: {}", w.name, w.law.name())).collect();
     let theta = (job.cant_m / base).asin();
     let balance: Vec<f64> = job.radii_m.iter().map(|r| (curving::vehicle::G * theta.tan() * r).sqrt()).collect();
-    // One vehicle per radius (a WheelRail is Send + Sync, but the laws are
-    // cheap to build and each thread owns its own).
+    // One vehicle for every radius: a WheelRail is Send + Sync and the
+    // solver only reads it, so a profile pair's contact table is built once.
+    let veh = &veh;
     let rows: Vec<Result<Vec<CurvingPoint>, String>> = job
         .radii_m
         .par_iter()
         .map(|&r| {
-            let veh = build()?;
             let mut prev: Option<Equilibrium> = None;
             let mut out = Vec::with_capacity(job.speeds_m_s.len());
             for &v in &job.speeds_m_s {
                 let mut c = Conditions::curve(r, job.right, job.cant_m, base, v);
                 c.gauge_widening_m = job.gauge_widening_m;
-                let solved = curving::solve(&veh, &c, prev.as_ref(), &job.newton)
-                    .or_else(|_| curving::solve(&veh, &c, None, &job.newton));
+                let solved = curving::solve(veh, &c, prev.as_ref(), &job.newton)
+                    .or_else(|_| curving::solve(veh, &c, None, &job.newton));
                 match solved {
                     Ok(eq) => {
-                        let st = curving::state(&veh, &eq, job.cant_m, base, &job.limits).map_err(|e| e.to_string())?;
+                        let st = curving::state(veh, &eq, job.cant_m, base, &job.limits).map_err(|e| e.to_string())?;
                         finite_state(&st).map_err(|m| format!("R = {r} m, {:.1} km/h: {m}", v * 3.6))?;
                         out.push(CurvingPoint { radius_m: r, speed_m_s: v, state: Some(st), error: None });
                         prev = Some(eq);
