@@ -5,8 +5,10 @@
 use super::common::{prepare, print_json, ExportArgs, ModelArgs};
 use super::simulate::ContactArgs;
 use clap::Args;
-use rail_core::jobs::hunting::{self, Request};
-use rail_core::simulate::nonlinear::RampSpec;
+use rail_core::assemble::Assembler;
+use rail_core::jobs::hunting::{self, ContinuationRequest, Request};
+use rail_core::simulate::continuation::ContinuationSpec;
+use rail_core::simulate::nonlinear::{RampSpec, Rosenbrock23};
 use rail_core::units::parse_speed;
 use std::path::PathBuf;
 
@@ -14,19 +16,46 @@ use std::path::PathBuf;
 pub struct HuntingArgs {
     #[command(flatten)]
     m: ModelArgs,
-    /// Start speed of the ramp (above the linear critical speed).
+    /// `ramp` (the model's linear contact with creep saturation, speed
+    /// falling in one run) or `continuation` (the wheelsets' wheel-rail laws,
+    /// profile contact tables included, at stepped constant speeds: the
+    /// bifurcation diagram). Default: continuation for a model whose
+    /// wheelsets name profiles, else ramp.
+    #[arg(long)]
+    method: Option<String>,
+    /// Ramp: start speed (above the linear critical speed). Continuation:
+    /// the highest speed of the grid.
     #[arg(long = "from")]
     from: String,
-    /// End speed of the ramp.
+    /// Ramp: end speed. Continuation: the lowest speed of the grid.
     #[arg(long = "to")]
     to: String,
+    /// Continuation: the grid step, with a unit.
+    #[arg(long, default_value = "10km/h")]
+    step: String,
+    /// Continuation: run length at each speed [s].
+    #[arg(long, default_value_t = 12.0)]
+    duration: f64,
+    /// Continuation: the up branch's disturbance of the leading wheelset
+    /// [m]; small against the amplitude where the contact stops being
+    /// linear (S1002/UIC60 1:40: a contact jump at 0.2 mm), so that the
+    /// onset is the centred running's (the linearisation's) instability.
+    #[arg(long, default_value_t = 2e-5)]
+    small_disturbance: f64,
+    /// Continuation: amplitude below which the motion has died [m].
+    #[arg(long, default_value_t = 2e-6)]
+    dead: f64,
+    /// Continuation: bisect the nonlinear critical speed to this width, with a unit (0km/h: the grid's bracket).
+    #[arg(long, default_value = "2km/h")]
+    refine: String,
     /// Speed lost per second, with a unit (e.g. 1km/h).
     #[arg(long, default_value = "1km/h")]
     ramp_rate: String,
-    /// Initial lateral displacement of the first wheelset [m].
+    /// Initial lateral displacement of the first wheelset [m] (ramp; the
+    /// continuation's down branch).
     #[arg(long, default_value_t = 3e-3)]
     disturbance: f64,
-    /// Amplitude window [s].
+    /// Amplitude window [s] (the continuation compares the last two).
     #[arg(long, default_value_t = 2.0)]
     window: f64,
     /// The limit cycle is dead below this fraction of the peak amplitude.
@@ -50,6 +79,17 @@ pub struct HuntingArgs {
 /// Runs `rail hunting`.
 pub fn run(a: &HuntingArgs) -> anyhow::Result<()> {
     let (asm, p) = prepare(&a.m)?;
+    let profiles = asm.model.wheelsets.iter().any(|w| w.profiles.is_some());
+    match a.method.as_deref() {
+        None if profiles => return continuation(a, &asm, &p),
+        Some("continuation") => return continuation(a, &asm, &p),
+        Some("ramp") if profiles => anyhow::bail!(
+            "--method ramp runs the model's linear contact expressions with creep saturation, not the profiles its \
+             wheelsets name; use --method continuation (the profile contact tables)"
+        ),
+        None | Some("ramp") => {}
+        Some(m) => anyhow::bail!("--method {m}: expected ramp or continuation"),
+    }
     let v0 = parse_speed(&a.from).map_err(|e| anyhow::anyhow!("--from: {e}"))?;
     let v1 = parse_speed(&a.to).map_err(|e| anyhow::anyhow!("--to: {e}"))?;
     let rate = parse_speed(&a.ramp_rate).map_err(|e| anyhow::anyhow!("--ramp-rate: {e}"))?;
@@ -108,6 +148,109 @@ pub fn run(a: &HuntingArgs) -> anyhow::Result<()> {
         ),
     }
     println!("integration: {} steps ({} rejected), {} LU, {:.2} s", r.steps, r.rejected, r.lu, r.seconds);
+    for f in &files {
+        println!("wrote {}", f.display());
+    }
+    Ok(())
+}
+
+/// `rail hunting --method continuation`.
+fn continuation(a: &HuntingArgs, asm: &Assembler, p: &[f64]) -> anyhow::Result<()> {
+    let hi = parse_speed(&a.from).map_err(|e| anyhow::anyhow!("--from: {e}"))?;
+    let lo = parse_speed(&a.to).map_err(|e| anyhow::anyhow!("--to: {e}"))?;
+    let step = parse_speed(&a.step).map_err(|e| anyhow::anyhow!("--step: {e}"))?;
+    let refine = parse_speed(&a.refine).map_err(|e| anyhow::anyhow!("--refine: {e}"))?;
+    if !(lo < hi && step > 0.0 && (hi - lo) / step <= 200.0) {
+        anyhow::bail!(
+            "--to {} below --from {} with --step {}: expected a lower --to and at most 200 steps",
+            a.to,
+            a.from,
+            a.step
+        );
+    }
+    let n = ((hi - lo) / step).round().max(1.0) as usize;
+    let speeds: Vec<f64> = (0..=n).map(|k| lo + (hi - lo) * k as f64 / n as f64).collect();
+    let c = &a.contact;
+    if c.flange_clearance.is_some() || c.flange_stiffness.is_some() || c.flange_angle.is_some() {
+        anyhow::bail!(
+            "--method continuation takes the flange from the profiles (or the model's [[wheelset]] flange), not --flange-*"
+        );
+    }
+    let spec = ContinuationSpec {
+        speeds_m_s: speeds,
+        duration_s: a.duration,
+        window_s: a.window,
+        disturbance_m: a.disturbance,
+        small_disturbance_m: a.small_disturbance,
+        dead_m: a.dead,
+        steady_fraction: 0.05,
+        refine_m_s: refine,
+        integrator: Rosenbrock23 { rtol: c.rtol, atol: c.atol, h_max: 5e-3 },
+    };
+    let r = hunting::continuation(asm, p, &ContinuationRequest { spec, mu: c.mu, flange: None })?;
+    a.export.write(&r)?;
+    std::fs::create_dir_all(&a.out).map_err(|e| anyhow::anyhow!("cannot create '{}': {e}", a.out.display()))?;
+    let csv = a.out.join("bifurcation.csv");
+    std::fs::write(&csv, rail_core::report::csv::bifurcation_continuation(&r))
+        .map_err(|e| anyhow::anyhow!("cannot write '{}': {e}", csv.display()))?;
+    let mut files = vec![csv];
+    files.extend(rail_core::report::figures::write_all(
+        &a.out,
+        vec![("bifurcation.svg".into(), rail_core::report::figures::bifurcation_continuation(&r))],
+        a.png,
+    )?);
+    if a.json {
+        return print_json(&r);
+    }
+    println!(
+        "model {}: constant-speed continuation on straight track, {:.1} .. {:.1} km/h, {} s per speed",
+        r.about.model,
+        lo * 3.6,
+        hi * 3.6,
+        r.duration_s
+    );
+    for l in &r.contact {
+        println!("  contact {l}");
+    }
+    let row = |branch: &str, q: &rail_core::simulate::continuation::BranchPoint| {
+        let amp: Vec<String> = q.amplitude_m.iter().map(|x| format!("{:.3}", x * 1e3)).collect();
+        println!(
+            "  {branch:>4} {:7.1} km/h  {:<12} {:>6}  amplitude [mm] {}{}",
+            q.speed_m_s * 3.6,
+            serde_json::to_value(q.outcome).ok().and_then(|v| v.as_str().map(str::to_string)).unwrap_or_default(),
+            q.frequency_hz.map(|f| format!("{f:.2} Hz")).unwrap_or_default(),
+            amp.join(" "),
+            if q.two_point_contact { "  two-point" } else { "" }
+        )
+    };
+    for q in &r.diagram.down {
+        row("down", q);
+    }
+    for q in &r.diagram.up {
+        row("up", q);
+    }
+    let kmh = |v: Option<f64>| v.map(|v| format!("{:.1} km/h", v * 3.6)).unwrap_or_else(|| "not found".into());
+    println!(
+        "nonlinear critical speed (lowest stable limit cycle): {}{}",
+        kmh(r.diagram.nonlinear_critical_m_s),
+        r.diagram
+            .nonlinear_bracket_m_s
+            .map(|(l, h)| format!(" (dies between {:.1} and {:.1} km/h)", l * 3.6, h * 3.6))
+            .unwrap_or_default()
+    );
+    println!("onset on the up branch (a small disturbance grows): {}", kmh(r.diagram.onset_m_s));
+    println!(
+        "linearised critical speed (the same laws about the centred running): {}",
+        kmh(r.linearised_critical_speed_m_s)
+    );
+    println!("critical speed of the model's linear matrices: {}", kmh(r.linear_model_critical_speed_m_s));
+    if let Some(ch) = r.diagram.character {
+        println!("bifurcation: {ch}");
+    }
+    for w in &r.about.warnings {
+        println!("warning: {w}");
+    }
+    println!("continuation: {:.2} s", r.seconds);
     for f in &files {
         println!("wrote {}", f.display());
     }

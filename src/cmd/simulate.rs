@@ -268,6 +268,24 @@ pub fn run(a: &SimulateArgs) -> anyhow::Result<()> {
     if !(length > 0.0) {
         anyhow::bail!("--length {}: expected a track length > 0", a.length);
     }
+    if a.nonlinear && asm.model.wheelsets.iter().any(|w| w.profiles.is_some()) {
+        // The plain nonlinear run saturates the model's linear contact
+        // expressions; a model with profiles runs on its contact tables.
+        if a.start != "periodic" && a.start != "rest" {
+            anyhow::bail!("--start {}: expected periodic or rest", a.start);
+        }
+        let spectrum = rail_core::jobs::response::load_psd(&a.psd)?;
+        let amplitudes = rail_core::inputs::synthesis::Amplitudes::parse(&a.amplitudes).map_err(anyhow::Error::msg)?;
+        return super::whole_track::straight(
+            &asm,
+            &p,
+            length,
+            spectrum,
+            amplitudes,
+            (a.f_min, a.f_max),
+            &a.whole_track_common(v)?,
+        );
+    }
     let req = Request {
         psd: a.psd.clone(),
         speed_m_s: v,

@@ -68,16 +68,57 @@ pub(crate) struct Common<'a> {
     pub(crate) export: &'a ExportArgs,
 }
 
-/// Runs the whole-track simulation.
-pub(crate) fn run(asm: &Assembler, p: &[f64], a: &WholeTrackArgs, c: &Common) -> anyhow::Result<()> {
+/// The vehicle with its wheel-rail laws and how to integrate.
+fn vehicle(asm: &Assembler, p: &[f64], c: &Common) -> anyhow::Result<(Integration, Vehicle)> {
     let model = &asm.model;
-    let base_given = a.cant_base.as_deref().map(parse_length).transpose().map_err(anyhow::Error::msg)?;
     let (integration, veh) = match &c.nonlinear {
         // The linear run's force histories use the linear element as it is.
         None => (Integration::Linear, linear_laws_of(model, p)),
         Some((mu, flange, integ)) => (Integration::Nonlinear(*integ), laws_of(model, p, *mu, *flange)),
     };
-    let veh = Vehicle::new(asm, p, veh.map_err(anyhow::Error::msg)?).map_err(anyhow::Error::msg)?;
+    Ok((integration, Vehicle::new(asm, p, veh.map_err(anyhow::Error::msg)?).map_err(anyhow::Error::msg)?))
+}
+
+/// `rail simulate --nonlinear` of a model whose wheelsets name profiles,
+/// without `--track`/`--curve`: the whole-track run on a straight track of
+/// `length_m` whose two rails carry the alignment `spectrum` (the plain
+/// run's `--psd`), synthesized with `seed`, cut to the band's wavelengths
+/// at the speed within 3-70 m, so the profile contact tables drive the run.
+pub(crate) fn straight(
+    asm: &Assembler,
+    p: &[f64],
+    length_m: f64,
+    spectrum: rail_core::track::TrackSpectrum,
+    amplitudes: rail_core::inputs::synthesis::Amplitudes,
+    band_hz: (f64, f64),
+    c: &Common,
+) -> anyhow::Result<()> {
+    let (integration, veh) = vehicle(asm, p, c)?;
+    let (f_min, f_max) = band_hz;
+    if !(f_min > 0.0 && f_max > f_min) {
+        anyhow::bail!("--f-min {f_min} Hz, --f-max {f_max} Hz: expected 0 < f-min < f-max");
+    }
+    let track = Track {
+        name: format!("straight, {length_m} m, alignment {}", spectrum.name()),
+        source: None,
+        design: rail_core::inputs::geometry::TrackDesign::straight(length_m).map_err(anyhow::Error::msg)?,
+        irregularities: Irregularities::Synthesized {
+            channels: vec![SynthChannel { channel: rail_core::model::TrackChannel::Alignment, spectrum, seed: c.seed }],
+            amplitudes,
+        },
+        // The band's wavelengths inside 3-70 m, the D1 and D2 alignment
+        // ranges of EN 13848-1: longer waves move the rails by more than
+        // the flangeway clearance, and the run starts centred.
+        wavelengths_m: Some(((c.speed_m_s / f_max).max(3.0), (c.speed_m_s / f_min).min(70.0))),
+        cant_base_given: false,
+    };
+    run_on(asm, p, &veh, integration, &track, c)
+}
+
+/// Runs the whole-track simulation.
+pub(crate) fn run(asm: &Assembler, p: &[f64], a: &WholeTrackArgs, c: &Common) -> anyhow::Result<()> {
+    let base_given = a.cant_base.as_deref().map(parse_length).transpose().map_err(anyhow::Error::msg)?;
+    let (integration, veh) = vehicle(asm, p, c)?;
     let default_base = base_given.or(veh.rail_head_distance_m()).unwrap_or(1.5);
     let track = match (&a.track, &a.curve) {
         (Some(path), _) => {
@@ -126,11 +167,23 @@ pub(crate) fn run(asm: &Assembler, p: &[f64], a: &WholeTrackArgs, c: &Common) ->
         }
         (None, None) => anyhow::bail!("give --track FILE or --curve R"),
     };
+    run_on(asm, p, &veh, integration, &track, c)
+}
+
+/// The run over `track` and its views.
+fn run_on(
+    asm: &Assembler,
+    p: &[f64],
+    veh: &Vehicle,
+    integration: Integration,
+    track: &Track,
+    c: &Common,
+) -> anyhow::Result<()> {
     let job = WholeTrackJob {
         asm,
         params: p,
-        vehicle: &veh,
-        track: &track,
+        vehicle: veh,
+        track,
         speed_m_s: c.speed_m_s,
         rate_hz: c.rate_hz,
         outputs: c.outputs,

@@ -128,3 +128,92 @@ fn nonlinear_simulation_and_hunting() {
     assert!(csv.starts_with("t [s],speed [km/h],amplitude [m],max_creep_ratio,flange_contact\n"), "{csv}");
     let _ = std::fs::remove_dir_all(&out);
 }
+
+/// `rail hunting` on a model whose wheelset names profiles takes the
+/// constant-speed continuation on the contact tables: the JSON carries the
+/// diagram (the physics is checked in rail-core's
+/// `continuation::tests`; here: the same numbers reach every view), the CSV
+/// one row per run, the plot both branches; the ramp is refused for it
+/// (it would run the linear expressions instead of the profiles).
+#[test]
+fn hunting_continuation_on_profiles() {
+    let out = tmp("hunting-continuation");
+    let dir = out.to_str().expect("dir");
+    let args = [
+        "hunting",
+        "models/wheelset_s1002.toml",
+        "--from",
+        "240km/h",
+        "--to",
+        "120km/h",
+        "--step",
+        "40km/h",
+        "--duration",
+        "6",
+        "--refine",
+        "0km/h",
+        "--out",
+        dir,
+    ];
+    let v = json(&[&args[..], &["--json"]].concat());
+    assert_eq!(v["model"], "wheelset_s1002");
+    assert_eq!(v["character"], "subcritical", "{v}");
+    let vn = v["nonlinear_critical_m_s"].as_f64().expect("nonlinear critical speed") * 3.6;
+    let onset = v["onset_m_s"].as_f64().expect("onset") * 3.6;
+    let lin = v["linearised_critical_speed_m_s"].as_f64().expect("linearised") * 3.6;
+    assert!(vn < onset && lin <= onset && onset - 40.0 < lin, "{vn} {onset} {lin}");
+    let (down, up) = (v["down"].as_array().expect("down"), v["up"].as_array().expect("up"));
+    assert_eq!(down[0]["outcome"], "limit_cycle");
+    assert!(v["contact"][0].as_str().is_some_and(|c| c.contains("s1002") && c.contains("Polach")), "{}", v["contact"]);
+    let csv = std::fs::read_to_string(out.join("bifurcation.csv")).unwrap_or_default();
+    assert!(csv.starts_with("branch,speed [km/h],outcome,frequency [Hz],two_point_contact,amplitude_w [m]\n"), "{csv}");
+    assert_eq!(csv.lines().count(), 1 + down.len() + up.len(), "{csv}");
+    let text = ok(&args);
+    assert!(text.contains("bifurcation: subcritical"), "{text}");
+    let svg = std::fs::read_to_string(out.join("bifurcation.svg")).unwrap_or_default();
+    assert!(svg.contains("down branch") && svg.contains("nonlinear critical"), "bifurcation.svg");
+    assert_layout_ok(&[&out.join("bifurcation.svg")]);
+    fails_with(
+        &["hunting", "models/wheelset_s1002.toml", "--method", "ramp", "--from", "240km/h", "--to", "120km/h"],
+        "--method continuation",
+    );
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+/// `rail simulate --nonlinear` of a model with profiles and no track file
+/// runs on the contact tables: the whole-track run over a straight track
+/// of `--length` with the `--psd` alignment.
+#[test]
+fn simulate_nonlinear_on_profiles_runs_the_tables() {
+    let out = tmp("simulate-profiles");
+    let dir = out.to_str().expect("dir");
+    let text = ok(&[
+        "simulate",
+        "models/wheelset_s1002.toml",
+        "--nonlinear",
+        "--speed",
+        "100km/h",
+        "--length",
+        "20m",
+        "--psd",
+        "fra6-alignment",
+        "--output",
+        "w.y",
+        "--out",
+        dir,
+    ]);
+    assert!(text.contains("over track 'straight, 20 m, alignment fra6-alignment'"), "{text}");
+    assert!(text.contains("contact w: profiles") && text.contains("Polach"), "{text}");
+    let rms = text
+        .lines()
+        .find(|l| l.trim_start().starts_with("w.y_displacement") || l.trim_start().starts_with("w_y_displacement"))
+        .and_then(|l| l.split("RMS").nth(1))
+        .and_then(|r| {
+            r.trim_start().split(|c: char| c == ',' || c.is_whitespace()).next().and_then(|x| x.parse::<f64>().ok())
+        });
+    let rms = rms.unwrap_or_else(|| panic!("no displacement RMS in:\n{text}"));
+    // The wheelset follows an FRA class 6 alignment (band RMS of a few mm
+    // over 3-70 m at most): bounded, and moving.
+    assert!(rms > 1e-5 && rms < 0.01, "{rms} m\n{text}");
+    let _ = std::fs::remove_dir_all(&out);
+}

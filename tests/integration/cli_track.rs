@@ -274,8 +274,8 @@ fn curving_and_whole_track_with_profile_contact() {
     let jq = json(&["curving", shen_path, "--radius", "600m", "--cant", "100mm", "--speeds", "80km/h", "--json"]);
     let yq_static = jq["points"][0]["state"]["wheelsets"][0]["wheels"][0]["y_over_q"].as_f64().expect("Y/Q");
     assert!((yq_run - yq_static).abs() < 0.2 * yq_static, "Y/Q run {yq_run}, quasi-static {yq_static}");
-    // The synthesized-track nonlinear run takes the element's linear
-    // numbers, and says that the profiles are not used.
+    // The synthesized-track nonlinear run of a model with profiles runs on
+    // its contact tables: the whole-track run over a straight track.
     let jn = json(&[
         "simulate",
         m,
@@ -292,11 +292,10 @@ fn curving_and_whole_track_with_profile_contact() {
         out.to_str().expect("path"),
         "--json",
     ]);
-    let notes = jn["notes"].as_array().expect("notes");
-    assert!(
-        notes.iter().any(|n| n.as_str().is_some_and(|t| t.contains("profiles of 4 of the 4 wheelsets are not used"))),
-        "{notes:?}"
-    );
+    let contact = jn["contact"].as_array().expect("contact");
+    assert_eq!(contact.len(), 4, "{contact:?}");
+    assert!(contact.iter().all(|c| c.as_str().is_some_and(|t| t.contains("s1002/uic60"))), "{contact:?}");
+    assert!(jn["track"].as_str().is_some_and(|t| t.starts_with("straight, 20 m")), "{}", jn["track"]);
     let _ = std::fs::remove_dir_all(&d);
 }
 

@@ -1,10 +1,18 @@
-//! `rail hunting`: the nonlinear critical speed by the ramp method and its
-//! bifurcation diagram, beside the linear critical speed
-//! ([`crate::simulate::job::hunting`]).
+//! `rail hunting`: the nonlinear critical speed and the bifurcation
+//! diagram, beside the linear critical speed: by the ramp method on the
+//! model's linear contact with saturation ([`run`],
+//! [`crate::simulate::job::hunting`]), or by constant-speed continuation
+//! with the wheelsets' wheel-rail laws, profile contact tables included
+//! ([`continuation`], [`crate::simulate::continuation`]).
 
 use super::simulate::Contact;
 use super::{finish, About, JobError};
+use crate::analysis::curving::vehicle::{laws_of, Vehicle};
+use crate::analysis::curving::{self, Conditions, Newton};
+use crate::analysis::stability::StabilityCriterion;
+use crate::analysis::wheelrail::linear::LinearFlange;
 use crate::assemble::Assembler;
+use crate::simulate::continuation::{Continuation, ContinuationSpec, Outcome};
 use crate::simulate::job::{self, HuntingJob};
 use crate::simulate::nonlinear::RampSpec;
 use serde::Serialize;
@@ -119,6 +127,104 @@ pub fn run(asm: &Assembler, p: &[f64], req: &Request) -> Result<Hunting, JobErro
                     flange_contact: q.flange_contact,
                 })
                 .collect(),
+        },
+    )
+}
+
+/// What `rail hunting --method continuation` computes.
+#[derive(Clone, Debug)]
+pub struct ContinuationRequest {
+    /// The speeds, runs and thresholds.
+    pub spec: ContinuationSpec,
+    /// Friction of the wheel-rail laws (`None`: the profile default, or
+    /// unsaturated linear creep for the linear element).
+    pub mu: Option<f64>,
+    /// A flange for the linear element (profiles bring their own).
+    pub flange: Option<LinearFlange>,
+}
+
+/// The result of `rail hunting --method continuation`: the bifurcation
+/// diagram on straight, ideal track (`simulate::continuation`) beside the
+/// critical speeds of the linearisations.
+#[derive(Clone, Debug, Serialize)]
+pub struct HuntingContinuation {
+    /// Model, provenance (the contact laws), notes, warnings.
+    #[serde(flatten)]
+    pub about: About,
+    /// The wheel-rail law of each wheelset.
+    pub contact: Vec<String>,
+    /// Run length per speed [s] and the amplitude window [s].
+    pub duration_s: f64,
+    /// See `duration_s`.
+    pub window_s: f64,
+    /// Down-branch start disturbance [m], up-branch disturbance [m], dead amplitude [m].
+    pub disturbance_m: f64,
+    /// See `disturbance_m`.
+    pub small_disturbance_m: f64,
+    /// See `disturbance_m`.
+    pub dead_amplitude_m: f64,
+    /// The diagram.
+    #[serde(flatten)]
+    pub diagram: Continuation,
+    /// The critical speed of the same wheel-rail laws linearised about the
+    /// centred running on straight track, on the continuation's grid
+    /// bisected to 0.01 km/h [m/s] (the Hopf point the up branch brackets).
+    pub linearised_critical_speed_m_s: Option<f64>,
+    /// The critical speed of the model's linear matrices (its
+    /// `[[wheelset]]` numbers) on the same grid [m/s] (`rail stability`).
+    pub linear_model_critical_speed_m_s: Option<f64>,
+    /// Wall time of the continuation [s].
+    pub seconds: f64,
+}
+
+/// The continuation and the linear critical speeds beside it.
+pub fn continuation(asm: &Assembler, p: &[f64], req: &ContinuationRequest) -> Result<HuntingContinuation, JobError> {
+    let model = &asm.model;
+    let veh = Vehicle::new(asm, p, laws_of(model, p, req.mu, req.flange)?)?;
+    let t0 = std::time::Instant::now();
+    let diagram = crate::simulate::continuation::continuation(&veh, &req.spec)?;
+    let seconds = t0.elapsed().as_secs_f64();
+    let speeds = &req.spec.speeds_m_s;
+    let crit = StabilityCriterion::default();
+    let straight = |v: f64| Conditions { curvature_1_m: 0.0, cant_rad: 0.0, gauge_widening_m: 0.0, speed_m_s: v };
+    let (_, lin) = curving::stability::critical_speed(model, &veh, &straight, speeds, &crit, &Newton::default())
+        .map_err(|e| e.to_string())?;
+    let lin_model = crate::stability::root_locus(asm, p, speeds, &crit, &mut |_, _| {})?.critical_speed();
+    let contact: Vec<String> = veh.wheelsets.iter().map(|w| format!("{}: {}", w.name, w.law.name())).collect();
+    let mut about = About::full_characteristics(asm)
+        .from_("constant-speed continuation on straight, ideal track: runs at stepped speeds, each from the previous end state (simulate::continuation)")
+        .from_("linearised critical speed: the same laws linearised about the centred running (curving::stability)");
+    for c in &contact {
+        about = about.from_(format!("contact {c}"));
+    }
+    about.notes.push(
+        "a time integration finds only stable solutions: the unstable limit cycles between the nonlinear critical speed and the onset are not computed".into(),
+    );
+    if diagram.nonlinear_critical_m_s.is_none() {
+        about.warnings.push(
+            "no nonlinear critical speed: the down branch found no limit cycle that died inside the grid (start higher, or the grid's lowest speed still hunts)".into(),
+        );
+    }
+    if diagram.down.iter().chain(&diagram.up).any(|q| q.outcome == Outcome::ContactLost) {
+        about.warnings.push(
+            "at some speeds a wheelset left its contact table (flange climb, or the profiles end): those runs stopped there (outcome contact_lost)".into(),
+        );
+    }
+    let s = &req.spec;
+    finish(
+        "hunting --method continuation",
+        HuntingContinuation {
+            about,
+            contact,
+            duration_s: s.duration_s,
+            window_s: s.window_s,
+            disturbance_m: s.disturbance_m,
+            small_disturbance_m: s.small_disturbance_m,
+            dead_amplitude_m: s.dead_m,
+            diagram,
+            linearised_critical_speed_m_s: lin.map(|(v, _)| v),
+            linear_model_critical_speed_m_s: lin_model,
+            seconds,
         },
     )
 }

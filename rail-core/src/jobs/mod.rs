@@ -225,7 +225,7 @@ impl About {
             return self;
         }
         self.note(format!(
-            "the profiles of {named} of the {} wheelsets are not used here: this analysis takes the [[wheelset]] element's linear numbers; the profile contact is in rail curving, rail stability --radius and rail simulate --nonlinear --curve/--track",
+            "the profiles of {named} of the {} wheelsets are not used here: this analysis takes the [[wheelset]] element's linear numbers; the profile contact is in rail curving, rail stability --radius, rail hunting and rail simulate --nonlinear",
             model.wheelsets.len()
         ))
     }

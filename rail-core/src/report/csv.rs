@@ -145,6 +145,48 @@ pub fn bifurcation(r: &crate::jobs::hunting::Hunting) -> String {
     s
 }
 
+/// The continuation's bifurcation diagram: one row per run, the branch,
+/// speed, outcome, frequency, two-point contact and each wheelset's amplitude.
+pub fn bifurcation_continuation(r: &crate::jobs::hunting::HuntingContinuation) -> String {
+    let mut cols: Vec<(String, &str)> = vec![
+        ("branch".into(), ""),
+        ("speed".into(), "km/h"),
+        ("outcome".into(), ""),
+        ("frequency".into(), "Hz"),
+        ("two_point_contact".into(), ""),
+    ];
+    for w in &r.diagram.wheelsets {
+        cols.push((format!("amplitude_{w}"), "m"));
+    }
+    let named: Vec<(&str, &str)> = cols.iter().map(|(a, b)| (a.as_str(), *b)).collect();
+    let mut s = header(&named);
+    s.push('\n');
+    let mut n = Num::default();
+    for (branch, pts) in [("down", &r.diagram.down), ("up", &r.diagram.up)] {
+        for p in pts.iter() {
+            s.push_str(branch);
+            s.push(',');
+            s.push_str(n.text(p.speed_m_s * 3.6));
+            s.push(',');
+            s.push_str(
+                &serde_json::to_value(p.outcome).ok().and_then(|v| v.as_str().map(str::to_string)).unwrap_or_default(),
+            );
+            s.push(',');
+            if let Some(f) = p.frequency_hz {
+                s.push_str(n.text(f));
+            }
+            s.push(',');
+            s.push_str(if p.two_point_contact { "true" } else { "false" });
+            for a in &p.amplitude_m {
+                s.push(',');
+                s.push_str(n.text(*a));
+            }
+            s.push('\n');
+        }
+    }
+    s
+}
+
 /// The study table: the parameters, the quantities, then `note` (empty, or
 /// why the row has no result, quoted); a missing value is an empty field.
 pub fn study(r: &crate::jobs::study::Study) -> String {

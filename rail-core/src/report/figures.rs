@@ -576,6 +576,32 @@ pub fn bifurcation(r: &crate::jobs::hunting::Hunting) -> Plot {
     plot
 }
 
+/// The continuation's bifurcation diagram: the largest wheelset amplitude
+/// of each run against speed, per branch, with the critical speeds.
+pub fn bifurcation_continuation(r: &crate::jobs::hunting::HuntingContinuation) -> Plot {
+    let pick = |pts: &[crate::simulate::continuation::BranchPoint]| -> Vec<(f64, f64)> {
+        pts.iter().map(|p| (p.speed_m_s * 3.6, p.max_amplitude_m() * 1e3)).collect()
+    };
+    let (down, up) = (pick(&r.diagram.down), pick(&r.diagram.up));
+    let top = down.iter().chain(&up).map(|p| p.1).fold(0.0, f64::max).max(1e-3);
+    let mut plot = Plot::new(
+        format!("{}: constant-speed continuation on straight track", r.about.model),
+        "speed [km/h]",
+        "amplitude, max over the wheelsets of half peak-to-peak y [mm]",
+    )
+    .with(Series::scatter("down branch (from a limit cycle)", down))
+    .with(Series::scatter("up branch (from the centred running)", up));
+    for (name, v) in [
+        ("nonlinear critical", r.diagram.nonlinear_critical_m_s),
+        ("linearised critical", r.linearised_critical_speed_m_s),
+    ] {
+        if let Some(v) = v {
+            plot = plot.with(Series::line(format!("{name} {:.1} km/h", v * 3.6), vec![(v * 3.6, 0.0), (v * 3.6, top)]));
+        }
+    }
+    plot
+}
+
 /// The displacement and acceleration PSDs of a response (acceleration in
 /// g^2/Hz for a translation).
 pub fn psds(r: &crate::jobs::response::Response) -> [Plot; 2] {

@@ -23,6 +23,7 @@
 //! state (`I - Phi^P` is singular); they start at rest, and the result says
 //! so.
 
+pub mod continuation;
 pub mod discretize;
 pub mod elements;
 pub mod job;

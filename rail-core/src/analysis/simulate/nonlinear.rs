@@ -200,6 +200,10 @@ pub struct ForceState {
     pub max_creep_ratio: f64,
     /// Whether some flange is in contact.
     pub flange_contact: bool,
+    /// A wheelset's wheel-rail forces could not be evaluated at this state
+    /// (its lateral shift outside the contact table: the flange climbs or
+    /// the profiles end); its forces are missing from this evaluation.
+    pub contact_lost: bool,
 }
 
 impl NonlinearSystem {
@@ -432,6 +436,15 @@ pub trait OdeSystem {
     fn event_fraction(&self, _x0: &[f64], _x1: &[f64]) -> Option<f64> {
         None
     }
+    /// How many accepted steps one Jacobian may serve (1: every step its
+    /// own). The modified Rosenbrock formula keeps its second order with
+    /// any approximation of `J` (it is a W-method: Steihaug & Wolfbrandt,
+    /// Math. Comp. 33 (1979) 521-534; Shampine & Reichelt 1997 section 3),
+    /// so a system whose Jacobian costs many function evaluations may
+    /// reuse it; a rejected step always takes a fresh one.
+    fn jacobian_reuse(&self) -> usize {
+        1
+    }
 }
 
 impl OdeSystem for NonlinearSystem {
@@ -459,6 +472,11 @@ impl OdeSystem for NonlinearSystem {
 pub trait InputSignal {
     /// Writes `u(t)` and `u'(t)`.
     fn at(&self, t: f64, u: &mut [f64], du: &mut [f64]);
+    /// The inputs do not change with time (the system is autonomous: the
+    /// integrator's `df/dt` is zero and not evaluated).
+    fn time_invariant(&self) -> bool {
+        false
+    }
 }
 
 /// No track input (`u = 0`): the hunting ramp.
@@ -467,6 +485,9 @@ pub struct NoInput;
 impl InputSignal for NoInput {
     fn at(&self, _t: f64, u: &mut [f64], du: &mut [f64]) {
         u.iter_mut().chain(du.iter_mut()).for_each(|v| *v = 0.0);
+    }
+    fn time_invariant(&self) -> bool {
+        true
     }
 }
 
@@ -514,6 +535,8 @@ pub struct Stats {
     pub f_evals: usize,
     /// LU factorizations of `W`.
     pub lu: usize,
+    /// Jacobian evaluations.
+    pub jacobians: usize,
 }
 
 const D: f64 = 0.292_893_218_813_452_5; // 1 / (2 + sqrt 2)
@@ -531,6 +554,23 @@ impl Rosenbrock23 {
         h: f64,
         stats: &mut Stats,
     ) -> Result<(Vec<f64>, Vec<f64>), SimulationError> {
+        let mut jac = None;
+        self.step_with(sys, input, t, x, h, &mut jac, stats)
+    }
+
+    /// [`Self::step`] with the Jacobian given in `jac` (computed at `(t, x)`
+    /// into it when `None`; [`OdeSystem::jacobian_reuse`]).
+    #[allow(clippy::too_many_arguments)]
+    fn step_with(
+        &self,
+        sys: &dyn OdeSystem,
+        input: &dyn InputSignal,
+        t: f64,
+        x: &[f64],
+        h: f64,
+        jac: &mut Option<DMatrix<f64>>,
+        stats: &mut Stats,
+    ) -> Result<(Vec<f64>, Vec<f64>), SimulationError> {
         let ns = sys.nstate();
         let ni = sys.ninput();
         let (mut u, mut du) = (vec![0.0; ni], vec![0.0; ni]);
@@ -541,13 +581,23 @@ impl Rosenbrock23 {
         };
         let mut f0 = vec![0.0; ns];
         f(t, x, &mut f0, &mut u, &mut du, stats);
-        let jac = sys.jacobian(x, &u, &du);
+        if jac.is_none() {
+            *jac = Some(sys.jacobian(x, &u, &du));
+            stats.jacobians += 1;
+        }
+        let Some(jac) = jac.as_ref() else {
+            return Err(SimulationError::NonFinite("no Jacobian".into()));
+        };
         // T = df/dt by a forward difference (the input's time dependence).
-        let dt = 1e-7 * h.max(1e-9);
-        let mut ft = vec![0.0; ns];
-        f(t + dt, x, &mut ft, &mut u, &mut du, stats);
-        let tvec: Vec<f64> = ft.iter().zip(&f0).map(|(a, b)| (a - b) / dt).collect();
-        let mut w = -(&jac * (h * D));
+        let tvec: Vec<f64> = if input.time_invariant() {
+            vec![0.0; ns]
+        } else {
+            let dt = 1e-7 * h.max(1e-9);
+            let mut ft = vec![0.0; ns];
+            f(t + dt, x, &mut ft, &mut u, &mut du, stats);
+            ft.iter().zip(&f0).map(|(a, b)| (a - b) / dt).collect()
+        };
+        let mut w = -(jac * (h * D));
         for i in 0..ns {
             w[(i, i)] += 1.0;
         }
@@ -599,6 +649,7 @@ impl Rosenbrock23 {
         let (mut t, mut x, mut h) = (t0, x0.to_vec(), h0.min(self.h_max));
         let ni = sys.ninput();
         let (mut u, mut du, mut tmp) = (vec![0.0; ni], vec![0.0; ni], vec![0.0; ns]);
+        let (mut jac, mut jac_age): (Option<DMatrix<f64>>, usize) = (None, 0);
         input.at(t, &mut u, &mut du);
         let fs = sys.rhs(&x, &u, &du, &mut tmp);
         observe(t, &x, &tmp, fs);
@@ -607,7 +658,13 @@ impl Rosenbrock23 {
             if hs < 1e-14 * t_end.abs().max(1.0) {
                 break;
             }
-            let (xn, e) = self.step(sys, input, t, &x, hs, &mut stats)?;
+            if jac_age >= sys.jacobian_reuse() {
+                jac = None;
+            }
+            if jac.is_none() {
+                jac_age = 0;
+            }
+            let (xn, e) = self.step_with(sys, input, t, &x, hs, &mut jac, &mut stats)?;
             let mut s = 0.0;
             for i in 0..ns {
                 // Displacements and internal states (deflections) take atol, rates atol x 2 pi 10 Hz.
@@ -635,12 +692,17 @@ impl Rosenbrock23 {
                 t += hs;
                 x = xn;
                 stats.steps += 1;
+                jac_age += 1;
                 input.at(t, &mut u, &mut du);
                 let fs = sys.rhs(&x, &u, &du, &mut tmp);
                 observe(t, &x, &tmp, fs);
                 h = (hs * fac).min(self.h_max);
             } else {
                 stats.rejected += 1;
+                // A stale Jacobian may be why: the retry takes a fresh one.
+                if jac_age > 0 {
+                    jac = None;
+                }
                 h = hs * fac.min(0.9);
                 if h < 1e-12 {
                     return Err(SimulationError::NonFinite(format!("step size underflow at t = {t} s")));

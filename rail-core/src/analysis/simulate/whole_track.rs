@@ -254,7 +254,6 @@ pub struct WholeTrackRun {
 /// motion and its rate (6 + 6), per wheelset the rails (8).
 struct Samples {
     nb: usize,
-    nw: usize,
     /// `[k][..]`.
     data: Vec<Vec<f64>>,
     h: f64,
@@ -262,12 +261,6 @@ struct Samples {
 
 const PER_BODY: usize = 3 + 12;
 const PER_WHEELSET: usize = 8;
-
-impl Samples {
-    fn len(&self) -> usize {
-        self.nb * PER_BODY + self.nw * PER_WHEELSET
-    }
-}
 
 impl InputSignal for Samples {
     fn at(&self, t: f64, u: &mut [f64], du: &mut [f64]) {
@@ -351,7 +344,7 @@ fn local(s: &Unpacked, b: usize) -> TrackLocal {
 
 /// The nonlinear whole-track system: `x = [q; q']`,
 /// `M q'' = F_susp(q, q', track) + F_inertial - K_c q - C_c q' + sum F_wr`.
-struct WholeTrackOde<'a> {
+pub(super) struct WholeTrackOde<'a> {
     veh: &'a Vehicle,
     k_other: DMatrix<f64>,
     c_other: DMatrix<f64>,
@@ -359,41 +352,62 @@ struct WholeTrackOde<'a> {
     ninput: usize,
 }
 
+impl<'a> WholeTrackOde<'a> {
+    /// The system of `veh` at speed `v` [m/s]; its inputs are the packed
+    /// samples of a track (all zero: straight, ideal track).
+    pub(super) fn new(veh: &'a Vehicle, v: f64) -> Result<Self, SimulationError> {
+        let (k_other, c_other) = veh.other_matrices(v).map_err(SimulationError::Spec)?;
+        let ninput = veh.bodies.len() * PER_BODY + veh.wheelsets.len() * PER_WHEELSET;
+        Ok(WholeTrackOde { veh, k_other, c_other, v, ninput })
+    }
+}
+
 impl WholeTrackOde<'_> {
-    fn accelerations(&self, x: &[f64], u: &[f64], wheel_only: Option<usize>) -> (Vec<f64>, ForceState) {
+    fn accelerations(&self, x: &[f64], u: &[f64]) -> (Vec<f64>, ForceState) {
         let n = self.veh.n;
         let (q, qd) = x.split_at(n);
         let s = Unpacked { u, nb: self.veh.bodies.len() };
         let (mut f, full) = suspension_and_inertia(self.veh, &s, self.v, q, qd);
-        if wheel_only.is_some() {
-            f.iter_mut().for_each(|x| *x = 0.0);
-        } else {
-            for (i, fi) in f.iter_mut().enumerate() {
-                for j in 0..n {
-                    *fi -= self.k_other[(i, j)] * q[j] + self.c_other[(i, j)] * qd[j];
-                }
+        for (i, fi) in f.iter_mut().enumerate() {
+            for j in 0..n {
+                *fi -= self.k_other[(i, j)] * q[j] + self.c_other[(i, j)] * qd[j];
             }
         }
+        let st = self.add_wheel_rail(x, u, &full, None, &mut f);
+        (f.iter().zip(&self.veh.mass).map(|(f, m)| f / m).collect(), st)
+    }
+
+    /// Adds the wheel-rail forces of every wheelset (or only of `only`) at
+    /// `x` to `f`, with the wheel loads from the full suspension forces `full`.
+    fn add_wheel_rail(&self, x: &[f64], u: &[f64], full: &[f64], only: Option<usize>, f: &mut [f64]) -> ForceState {
+        let n = self.veh.n;
+        let (q, qd) = x.split_at(n);
+        let s = Unpacked { u, nb: self.veh.bodies.len() };
         let mut st = ForceState::default();
         for (k, w) in self.veh.wheelsets.iter().enumerate() {
-            if wheel_only.is_some_and(|only| only != k) {
+            if only.is_some_and(|o| o != k) {
                 continue;
             }
-            if let Ok(fw) = self.veh.wheelset_forces(
+            match self.veh.wheelset_forces(
                 k,
                 q,
                 qd,
                 &s.rails(k),
                 &local(&s, w.body),
                 self.v,
-                &full,
+                full,
                 load_factor(&s.design(w.body), self.v),
             ) {
-                st.flange_contact |= fw.contacts.len() > 2;
-                self.veh.add_wheelset(k, &fw, &mut f);
+                Ok(fw) => {
+                    st.flange_contact |= fw.contacts.len() > 2;
+                    self.veh.add_wheelset(k, &fw, f);
+                }
+                // The caller decides: the whole-track run's force histories
+                // report the state, the continuation ends the speed there.
+                Err(_) => st.contact_lost = true,
             }
         }
-        (f.iter().zip(&self.veh.mass).map(|(f, m)| f / m).collect(), st)
+        st
     }
 }
 
@@ -409,7 +423,7 @@ impl OdeSystem for WholeTrackOde<'_> {
     }
     fn rhs(&self, x: &[f64], u: &[f64], _du: &[f64], out: &mut [f64]) -> ForceState {
         let n = self.veh.n;
-        let (a, st) = self.accelerations(x, u, None);
+        let (a, st) = self.accelerations(x, u);
         out[..n].copy_from_slice(&x[n..]);
         out[n..].copy_from_slice(&a);
         st
@@ -427,26 +441,42 @@ impl OdeSystem for WholeTrackOde<'_> {
                 j[(n + i, n + c)] = -(self.veh.c_susp[(i, c)] + self.c_other[(i, c)]) / m;
             }
         }
+        // The wheel loads held at their values at x (the load's change with
+        // the wheelset's own states is left out of J: the formula is a
+        // W-method, `OdeSystem::jacobian_reuse`).
+        let (q, qd) = x.split_at(n);
+        let (_, full) = suspension_and_inertia(self.veh, &Unpacked { u, nb: self.veh.bodies.len() }, self.v, q, qd);
         let mut xp = x.to_vec();
+        let (mut fp, mut fm) = (vec![0.0; n], vec![0.0; n]);
         for (k, w) in self.veh.wheelsets.iter().enumerate() {
             let dofs: Vec<usize> = [Some(w.y), Some(w.yaw), w.z, w.roll].into_iter().flatten().collect();
             for &d in &dofs {
                 for col in [d, n + d] {
                     let h = 1e-7 * x[col].abs().max(1e-5);
+                    fp.iter_mut().chain(fm.iter_mut()).for_each(|v| *v = 0.0);
                     xp[col] = x[col] + h;
-                    let (ap, _) = self.accelerations(&xp, u, Some(k));
+                    self.add_wheel_rail(&xp, u, &full, Some(k), &mut fp);
                     xp[col] = x[col] - h;
-                    let (am, _) = self.accelerations(&xp, u, Some(k));
+                    self.add_wheel_rail(&xp, u, &full, Some(k), &mut fm);
                     xp[col] = x[col];
                     for r in 0..n {
-                        j[(n + r, col)] += (ap[r] - am[r]) / (2.0 * h);
+                        j[(n + r, col)] += (fp[r] - fm[r]) / (2.0 * h * self.veh.mass[r]);
                     }
                 }
             }
         }
         j
     }
+    fn jacobian_reuse(&self) -> usize {
+        // The wheel-rail part of J costs 8-16 wheelset evaluations per
+        // wheelset, four times a step's function evaluations.
+        JACOBIAN_REUSE
+    }
 }
+
+/// Accepted steps one Jacobian serves in the wheel-rail systems
+/// (`OdeSystem::jacobian_reuse`).
+pub(super) const JACOBIAN_REUSE: usize = 10;
 
 /// Runs the model over the whole track (module docs).
 pub fn run(job: &WholeTrackJob) -> Result<WholeTrackRun, SimulationError> {
@@ -558,7 +588,7 @@ pub fn run(job: &WholeTrackJob) -> Result<WholeTrackRun, SimulationError> {
         }
         data.push(u);
     }
-    let samples = Samples { nb, nw: veh.wheelsets.len(), data, h };
+    let samples = Samples { nb, data, h };
     // Every model input: its channel at its body's distance (the gauge with
     // the design's widening).
     let mut model_inputs = Vec::with_capacity(model.ninput());
@@ -590,8 +620,7 @@ pub fn run(job: &WholeTrackJob) -> Result<WholeTrackRun, SimulationError> {
             linear_states(job, veh, &sys, &samples, &model_inputs, &user, steps)?
         }
         Integration::Nonlinear(integ) => {
-            let (k_other, c_other) = veh.other_matrices(v).map_err(SimulationError::Spec)?;
-            let ode = WholeTrackOde { veh, k_other, c_other, v, ninput: samples.len() };
+            let ode = WholeTrackOde::new(veh, v)?;
             let st = nonlinear_states(&ode, &samples, &integ, steps, h)?;
             (st, None, format!("nonlinear (Rosenbrock23, rtol {}, atol {})", integ.rtol, integ.atol))
         }

@@ -66,9 +66,10 @@ impl NormalContact {
         }
     }
 
-    /// `N(d)` and `dN/dd` for the wheel's approach `d` [m].
-    fn normal(&self, d: f64) -> (f64, f64) {
-        let c = self.angle_rad.cos();
+    /// `N(d)` and `dN/dd` for the wheel's approach `d` [m], with
+    /// `c = cos(delta)` given (the solver's Newton loop would otherwise take
+    /// the same cosine dozens of times per call).
+    fn normal_with(&self, d: f64, c: f64) -> (f64, f64) {
         let p = (d - self.gap_m) * c;
         if p <= 0.0 || self.approach1 <= 0.0 {
             return (0.0, 0.0);
@@ -80,7 +81,10 @@ impl NormalContact {
 
     /// `(F_y, F_z)` [N] of the rail on the wheel for normal force `n` (module docs).
     pub fn force(&self, n: f64) -> (f64, f64) {
-        let (s, c) = self.angle_rad.sin_cos();
+        self.force_with(n, self.angle_rad.sin_cos())
+    }
+
+    fn force_with(&self, n: f64, (s, c): (f64, f64)) -> (f64, f64) {
         let sg = self.sign();
         (-sg * n * s + self.creep_y_n * c, -n * c - sg * self.creep_y_n * s)
     }
@@ -113,6 +117,8 @@ pub struct NormalSolution {
 
 /// Solves the normal problem (module docs) for the load `w` [N] (> 0).
 pub fn solve(contacts: &[NormalContact], w: f64, opts: NormalOptions) -> NormalSolution {
+    // The contact angles are fixed during the solve: their sines and cosines once.
+    let trig: Vec<(f64, f64)> = contacts.iter().map(|c| c.angle_rad.sin_cos()).collect();
     // Start: each wheel carrying W/2 on its first contact.
     let mut d = [0.0f64; 2];
     for (s, ds) in d.iter_mut().enumerate() {
@@ -127,9 +133,8 @@ pub fn solve(contacts: &[NormalContact], w: f64, opts: NormalOptions) -> NormalS
         // Upward force of wheel s and its derivative in d.
         let mut v = 0.0;
         let mut dv = 0.0;
-        for c in contacts.iter().filter(|c| c.side == s) {
-            let (n, dn) = c.normal(d);
-            let (sn, cs) = c.angle_rad.sin_cos();
+        for (c, &(sn, cs)) in contacts.iter().zip(&trig).filter(|(c, _)| c.side == s) {
+            let (n, dn) = c.normal_with(d, cs);
             v += n * cs + c.sign() * c.creep_y_n * sn;
             dv += dn * cs;
         }
@@ -138,12 +143,11 @@ pub fn solve(contacts: &[NormalContact], w: f64, opts: NormalOptions) -> NormalS
     let roll_moment = |d: [f64; 2]| -> (f64, [f64; 2]) {
         let mut m = 0.0;
         let mut dm = [0.0; 2];
-        for c in contacts {
-            let (n, dn) = c.normal(d[c.side]);
-            let (fy, fz) = c.force(n);
+        for (c, &(sn, cs)) in contacts.iter().zip(&trig) {
+            let (n, dn) = c.normal_with(d[c.side], cs);
+            let (fy, fz) = c.force_with(n, (sn, cs));
             m += c.lever_y_m * fz - c.lever_z_m * fy;
             // d(F_y)/dN = -s sin, d(F_z)/dN = -cos.
-            let (sn, cs) = c.angle_rad.sin_cos();
             dm[c.side] += dn * (c.lever_y_m * (-cs) - c.lever_z_m * (-c.sign() * sn));
         }
         (m, dm)
@@ -188,7 +192,7 @@ pub fn solve(contacts: &[NormalContact], w: f64, opts: NormalOptions) -> NormalS
             }
         }
     }
-    let normal_n = contacts.iter().map(|c| c.normal(d[c.side]).0).collect();
+    let normal_n = contacts.iter().zip(&trig).map(|(c, &(_, cs))| c.normal_with(d[c.side], cs).0).collect();
     NormalSolution { normal_n, approach_m: d, lifted }
 }
 

@@ -1,0 +1,487 @@
+//! The hunting bifurcation diagram by constant-speed continuation: the
+//! vehicle with its wheel-rail laws (profile contact tables, or the linear
+//! element with saturation and flange) on straight, ideal track, run at
+//! stepped constant speeds, each run started from the end of the previous
+//! one.
+//!
+//! # Method
+//!
+//! The equations are those of the nonlinear whole-track run
+//! ([`super::whole_track`]) with every track input zero: `M q'' =
+//! F_susp(q, q') - K_c q - C_c q' + sum F_wr(q, q', v)`, integrated by
+//! [`super::nonlinear::Rosenbrock23`]. At each speed the run lasts
+//! `duration_s`; the *amplitude* of wheelset `w` is half the peak-to-peak
+//! of its lateral displacement `y_w` over the last `window_s`, and the same
+//! over the window before it gives the trend. Each speed ends in one of
+//!
+//! * `limit_cycle`: the amplitude is above `dead_m` and changed by less
+//!   than `steady_fraction` between the two windows;
+//! * `growing` / `decaying`: above `dead_m`, changing by more;
+//! * `stationary`: below `dead_m` (the centred running is stable there);
+//! * `contact_lost`: a wheelset left its contact table (flange climb, or
+//!   the profiles end): the run stops at that speed.
+//!
+//! **Down branch** (the stable limit cycles): from the highest speed with
+//! the leading wheelset displaced by `disturbance_m`, downwards; the speed
+//! where the cycle dies is bracketed between the lowest speed with a limit
+//! cycle and the next one down, and bisected to `refine_m_s`, every trial
+//! started from the cycle at the bracket's upper end. That lower end of the
+//! stable cycles is the **nonlinear critical speed** (Knudsen, Feldberg &
+//! True, "Bifurcations and chaos in a model of a rolling railway
+//! wheelset", Phil. Trans. R. Soc. Lond. A 338 (1992) 455-469; True,
+//! "On the theory of nonlinear dynamics and its applications in vehicle
+//! systems dynamics", Vehicle System Dynamics 31 (1999) 393-421: the
+//! lowest speed of a stable periodic solution, below which every motion
+//! dies out).
+//!
+//! **Up branch** (the stationary solution): from the lowest speed upwards,
+//! each speed from the previous end state with the leading wheelset
+//! displaced by `small_disturbance_m` when the motion has died; the first
+//! speed where that small disturbance grows (still oscillating at the end,
+//! larger than it started) is the onset of instability of
+//! the centred running (its linearisation's critical speed, a Hopf
+//! bifurcation, up to the grid step).
+//!
+//! The two branches together show the character of the bifurcation: a
+//! nonlinear critical speed clearly below the onset (a speed band where
+//! both the centred running and a large limit cycle are stable, hysteresis)
+//! is a **subcritical** Hopf bifurcation, the case True (1999) finds for
+//! wheelsets and bogies on worn and new profiles with flange contact; a
+//! limit cycle that grows from zero amplitude at the onset is
+//! **supercritical**. Unstable limit cycles (the threshold between the two
+//! basins in the hysteresis band) are not computed: a time integration
+//! finds only stable solutions.
+
+use super::nonlinear::{ForceState, NoInput, Rosenbrock23};
+use super::whole_track::WholeTrackOde;
+use super::SimulationError;
+use crate::analysis::curving::vehicle::Vehicle;
+use serde::Serialize;
+
+/// What the continuation runs (module docs).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ContinuationSpec {
+    /// The speed grid [m/s], ascending, at least two speeds.
+    pub speeds_m_s: Vec<f64>,
+    /// Run length at each speed [s].
+    pub duration_s: f64,
+    /// The amplitude window at the end of each run [s] (at most half the run).
+    pub window_s: f64,
+    /// Lateral displacement of the leading wheelset at the start of the
+    /// down branch [m].
+    pub disturbance_m: f64,
+    /// The same for the up branch, re-applied at each speed where the motion
+    /// has died [m].
+    pub small_disturbance_m: f64,
+    /// Amplitude below which the motion has died [m].
+    pub dead_m: f64,
+    /// Largest relative change of the amplitude between the two windows of a
+    /// limit cycle.
+    pub steady_fraction: f64,
+    /// Width to which the nonlinear critical speed is bisected [m/s] (0: the
+    /// grid's bracket only).
+    pub refine_m_s: f64,
+    /// The integrator (its `h_max` a fraction of the hunting period).
+    pub integrator: Rosenbrock23,
+}
+
+impl ContinuationSpec {
+    fn check(&self) -> Result<(), SimulationError> {
+        let bad = |m: String| Err(SimulationError::Spec(m));
+        let s = &self.speeds_m_s;
+        if s.len() < 2 || s.iter().any(|v| !(v.is_finite() && *v > 0.0)) || s.windows(2).any(|w| w[1] <= w[0]) {
+            return bad(format!(
+                "continuation speeds {s:?} m/s: expected at least two finite, positive, ascending speeds"
+            ));
+        }
+        let pos = |x: f64| x.is_finite() && x > 0.0;
+        if !pos(self.duration_s) || !pos(self.window_s) || 2.0 * self.window_s > self.duration_s {
+            return bad(format!(
+                "run {} s with window {} s: expected positive values and a window of at most half the run",
+                self.duration_s, self.window_s
+            ));
+        }
+        for (what, x) in [
+            ("disturbance", self.disturbance_m),
+            ("small disturbance", self.small_disturbance_m),
+            ("dead amplitude", self.dead_m),
+            ("steady fraction", self.steady_fraction),
+        ] {
+            if !pos(x) {
+                return bad(format!("{what} {x}: expected a finite value > 0"));
+            }
+        }
+        if !(self.refine_m_s.is_finite() && self.refine_m_s >= 0.0) {
+            return bad(format!("refinement {} m/s: expected >= 0", self.refine_m_s));
+        }
+        Ok(())
+    }
+}
+
+/// How a run at one speed ended (module docs).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Outcome {
+    /// A steady oscillation.
+    LimitCycle,
+    /// Above the dead amplitude and growing.
+    Growing,
+    /// Above the dead amplitude and decaying.
+    Decaying,
+    /// Died out: the centred running.
+    Stationary,
+    /// A wheelset left its contact table.
+    ContactLost,
+}
+
+impl Outcome {
+    /// Oscillating at the end of the run (a limit cycle or on its way to one).
+    pub fn oscillating(self) -> bool {
+        matches!(self, Outcome::LimitCycle | Outcome::Growing)
+    }
+}
+
+/// One speed of a branch.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct BranchPoint {
+    /// Speed [m/s].
+    pub speed_m_s: f64,
+    /// Per wheelset (the vehicle's order): half peak-to-peak of `y` over the
+    /// last window [m].
+    pub amplitude_m: Vec<f64>,
+    /// Largest over the wheelsets over the window before [m].
+    pub previous_amplitude_m: f64,
+    /// The leading wheelset's oscillation frequency over the last window
+    /// (zero crossings of `y - mean`) [Hz], if it oscillates.
+    pub frequency_hz: Option<f64>,
+    /// How the run ended.
+    pub outcome: Outcome,
+    /// A wheel touched its rail at two points in the last window (a flange
+    /// contact, or the two-point contact S1002 on UIC60 1:40 has near the
+    /// centred position: it is not a flange criterion).
+    pub two_point_contact: bool,
+    /// Accepted integration steps of this speed.
+    pub steps: usize,
+}
+
+impl BranchPoint {
+    /// The largest amplitude over the wheelsets [m].
+    pub fn max_amplitude_m(&self) -> f64 {
+        self.amplitude_m.iter().copied().fold(0.0, f64::max)
+    }
+}
+
+/// The bifurcation diagram (module docs).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Continuation {
+    /// Wheelset names, the order of the amplitudes.
+    pub wheelsets: Vec<String>,
+    /// The down branch, in the order run (descending speed), with the
+    /// bisection's trials after the grid speeds.
+    pub down: Vec<BranchPoint>,
+    /// The up branch, ascending.
+    pub up: Vec<BranchPoint>,
+    /// The lowest speed with a stable limit cycle [m/s] (the bisection's
+    /// upper end), if the down branch found one.
+    pub nonlinear_critical_m_s: Option<f64>,
+    /// The bracket of the nonlinear critical speed [m/s]: the highest speed
+    /// where the cycle died and the lowest where it lived.
+    pub nonlinear_bracket_m_s: Option<(f64, f64)>,
+    /// The first speed of the up branch where a small disturbance grew [m/s].
+    pub onset_m_s: Option<f64>,
+    /// `subcritical` (hysteresis: the nonlinear critical speed more than one
+    /// grid step below the onset), `supercritical` (no hysteresis on the
+    /// grid and the smallest stable cycle under a quarter of the largest),
+    /// or none when the diagram does not decide.
+    pub character: Option<&'static str>,
+}
+
+/// One run at speed `v` from `x0` (module docs): the end state and the point.
+fn run_at(
+    veh: &Vehicle,
+    v: f64,
+    x0: &[f64],
+    spec: &ContinuationSpec,
+) -> Result<(Vec<f64>, BranchPoint), SimulationError> {
+    let ode = WholeTrackOde::new(veh, v)?;
+    let nw = veh.wheelsets.len();
+    let (t_prev, t_last) = (spec.duration_s - 2.0 * spec.window_s, spec.duration_s - spec.window_s);
+    let lead = lead_index(veh);
+    let mut last = vec![(f64::INFINITY, f64::NEG_INFINITY); nw];
+    let mut prev = vec![(f64::INFINITY, f64::NEG_INFINITY); nw];
+    let mut lead_series: Vec<f64> = Vec::new();
+    let mut lost = false;
+    let mut flange = false;
+    let mut observe = |t: f64, x: &[f64], _dx: &[f64], fs: ForceState| {
+        lost |= fs.contact_lost;
+        let slot = if t >= t_last {
+            flange |= fs.flange_contact;
+            lead_series.push(x[veh.wheelsets[lead].y]);
+            &mut last
+        } else if t >= t_prev {
+            &mut prev
+        } else {
+            return;
+        };
+        for (w, s) in veh.wheelsets.iter().zip(slot.iter_mut()) {
+            let y = x[w.y];
+            *s = (s.0.min(y), s.1.max(y));
+        }
+    };
+    let (x, stats, _) = spec.integrator.integrate(&ode, &NoInput, (0.0, x0), spec.duration_s, 1e-4, &mut observe)?;
+    let half = |r: &(f64, f64)| if r.1 >= r.0 { 0.5 * (r.1 - r.0) } else { 0.0 };
+    let amplitude_m: Vec<f64> = last.iter().map(half).collect();
+    let previous = prev.iter().map(half).fold(0.0, f64::max);
+    let a = amplitude_m.iter().copied().fold(0.0, f64::max);
+    let outcome = if lost {
+        Outcome::ContactLost
+    } else if a < spec.dead_m {
+        Outcome::Stationary
+    } else if (a - previous).abs() <= spec.steady_fraction * a {
+        Outcome::LimitCycle
+    } else if a > previous {
+        Outcome::Growing
+    } else {
+        Outcome::Decaying
+    };
+    let frequency_hz = (a >= spec.dead_m).then(|| crossings(&lead_series) / (2.0 * spec.window_s)).filter(|f| *f > 0.0);
+    let point = BranchPoint {
+        speed_m_s: v,
+        amplitude_m,
+        previous_amplitude_m: previous,
+        frequency_hz,
+        outcome,
+        two_point_contact: flange,
+        steps: stats.steps,
+    };
+    Ok((x, point))
+}
+
+/// The number of sign changes of `x - mean(x)`.
+fn crossings(x: &[f64]) -> f64 {
+    if x.len() < 2 {
+        return 0.0;
+    }
+    let m = x.iter().sum::<f64>() / x.len() as f64;
+    x.windows(2).filter(|w| (w[0] - m) * (w[1] - m) < 0.0).count() as f64
+}
+
+/// The leading wheelset: the one farthest forward (largest x of its body).
+fn lead_index(veh: &Vehicle) -> usize {
+    let x = |k: usize| veh.bodies[veh.wheelsets[k].body].cg_m[0];
+    (0..veh.wheelsets.len()).fold(0, |best, k| if x(k) > x(best) { k } else { best })
+}
+
+fn displaced(veh: &Vehicle, x: &[f64], y: f64) -> Vec<f64> {
+    let mut x = x.to_vec();
+    x[veh.wheelsets[lead_index(veh)].y] += y;
+    x
+}
+
+/// The down branch's runs and the bracket of its nonlinear critical speed.
+type DownBranch = (Vec<BranchPoint>, Option<(f64, f64)>);
+
+/// The down branch with the bisection (module docs).
+fn down_branch(veh: &Vehicle, spec: &ContinuationSpec) -> Result<DownBranch, SimulationError> {
+    let n = veh.n;
+    let mut x = displaced(veh, &vec![0.0; 2 * n], spec.disturbance_m);
+    let mut out = Vec::new();
+    // The lowest speed so far with a cycle, and its end state.
+    let mut alive: Option<(f64, Vec<f64>)> = None;
+    let mut bracket = None;
+    for &v in spec.speeds_m_s.iter().rev() {
+        let (xe, p) = run_at(veh, v, &x, spec)?;
+        let outcome = p.outcome;
+        out.push(p);
+        match outcome {
+            Outcome::ContactLost => {
+                // Restart the next speed from the disturbance: the state left the tables.
+                x = displaced(veh, &vec![0.0; 2 * n], spec.disturbance_m);
+                continue;
+            }
+            o if o.oscillating() => {
+                alive = Some((v, xe.clone()));
+                x = xe;
+            }
+            _ => {
+                if let Some((hi, xc)) = &alive {
+                    bracket = Some((v, *hi, xc.clone()));
+                }
+                break;
+            }
+        }
+    }
+    let Some((mut lo, mut hi, mut xc)) = bracket else {
+        return Ok((out, None));
+    };
+    while spec.refine_m_s > 0.0 && hi - lo > spec.refine_m_s {
+        let mid = 0.5 * (lo + hi);
+        let (xe, p) = run_at(veh, mid, &xc, spec)?;
+        let lives = p.outcome.oscillating();
+        out.push(p);
+        if lives {
+            hi = mid;
+            xc = xe;
+        } else {
+            lo = mid;
+        }
+    }
+    Ok((out, Some((lo, hi))))
+}
+
+/// Whether the up branch's small disturbance grew at this speed: still
+/// oscillating and larger than it started (a lightly damped mode near its
+/// onset decays too slowly to tell from a steady cycle in one window).
+fn grew(p: &BranchPoint, spec: &ContinuationSpec) -> bool {
+    p.outcome.oscillating() && p.max_amplitude_m() > spec.small_disturbance_m
+}
+
+/// The up branch (module docs).
+fn up_branch(veh: &Vehicle, spec: &ContinuationSpec) -> Result<Vec<BranchPoint>, SimulationError> {
+    let n = veh.n;
+    let mut x = vec![0.0; 2 * n];
+    let mut out = Vec::new();
+    let mut died = true;
+    for &v in &spec.speeds_m_s {
+        let start = if died { displaced(veh, &x, spec.small_disturbance_m) } else { x.clone() };
+        let (xe, p) = run_at(veh, v, &start, spec)?;
+        died = matches!(p.outcome, Outcome::Stationary | Outcome::Decaying | Outcome::ContactLost);
+        let stop = grew(&p, spec);
+        x = if p.outcome == Outcome::ContactLost { vec![0.0; 2 * n] } else { xe };
+        out.push(p);
+        // Above the onset the up branch joins the down branch's cycle.
+        if stop {
+            break;
+        }
+    }
+    Ok(out)
+}
+
+/// Runs both branches (in parallel) and reads the diagram (module docs).
+pub fn continuation(veh: &Vehicle, spec: &ContinuationSpec) -> Result<Continuation, SimulationError> {
+    spec.check()?;
+    let (down, up) = rayon::join(|| down_branch(veh, spec), || up_branch(veh, spec));
+    let (down, bracket) = down?;
+    let up = up?;
+    let onset_m_s = up.iter().find(|p| grew(p, spec)).map(|p| p.speed_m_s);
+    let step = spec.speeds_m_s.windows(2).map(|w| w[1] - w[0]).fold(0.0, f64::max);
+    let nonlinear_critical_m_s = bracket.map(|b| b.1);
+    // The smallest stable cycle: at the lowest living speed of the down branch.
+    let smallest = nonlinear_critical_m_s
+        .and_then(|vn| down.iter().rfind(|p| p.speed_m_s == vn && p.outcome.oscillating()))
+        .map(BranchPoint::max_amplitude_m);
+    let top = down.first().map(BranchPoint::max_amplitude_m).unwrap_or(0.0);
+    let character = match (nonlinear_critical_m_s, onset_m_s, smallest) {
+        (Some(vn), Some(vo), _) if vo - vn > step * 1.000_001 => Some("subcritical"),
+        // No hysteresis on the grid and the cycle shrinking towards zero.
+        (Some(_), Some(_), Some(a)) if top > 0.0 && a < 0.25 * top => Some("supercritical"),
+        _ => None,
+    };
+    Ok(Continuation {
+        wheelsets: veh.wheelsets.iter().map(|w| w.name.clone()).collect(),
+        down,
+        up,
+        nonlinear_critical_m_s,
+        nonlinear_bracket_m_s: bracket,
+        onset_m_s,
+        character,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analysis::curving::vehicle::laws_of;
+    use crate::analysis::curving::{self, Conditions, Newton};
+    use crate::analysis::stability::StabilityCriterion;
+
+    /// The restrained wheelset on S1002/UIC60 (models/wheelset_s1002.toml,
+    /// Polach, mu 0.3) over 120-240 km/h in 40 km/h steps, 6 s per speed:
+    ///
+    /// * the up branch's onset brackets the critical speed of the same
+    ///   contact tables linearised about the centred running
+    ///   (`curving::stability`, an independent path: eigenvalues of the
+    ///   Jacobian, no time integration): the highest speed where the 20 um
+    ///   disturbance did not grow is below it, the onset at or above it;
+    /// * the down branch holds a flange-limited cycle (amplitude beyond the
+    ///   tread's 0.2 mm contact jump by far, 3-9 mm: the flangeway of this
+    ///   pair is about 7 mm) down to a nonlinear critical speed more than
+    ///   one grid step below the onset, so the bifurcation is subcritical,
+    ///   the character True (Vehicle System Dynamics 31 (1999) 393-421)
+    ///   reports for a wheelset on new and worn profiles with flange contact.
+    #[test]
+    fn restrained_wheelset_on_s1002_has_a_subcritical_hopf_bifurcation() {
+        let (asm, p) =
+            crate::test_models::load(include_str!("../../../../models/wheelset_s1002.toml"), "wheelset_s1002.toml");
+        let veh = Vehicle::new(&asm, &p, laws_of(&asm.model, &p, None, None).expect("laws")).expect("vehicle");
+        let kmh = |v: f64| v / 3.6;
+        let spec = ContinuationSpec {
+            speeds_m_s: [120.0, 160.0, 200.0, 240.0].map(kmh).to_vec(),
+            duration_s: 6.0,
+            window_s: 2.0,
+            disturbance_m: 3e-3,
+            small_disturbance_m: 2e-5,
+            dead_m: 2e-6,
+            steady_fraction: 0.05,
+            refine_m_s: 0.0,
+            integrator: Rosenbrock23 { rtol: 1e-4, atol: 1e-7, h_max: 5e-3 },
+        };
+        let d = continuation(&veh, &spec).expect("continuation");
+        let straight = |v: f64| Conditions { curvature_1_m: 0.0, cant_rad: 0.0, gauge_widening_m: 0.0, speed_m_s: v };
+        let grid: Vec<f64> = (0..=24).map(|k| kmh(120.0 + 5.0 * k as f64)).collect();
+        let (_, lin) = curving::stability::critical_speed(
+            &asm.model,
+            &veh,
+            &straight,
+            &grid,
+            &StabilityCriterion::default(),
+            &Newton::default(),
+        )
+        .expect("linearised");
+        let v_lin = lin.expect("a linearised critical speed in 120-240 km/h").0;
+        let onset = d.onset_m_s.expect("onset");
+        assert!(
+            onset >= v_lin && onset - kmh(40.0) < v_lin,
+            "onset {} km/h, linearised {} km/h",
+            onset * 3.6,
+            v_lin * 3.6
+        );
+        let top = d.down.first().expect("down branch");
+        assert_eq!(top.outcome, Outcome::LimitCycle, "{top:?}");
+        assert!((3e-3..9e-3).contains(&top.max_amplitude_m()), "{top:?}");
+        let vn = d.nonlinear_critical_m_s.expect("nonlinear critical speed");
+        assert!(vn < onset - kmh(40.0) * 1.000_001, "nonlinear {} km/h, onset {} km/h", vn * 3.6, onset * 3.6);
+        assert_eq!(d.character, Some("subcritical"));
+        // The cycle lives at the nonlinear critical speed, not below it.
+        let (lo, hi) = d.nonlinear_bracket_m_s.expect("bracket");
+        assert!(lo < hi && hi == vn);
+        for q in &d.down {
+            assert_eq!(q.outcome.oscillating(), q.speed_m_s >= vn, "{q:?}");
+        }
+    }
+
+    #[test]
+    fn bad_specs_are_refused() {
+        let ok = ContinuationSpec {
+            speeds_m_s: vec![10.0, 20.0],
+            duration_s: 4.0,
+            window_s: 1.0,
+            disturbance_m: 3e-3,
+            small_disturbance_m: 2e-5,
+            dead_m: 2e-6,
+            steady_fraction: 0.05,
+            refine_m_s: 0.0,
+            integrator: Rosenbrock23 { rtol: 1e-4, atol: 1e-7, h_max: 5e-3 },
+        };
+        assert!(ok.check().is_ok());
+        let mut s = ok.clone();
+        s.speeds_m_s = vec![20.0, 10.0];
+        assert!(s.check().is_err());
+        let mut s = ok.clone();
+        s.window_s = 3.0;
+        assert!(s.check().is_err());
+        let mut s = ok.clone();
+        s.dead_m = f64::NAN;
+        assert!(s.check().is_err());
+    }
+}
