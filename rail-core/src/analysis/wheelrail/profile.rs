@@ -28,8 +28,19 @@
 //! normal forces come from [`super::normal`], the tangential forces
 //! `[T_x, T_y]` from the creep law with the contact's Hertz ellipse at its
 //! normal force (`a = a1 N^(1/3)`, `b = b1 N^(1/3)`) and Kalker's
-//! coefficients from the table; the two are iterated twice (the creep
-//! forces' vertical components change the normal forces).
+//! coefficients from the table. The two are iterated: the creep forces'
+//! components normal to the track plane change the normal forces, so the
+//! normal problem is solved with the lateral creep forces `x_i` held, the
+//! law gives `T_y,i(N)`, and `x_i` is updated until the held forces are the
+//! law's to within `EQUILIBRIUM_TOL` of the axle load in their vertical
+//! effect, `|T_y,i - x_i| sin(delta_i) <= EQUILIBRIUM_TOL W` (first update
+//! plain substitution, then a secant per contact). On the tread
+//! (`sin delta` ~ 0.03-0.1) the second pass already meets it, which is the
+//! two-pass scheme this replaces; on the flange (`sin delta` ~ 0.9, the
+//! creep force a third of the normal force) substitution alone oscillates
+//! (factor about `-mu tan delta`) and two passes left the wheel's vertical
+//! balance 45 % short at the Manchester benchmark's 6.5 mm flange contact
+//! (`mbench`).
 //!
 //! The wheels turn at `Omega = v / r_m`, `r_m` the mean of the two wheels'
 //! (first) rolling radii at the wheelset's shift
@@ -74,6 +85,14 @@ use super::normal::{self, NormalContact, NormalOptions};
 use super::{ContactPoint, RailPositions, TrackLocal, WheelRail, WheelRailError, WheelsetForces, WheelsetMotion};
 use rail_model::profile::{Side, TableContact, WheelsetTable};
 use std::sync::Arc;
+
+/// The normal forces and the creep forces are iterated until the held lateral
+/// creep forces change the vertical balance by at most this fraction of the
+/// axle load (module docs).
+const EQUILIBRIUM_TOL: f64 = 1e-3;
+
+/// At most this many creep-law evaluations per contact and call.
+const MAX_PASSES: usize = 12;
 
 /// What the profile contact includes (module docs).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -253,7 +272,11 @@ impl WheelRail for ProfileWheelRail {
         let nopts = NormalOptions { load_transfer: self.options.load_transfer };
         let mut creep = vec![[0.0f64; 2]; work.len()];
         let mut sol = normal::solve(&nc, self.axle_load_n, nopts);
-        for pass in 0..2 {
+        // The held lateral creep forces and their residuals of the previous
+        // pass, for the secant (module docs).
+        let mut prev: Option<(Vec<f64>, Vec<f64>)> = None;
+        let tol = EQUILIBRIUM_TOL * self.axle_load_n;
+        for pass in 0..MAX_PASSES {
             for (k, w) in work.iter().enumerate() {
                 let n = sol.normal_n[k];
                 let (a, b) = w.c.semi_axes(n);
@@ -267,11 +290,22 @@ impl WheelRail for ProfileWheelRail {
                     kalker: w.c.kalker,
                 };
                 creep[k] = self.law.forces(&input);
-                nc[k].creep_y_n = creep[k][1];
             }
-            if pass == 0 {
-                sol = normal::solve(&nc, self.axle_load_n, nopts);
+            let held: Vec<f64> = nc.iter().map(|c| c.creep_y_n).collect();
+            let resid: Vec<f64> = creep.iter().zip(&held).map(|(t, x)| t[1] - x).collect();
+            let converged = resid.iter().zip(&nc).all(|(r, c)| (r * c.angle_rad.sin()).abs() <= tol || !r.is_finite());
+            if converged || pass + 1 == MAX_PASSES {
+                break;
             }
+            for (k, c) in nc.iter_mut().enumerate() {
+                let (x, r) = (held[k], resid[k]);
+                c.creep_y_n = match &prev {
+                    Some((xp, rp)) if (r - rp[k]).abs() > 1e-9 * (1.0 + r.abs()) => x - r * (x - xp[k]) / (r - rp[k]),
+                    _ => x + r,
+                };
+            }
+            prev = Some((held, resid));
+            sol = normal::solve(&nc, self.axle_load_n, nopts);
         }
         let mut f = WheelsetForces::default();
         for (k, w) in work.iter().enumerate() {
