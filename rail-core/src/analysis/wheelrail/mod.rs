@@ -14,6 +14,9 @@
 //!   `rail_model::profile::table`), with [`normal`] (the normal forces from
 //!   the wheelset's vertical and roll equilibrium) and the creep laws of
 //!   [`creep`] (FASTSIM, Polach, Shen-Hedrick-Elkins).
+//! * `mbench` (tests only): the Manchester Contact Benchmark case,
+//!   this contact against CONTACT's exact theory per wheel, case and law
+//!   (docs/contact-geometry.md, "Manchester benchmark A-2.2").
 //!
 //! # Frame and signs
 //!
@@ -40,6 +43,8 @@ use rail_model::profile::Side;
 
 pub mod creep;
 pub mod linear;
+#[cfg(test)]
+mod mbench;
 pub mod normal;
 pub mod profile;
 
