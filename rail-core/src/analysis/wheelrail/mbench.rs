@@ -18,7 +18,8 @@
 //! 10 kN vertically (`load_transfer` off: CONTACT loads each wheel by 10 kN)
 //! and the wheels turning at `V / r_m` (`free_wheel_speed`: `r_m` the mean
 //! of this code's two rolling radii, the benchmark's rule with this code's
-//! radii).
+//! radii), the flank's normal and creep forces balanced by Newton's step
+//! (`flange_newton`; off by default, profile.rs).
 //!
 //! # Frames
 //!
@@ -206,8 +207,21 @@ impl Ours {
     }
 }
 
+/// The options of the comparison (module docs); `flange_newton` on: the
+/// default's two plain passes leave the flank's normal force 45 % short
+/// (`the_default_differs_only_on_the_flank`).
+const OPTIONS: ContactModelOptions = ContactModelOptions {
+    roll_rate_creepage: false,
+    load_transfer: false,
+    free_wheel_speed: true,
+    flange_newton: true,
+};
+
 fn evaluate(law: &str, r: &Reference) -> Ours {
-    let opts = ContactModelOptions { roll_rate_creepage: false, load_transfer: false, free_wheel_speed: true };
+    evaluate_with(law, r, OPTIONS)
+}
+
+fn evaluate_with(law: &str, r: &Reference, opts: ContactModelOptions) -> Ours {
     let creep = CreepLaw::parse(law).expect("law");
     let wr = ProfileWheelRail::new(table().clone(), creep, MU, W, opts).expect("law");
     let m = WheelsetMotion { y: r.y_mm * 1e-3, yaw: r.yaw, ..WheelsetMotion::default() };
@@ -394,19 +408,23 @@ fn conformal_and_jump_cases_compare_in_their_totals() {
 #[test]
 fn normal_forces_and_the_vertical_balance_of_each_wheel() {
     for law in LAWS {
-        // Each wheel carries its 10 kN (CONTACT's prescribed FZ), to the
-        // iteration's 1e-3 W (profile.rs): this failed by 4.5 kN on the
-        // flank with two fixed passes.
+        // Each wheel carries its 10 kN (CONTACT's prescribed FZ), with the
+        // law's creep forces (not only the held ones): the two passes of
+        // profile.rs with `flange_newton` balance it to 12 N with FASTSIM
+        // (SHE alike), whose flank force is proportional to N at full slip,
+        // and to 74 N with Polach, whose spin part is not. Two plain passes
+        // (the default) leave it 4.5 kN short on the flank.
+        let tol = if law == "polach" { 100.0 } else { 25.0 };
         for (_, r, x) in rows_of(law) {
             for q in [x.wheel_load_n, x.vertical_n] {
-                assert!((q - 0.5 * W).abs() <= 1.25e-3 * W, "{law} {r:?}: Q = {q}");
+                assert!((q - 0.5 * W).abs() <= tol, "{law} {r:?}: Q = {q}");
             }
         }
         // N = (Q - T_y sin delta s) / cos delta: the tread to 0.3 % (0.1 %
         // seen), the flange root to 3 % (at 5 mm part of the load is on the
         // tread contact), the flank through the law's T_y (FASTSIM, SHE:
         // 1 %; Polach's lateral force is 10-17 % of mu N low there, so N
-        // is 9.5 % high at 6.5 mm).
+        // is 10 % high at 6.5 mm).
         let flank = if law == "polach" { 0.12 } else { 0.015 };
         check(law, "normal force [relative]", [0.003, 0.03, flank], &[], |r, x| {
             (x.principal().normal_force_n / r.fn_n - 1.0).abs()
@@ -446,7 +464,7 @@ fn creep_forces_per_law_against_the_exact_theory() {
     check("shen", "creep force, end to end", [0.09, 0.06, 0.13], &skip, e2e);
     // The lateral force of the rail on the wheel in the track frame (its
     // guiding force), relative to mu N: FASTSIM and SHE within 5 % on the
-    // flank, Polach 36 % (its normal force, above).
+    // flank, Polach 39 % (its normal force, above).
     let fy = |r: &Reference, x: &Ours| (x.lateral_n + r.fy_tr).abs() / (MU * r.fn_n);
     check("fastsim", "wheel lateral force", [0.05, 0.03, 0.06], &skip, fy);
     check("polach", "wheel lateral force", [0.08, 0.20, 0.45], &skip, fy);
@@ -520,6 +538,13 @@ fn render_docs_tables() -> String {
             triple(&skip, &|r, x| (x.lateral_n + r.fy_tr).abs() / (MU * r.fn_n)),
         ));
     }
+    let (n, q) = default_flank();
+    out.push_str(&format!(
+        "\nWith the default options (`flange_newton` off, two plain passes) the right wheel at 6.5 mm has \
+         N = {:.2} kN on the flank (CONTACT 15.44 kN) and its vertical forces sum to {:.2} kN instead of 10 kN.\n",
+        n * 1e-3,
+        q * 1e-3
+    ));
     out.push_str(
         "\nCreep forces of the rail on the wheel `[T_x, T_y]` [N] (contact plane, this code's signs), end to end, \
          per law, and CONTACT; `e` = `|T - T_ref| / (mu N_ref)`:\n\n",
@@ -569,4 +594,31 @@ fn the_docs_tables_are_this_tests_numbers() {
             "docs/contact-geometry.md's A-2.2 tables differ from the test's; rerun with RAIL_UPDATE_DOCS=1:\n{want}"
         );
     }
+}
+
+/// The default options' flank at 6.5 mm (FASTSIM): `(N, vertical force of
+/// the wheel)` [N].
+fn default_flank() -> (f64, f64) {
+    let r = references().into_iter().find(|r| r.side == RIGHT && r.case == 14).expect("case 14");
+    let x = evaluate_with("fastsim", &r, ContactModelOptions { flange_newton: false, ..OPTIONS });
+    (x.principal().normal_force_n, x.vertical_n)
+}
+
+#[test]
+fn the_default_differs_only_on_the_flank() {
+    // `flange_newton` changes nothing below 0.15 rad (tread, conformal)
+    // and the flank's forces by up to 80 %: the default's plain passes
+    // leave the wheel's vertical balance short there.
+    for law in LAWS {
+        for (_, r, x) in rows_of(law) {
+            let d = evaluate_with(law, r, ContactModelOptions { flange_newton: false, ..OPTIONS });
+            if r.delta().abs() < 0.15 {
+                for (a, b) in x.contacts.iter().zip(&d.contacts) {
+                    assert_eq!(a, b, "{law} {r:?}");
+                }
+            }
+        }
+    }
+    let (n, q) = default_flank();
+    assert!(n < 0.6 * 15440.0 && q < 0.6 * 0.5 * W, "default flank: N {n}, Q {q}");
 }

@@ -28,19 +28,28 @@
 //! normal forces come from [`super::normal`], the tangential forces
 //! `[T_x, T_y]` from the creep law with the contact's Hertz ellipse at its
 //! normal force (`a = a1 N^(1/3)`, `b = b1 N^(1/3)`) and Kalker's
-//! coefficients from the table. The two are iterated: the creep forces'
-//! components normal to the track plane change the normal forces, so the
-//! normal problem is solved with the lateral creep forces `x_i` held, the
-//! law gives `T_y,i(N)`, and `x_i` is updated until the held forces are the
-//! law's to within `EQUILIBRIUM_TOL` of the axle load in their vertical
-//! effect, `|T_y,i - x_i| sin(delta_i) <= EQUILIBRIUM_TOL W` (first update
-//! plain substitution, then a secant per contact). On the tread
-//! (`sin delta` ~ 0.03-0.1) the second pass already meets it, which is the
-//! two-pass scheme this replaces; on the flange (`sin delta` ~ 0.9, the
-//! creep force a third of the normal force) substitution alone oscillates
-//! (factor about `-mu tan delta`) and two passes left the wheel's vertical
-//! balance 45 % short at the Manchester benchmark's 6.5 mm flange contact
-//! (`mbench`).
+//! coefficients from the table. The creep forces' components normal to the
+//! track plane change the normal forces, so the two are solved in two
+//! passes: the normal problem with the lateral creep forces `x_i` held
+//! (first `x_i = 0`), the law's `T_y,i` at those normal forces, then
+//! `x_i = w_i T_y,i` and the normal problem and the law once more; the
+//! forces on the wheelset take the law's second creep forces. By default
+//! `w_i = 1`, plain substitution. With [`ContactModelOptions::flange_newton`]
+//! the flange (contact angle above 0.3 rad, phased in from 0.15 rad by a
+//! smoothstep) takes `w_i = 1 / (1 + max(0, s (T_y,i / N_i) tan(delta_i)))`,
+//! Newton's step for `x = T_y(N(x))` when `T_y` is proportional to `N`
+//! (full slip): with the wheel's vertical load held, `dN/dx = -s tan(delta)`.
+//! There (`tan delta` ~ 2.4, `T_y` a third of `N`) plain substitution
+//! oscillates with a factor of about `-mu tan(delta)`: two plain passes
+//! leave the wheel's vertical balance 45 % short at the Manchester
+//! benchmark's 6.5 mm flange contact (the flank's N 8.5 kN, CONTACT's
+//! 15.4 kN); with the step it is within 0.12 % with FASTSIM and SHE and
+//! 0.74 % with Polach, whose spin part is not proportional to `N`
+//! (`mbench`). It is off by default because with it the curving
+//! continuation of `emu17_s1002` at R 600 m, 100 mm cant, 80 km/h stops at
+//! 5.4 % of the way (no descent), not yet understood; an iteration to a
+//! tolerance instead of the fixed two passes made that Newton fail too (the
+//! forces jump where the pass count changes).
 //!
 //! The wheels turn at `Omega = v / r_m`, `r_m` the mean of the two wheels'
 //! (first) rolling radii at the wheelset's shift
@@ -86,13 +95,15 @@ use super::{ContactPoint, RailPositions, TrackLocal, WheelRail, WheelRailError, 
 use rail_model::profile::{Side, TableContact, WheelsetTable};
 use std::sync::Arc;
 
-/// The normal forces and the creep forces are iterated until the held lateral
-/// creep forces change the vertical balance by at most this fraction of the
-/// axle load (module docs).
-const EQUILIBRIUM_TOL: f64 = 1e-3;
+/// The contact angles [rad] over which the second pass's Newton factor is
+/// phased in (module docs): none below the first, whole above the second.
+const FLANGE_RAMP_RAD: (f64, f64) = (0.15, 0.3);
 
-/// At most this many creep-law evaluations per contact and call.
-const MAX_PASSES: usize = 12;
+/// `0` below `e.0`, `1` above `e.1`, the cubic smoothstep between.
+fn smoothstep(e: (f64, f64), x: f64) -> f64 {
+    let t = ((x - e.0) / (e.1 - e.0)).clamp(0.0, 1.0);
+    t * t * (3.0 - 2.0 * t)
+}
 
 /// What the profile contact includes (module docs).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -104,21 +115,35 @@ pub struct ContactModelOptions {
     /// The wheels turn at `v / r_m`, `r_m` the mean rolling radius at the
     /// shift (module docs), rather than at `v / r0`.
     pub free_wheel_speed: bool,
+    /// The second pass of normal and creep forces takes Newton's step on
+    /// the flank (module docs): the flank's normal force balances the
+    /// wheel's load; off by default (module docs for why).
+    pub flange_newton: bool,
 }
 
 impl Default for ContactModelOptions {
     /// The roll-rate creepage and the load transfer on; the wheel speed
-    /// `v / r0` (`free_wheel_speed` off: see the module docs for why it is
-    /// not yet the default).
+    /// `v / r0` (`free_wheel_speed` off) and plain substitution on the flank
+    /// (`flange_newton` off): see the module docs for why neither is yet
+    /// the default.
     fn default() -> Self {
-        ContactModelOptions { roll_rate_creepage: true, load_transfer: true, free_wheel_speed: false }
+        ContactModelOptions {
+            roll_rate_creepage: true,
+            load_transfer: true,
+            free_wheel_speed: false,
+            flange_newton: false,
+        }
     }
 }
 
 impl ContactModelOptions {
     /// The assumptions of the linear `[[wheelset]]` element: all off.
-    pub const LINEAR_ELEMENT: ContactModelOptions =
-        ContactModelOptions { roll_rate_creepage: false, load_transfer: false, free_wheel_speed: false };
+    pub const LINEAR_ELEMENT: ContactModelOptions = ContactModelOptions {
+        roll_rate_creepage: false,
+        load_transfer: false,
+        free_wheel_speed: false,
+        flange_newton: false,
+    };
 }
 
 /// The profile contact of one wheelset (module docs).
@@ -272,11 +297,7 @@ impl WheelRail for ProfileWheelRail {
         let nopts = NormalOptions { load_transfer: self.options.load_transfer };
         let mut creep = vec![[0.0f64; 2]; work.len()];
         let mut sol = normal::solve(&nc, self.axle_load_n, nopts);
-        // The held lateral creep forces and their residuals of the previous
-        // pass, for the secant (module docs).
-        let mut prev: Option<(Vec<f64>, Vec<f64>)> = None;
-        let tol = EQUILIBRIUM_TOL * self.axle_load_n;
-        for pass in 0..MAX_PASSES {
+        for pass in 0..2 {
             for (k, w) in work.iter().enumerate() {
                 let n = sol.normal_n[k];
                 let (a, b) = w.c.semi_axes(n);
@@ -291,21 +312,23 @@ impl WheelRail for ProfileWheelRail {
                 };
                 creep[k] = self.law.forces(&input);
             }
-            let held: Vec<f64> = nc.iter().map(|c| c.creep_y_n).collect();
-            let resid: Vec<f64> = creep.iter().zip(&held).map(|(t, x)| t[1] - x).collect();
-            let converged = resid.iter().zip(&nc).all(|(r, c)| (r * c.angle_rad.sin()).abs() <= tol || !r.is_finite());
-            if converged || pass + 1 == MAX_PASSES {
-                break;
+            if pass == 1 {
+                // The forces on the wheelset take the law's creep forces.
+                for (c, t) in nc.iter_mut().zip(&creep) {
+                    c.creep_y_n = t[1];
+                }
+            } else {
+                for (k, c) in nc.iter_mut().enumerate() {
+                    let n = sol.normal_n[k];
+                    let sg = if c.side == 0 { -1.0 } else { 1.0 };
+                    let ramp =
+                        if self.options.flange_newton { smoothstep(FLANGE_RAMP_RAD, c.angle_rad.abs()) } else { 0.0 };
+                    let slope = if n > 0.0 { ramp * sg * creep[k][1] / n * c.angle_rad.tan() } else { 0.0 };
+                    let w = 1.0 / (1.0 + slope.max(0.0));
+                    c.creep_y_n = w * creep[k][1];
+                }
+                sol = normal::solve(&nc, self.axle_load_n, nopts);
             }
-            for (k, c) in nc.iter_mut().enumerate() {
-                let (x, r) = (held[k], resid[k]);
-                c.creep_y_n = match &prev {
-                    Some((xp, rp)) if (r - rp[k]).abs() > 1e-9 * (1.0 + r.abs()) => x - r * (x - xp[k]) / (r - rp[k]),
-                    _ => x + r,
-                };
-            }
-            prev = Some((held, resid));
-            sol = normal::solve(&nc, self.axle_load_n, nopts);
         }
         let mut f = WheelsetForces::default();
         for (k, w) in work.iter().enumerate() {
