@@ -19,7 +19,8 @@
 //! and the wheels turning at `V / r_m` (`free_wheel_speed`: `r_m` the mean
 //! of this code's two rolling radii, the benchmark's rule with this code's
 //! radii), the flank's normal and creep forces balanced by Newton's step
-//! (`flange_newton`; off by default, profile.rs).
+//! (`proportional_creep`: the second normal problem takes the creep force
+//! in proportion to N; off by default, profile.rs).
 //!
 //! # Frames
 //!
@@ -207,14 +208,12 @@ impl Ours {
     }
 }
 
-/// The options of the comparison (module docs); `flange_newton` on: the
-/// default's two plain passes leave the flank's normal force 45 % short
-/// (`the_default_differs_only_on_the_flank`).
+/// The options of the comparison (module docs).
 const OPTIONS: ContactModelOptions = ContactModelOptions {
     roll_rate_creepage: false,
     load_transfer: false,
     free_wheel_speed: true,
-    flange_newton: true,
+    proportional_creep: true,
 };
 
 fn evaluate(law: &str, r: &Reference) -> Ours {
@@ -410,10 +409,12 @@ fn normal_forces_and_the_vertical_balance_of_each_wheel() {
     for law in LAWS {
         // Each wheel carries its 10 kN (CONTACT's prescribed FZ), with the
         // law's creep forces (not only the held ones): the two passes of
-        // profile.rs with `flange_newton` balance it to 12 N with FASTSIM
-        // (SHE alike), whose flank force is proportional to N at full slip,
-        // and to 74 N with Polach, whose spin part is not. Two plain passes
-        // (the default) leave it 4.5 kN short on the flank.
+        // profile.rs with `proportional_creep` (the creep force in
+        // proportion to N in the second normal problem) balance it to 12 N
+        // with FASTSIM (SHE alike), whose flank force is proportional to N
+        // at full slip, and to 74 N with Polach, whose spin part is not.
+        // Two plain passes (the default) leave it 4.5 kN short on the flank
+        // (`the_default_leaves_the_flank_short`).
         let tol = if law == "polach" { 100.0 } else { 25.0 };
         for (_, r, x) in rows_of(law) {
             for q in [x.wheel_load_n, x.vertical_n] {
@@ -538,13 +539,6 @@ fn render_docs_tables() -> String {
             triple(&skip, &|r, x| (x.lateral_n + r.fy_tr).abs() / (MU * r.fn_n)),
         ));
     }
-    let (n, q) = default_flank();
-    out.push_str(&format!(
-        "\nWith the default options (`flange_newton` off, two plain passes) the right wheel at 6.5 mm has \
-         N = {:.2} kN on the flank (CONTACT 15.44 kN) and its vertical forces sum to {:.2} kN instead of 10 kN.\n",
-        n * 1e-3,
-        q * 1e-3
-    ));
     out.push_str(
         "\nCreep forces of the rail on the wheel `[T_x, T_y]` [N] (contact plane, this code's signs), end to end, \
          per law, and CONTACT; `e` = `|T - T_ref| / (mu N_ref)`:\n\n",
@@ -596,29 +590,21 @@ fn the_docs_tables_are_this_tests_numbers() {
     }
 }
 
-/// The default options' flank at 6.5 mm (FASTSIM): `(N, vertical force of
-/// the wheel)` [N].
-fn default_flank() -> (f64, f64) {
-    let r = references().into_iter().find(|r| r.side == RIGHT && r.case == 14).expect("case 14");
-    let x = evaluate_with("fastsim", &r, ContactModelOptions { flange_newton: false, ..OPTIONS });
-    (x.principal().normal_force_n, x.vertical_n)
-}
-
+/// The default options (`proportional_creep` off) leave the flank at 6.5 mm
+/// short: the known defect profile.rs documents, pinned so that a fix of
+/// the default shows here (and in docs/contact-geometry.md).
 #[test]
-fn the_default_differs_only_on_the_flank() {
-    // `flange_newton` changes nothing below 0.15 rad (tread, conformal)
-    // and the flank's forces by up to 80 %: the default's plain passes
-    // leave the wheel's vertical balance short there.
-    for law in LAWS {
-        for (_, r, x) in rows_of(law) {
-            let d = evaluate_with(law, r, ContactModelOptions { flange_newton: false, ..OPTIONS });
-            if r.delta().abs() < 0.15 {
-                for (a, b) in x.contacts.iter().zip(&d.contacts) {
-                    assert_eq!(a, b, "{law} {r:?}");
-                }
-            }
+fn the_default_leaves_the_flank_short() {
+    let r = references().into_iter().find(|r| r.side == RIGHT && r.case == 14).expect("case 14");
+    let x = evaluate_with("fastsim", &r, ContactModelOptions { proportional_creep: false, ..OPTIONS });
+    let (n, q) = (x.principal().normal_force_n, x.vertical_n);
+    assert!(n < 0.6 * 15440.0 && q < 0.6 * 0.5 * W, "default flank: N {n}, Q {q}");
+    // On the tread the schemes differ by a share of the creep force's
+    // vertical component, T_y sin(delta) < 0.3 x 0.15 N: within 1 % of N.
+    for (_, r, x) in rows_of("fastsim").filter(|(_, r, _)| r.delta().abs() < 0.15) {
+        let d = evaluate_with("fastsim", r, ContactModelOptions { proportional_creep: false, ..OPTIONS });
+        for (a, b) in x.contacts.iter().zip(&d.contacts) {
+            assert!((a.normal_force_n - b.normal_force_n).abs() < 0.01 * a.normal_force_n.max(1.0), "{r:?}");
         }
     }
-    let (n, q) = default_flank();
-    assert!(n < 0.6 * 15440.0 && q < 0.6 * 0.5 * W, "default flank: N {n}, Q {q}");
 }

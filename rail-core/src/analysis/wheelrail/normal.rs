@@ -55,6 +55,13 @@ pub struct NormalContact {
     /// The tangential force of the rail on the wheel, lateral, in the
     /// contact plane [N] (held during the solve).
     pub creep_y_n: f64,
+    /// A lateral tangential force proportional to the normal force, per
+    /// newton of it [-], held during the solve: the lateral tangential
+    /// force is `creep_y_n + creep_ratio N`. A creep law near saturation is
+    /// proportional to `N`, and on a flank (`tan delta` ~ 2.4) holding the
+    /// force itself instead makes the fixed point between the normal and
+    /// the creep problem oscillate with a factor of about `-mu tan delta`.
+    pub creep_ratio: f64,
 }
 
 impl NormalContact {
@@ -86,7 +93,14 @@ impl NormalContact {
 
     fn force_with(&self, n: f64, (s, c): (f64, f64)) -> (f64, f64) {
         let sg = self.sign();
-        (-sg * n * s + self.creep_y_n * c, -n * c - sg * self.creep_y_n * s)
+        let t = self.creep_y_n + self.creep_ratio * n;
+        (-sg * n * s + t * c, -n * c - sg * t * s)
+    }
+
+    /// `d(F_y, F_z)/dN` (module docs, with the proportional creep force).
+    fn force_slope(&self, (s, c): (f64, f64)) -> (f64, f64) {
+        let sg = self.sign();
+        (-sg * s + self.creep_ratio * c, -c - sg * self.creep_ratio * s)
     }
 }
 
@@ -135,8 +149,8 @@ pub fn solve(contacts: &[NormalContact], w: f64, opts: NormalOptions) -> NormalS
         let mut dv = 0.0;
         for (c, &(sn, cs)) in contacts.iter().zip(&trig).filter(|(c, _)| c.side == s) {
             let (n, dn) = c.normal_with(d, cs);
-            v += n * cs + c.sign() * c.creep_y_n * sn;
-            dv += dn * cs;
+            v += n * cs + c.sign() * (c.creep_y_n + c.creep_ratio * n) * sn;
+            dv += dn * (cs + c.sign() * c.creep_ratio * sn);
         }
         (v, dv)
     };
@@ -147,8 +161,8 @@ pub fn solve(contacts: &[NormalContact], w: f64, opts: NormalOptions) -> NormalS
             let (n, dn) = c.normal_with(d[c.side], cs);
             let (fy, fz) = c.force_with(n, (sn, cs));
             m += c.lever_y_m * fz - c.lever_z_m * fy;
-            // d(F_y)/dN = -s sin, d(F_z)/dN = -cos.
-            dm[c.side] += dn * (c.lever_y_m * (-cs) - c.lever_z_m * (-c.sign() * sn));
+            let (dfy, dfz) = c.force_slope((sn, cs));
+            dm[c.side] += dn * (c.lever_y_m * dfz - c.lever_z_m * dfy);
         }
         (m, dm)
     };
@@ -210,6 +224,7 @@ mod tests {
             lever_y_m: ly,
             lever_z_m: 0.46,
             creep_y_n: 0.0,
+            creep_ratio: 0.0,
         }
     }
 

@@ -30,26 +30,32 @@
 //! normal force (`a = a1 N^(1/3)`, `b = b1 N^(1/3)`) and Kalker's
 //! coefficients from the table. The creep forces' components normal to the
 //! track plane change the normal forces, so the two are solved in two
-//! passes: the normal problem with the lateral creep forces `x_i` held
-//! (first `x_i = 0`), the law's `T_y,i` at those normal forces, then
-//! `x_i = w_i T_y,i` and the normal problem and the law once more; the
-//! forces on the wheelset take the law's second creep forces. By default
-//! `w_i = 1`, plain substitution. With [`ContactModelOptions::flange_newton`]
-//! the flange (contact angle above 0.3 rad, phased in from 0.15 rad by a
-//! smoothstep) takes `w_i = 1 / (1 + max(0, s (T_y,i / N_i) tan(delta_i)))`,
-//! Newton's step for `x = T_y(N(x))` when `T_y` is proportional to `N`
-//! (full slip): with the wheel's vertical load held, `dN/dx = -s tan(delta)`.
-//! There (`tan delta` ~ 2.4, `T_y` a third of `N`) plain substitution
-//! oscillates with a factor of about `-mu tan(delta)`: two plain passes
-//! leave the wheel's vertical balance 45 % short at the Manchester
-//! benchmark's 6.5 mm flange contact (the flank's N 8.5 kN, CONTACT's
-//! 15.4 kN); with the step it is within 0.12 % with FASTSIM and SHE and
-//! 0.74 % with Polach, whose spin part is not proportional to `N`
-//! (`mbench`). It is off by default because with it the curving
-//! continuation of `emu17_s1002` at R 600 m, 100 mm cant, 80 km/h stops at
-//! 5.4 % of the way (no descent), not yet understood; an iteration to a
-//! tolerance instead of the fixed two passes made that Newton fail too (the
-//! forces jump where the pass count changes).
+//! passes: the normal problem without creep forces, the law's `T_y,i` at
+//! those normal forces, then the normal problem again with those creep
+//! forces, and the law once more at the new normal forces; the forces on
+//! the wheelset take the law's second creep forces.
+//!
+//! **A known defect of the default on a flank.** The second normal problem
+//! holds the creep force (plain substitution). On a flank, where
+//! `tan delta` ~ 2.4 and `T_y` is a third of `N`, that fixed point
+//! oscillates with a factor of about `-mu tan delta` per pass, and two
+//! passes leave the wheel's vertical balance 45 % short at the Manchester
+//! benchmark's 6.5 mm flange contact (the flank's N 8.5 kN against
+//! CONTACT's 15.4 kN; `mbench`). With
+//! [`ContactModelOptions::proportional_creep`] the second normal problem
+//! takes each lateral creep force in proportion to its normal force
+//! (`T_y,i = (T_y,i / N_i) N`, [`super::normal::NormalContact::creep_ratio`]),
+//! Newton's step for a law proportional to `N` (exact near full slip), at
+//! the same cost: the wheel's vertical balance is then within 25 N of its
+//! 10 kN with FASTSIM and SHE and 100 N with Polach, whose spin part is not
+//! proportional. It is not the default because the curving Newton
+//! (`curving::solve`) then stalls on `emu17_s1002` in most canted curves
+//! (600 m with 100 mm cant at 80 km/h stops at 5.4 % of the continuation;
+//! 400 m with 120 mm converges). The stall sits at S1002/UIC60's tread
+//! contact jump near 0.2 mm shift, which stalls the default scheme too in
+//! uncanted curves (600 m and 11,000 m at 80 km/h): the curving solver's
+//! robustness at a contact jump, not the normal problem, is what needs
+//! the work.
 //!
 //! The wheels turn at `Omega = v / r_m`, `r_m` the mean of the two wheels'
 //! (first) rolling radii at the wheelset's shift
@@ -95,16 +101,6 @@ use super::{ContactPoint, RailPositions, TrackLocal, WheelRail, WheelRailError, 
 use rail_model::profile::{Side, TableContact, WheelsetTable};
 use std::sync::Arc;
 
-/// The contact angles [rad] over which the second pass's Newton factor is
-/// phased in (module docs): none below the first, whole above the second.
-const FLANGE_RAMP_RAD: (f64, f64) = (0.15, 0.3);
-
-/// `0` below `e.0`, `1` above `e.1`, the cubic smoothstep between.
-fn smoothstep(e: (f64, f64), x: f64) -> f64 {
-    let t = ((x - e.0) / (e.1 - e.0)).clamp(0.0, 1.0);
-    t * t * (3.0 - 2.0 * t)
-}
-
 /// What the profile contact includes (module docs).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ContactModelOptions {
@@ -115,23 +111,24 @@ pub struct ContactModelOptions {
     /// The wheels turn at `v / r_m`, `r_m` the mean rolling radius at the
     /// shift (module docs), rather than at `v / r0`.
     pub free_wheel_speed: bool,
-    /// The second pass of normal and creep forces takes Newton's step on
-    /// the flank (module docs): the flank's normal force balances the
-    /// wheel's load; off by default (module docs for why).
-    pub flange_newton: bool,
+    /// The second normal problem takes each lateral creep force in
+    /// proportion to its normal force instead of holding it (module docs):
+    /// a flange contact's normal force then balances the wheel's load. Off
+    /// by default: see the module docs for why.
+    pub proportional_creep: bool,
 }
 
 impl Default for ContactModelOptions {
     /// The roll-rate creepage and the load transfer on; the wheel speed
-    /// `v / r0` (`free_wheel_speed` off) and plain substitution on the flank
-    /// (`flange_newton` off): see the module docs for why neither is yet
-    /// the default.
+    /// `v / r0` (`free_wheel_speed` off) and the creep force held in the
+    /// second normal problem (`proportional_creep` off): see the module docs
+    /// for why neither is yet the default.
     fn default() -> Self {
         ContactModelOptions {
             roll_rate_creepage: true,
             load_transfer: true,
             free_wheel_speed: false,
-            flange_newton: false,
+            proportional_creep: false,
         }
     }
 }
@@ -142,7 +139,7 @@ impl ContactModelOptions {
         roll_rate_creepage: false,
         load_transfer: false,
         free_wheel_speed: false,
-        flange_newton: false,
+        proportional_creep: false,
     };
 }
 
@@ -292,6 +289,7 @@ impl WheelRail for ProfileWheelRail {
                 lever_y_m: w.lever.0,
                 lever_z_m: w.lever.1,
                 creep_y_n: 0.0,
+                creep_ratio: 0.0,
             })
             .collect();
         let nopts = NormalOptions { load_transfer: self.options.load_transfer };
@@ -312,23 +310,24 @@ impl WheelRail for ProfileWheelRail {
                 };
                 creep[k] = self.law.forces(&input);
             }
-            if pass == 1 {
-                // The forces on the wheelset take the law's creep forces.
-                for (c, t) in nc.iter_mut().zip(&creep) {
-                    c.creep_y_n = t[1];
-                }
-            } else {
+            if pass == 0 {
+                // The lateral creep forces held, or in proportion to the
+                // normal forces (module docs).
                 for (k, c) in nc.iter_mut().enumerate() {
                     let n = sol.normal_n[k];
-                    let sg = if c.side == 0 { -1.0 } else { 1.0 };
-                    let ramp =
-                        if self.options.flange_newton { smoothstep(FLANGE_RAMP_RAD, c.angle_rad.abs()) } else { 0.0 };
-                    let slope = if n > 0.0 { ramp * sg * creep[k][1] / n * c.angle_rad.tan() } else { 0.0 };
-                    let w = 1.0 / (1.0 + slope.max(0.0));
-                    c.creep_y_n = w * creep[k][1];
+                    if self.options.proportional_creep {
+                        c.creep_ratio = if n > 0.0 { creep[k][1] / n } else { 0.0 };
+                    } else {
+                        c.creep_y_n = creep[k][1];
+                    }
                 }
                 sol = normal::solve(&nc, self.axle_load_n, nopts);
             }
+        }
+        // The forces on the wheelset take the law's second creep forces.
+        for (c, t) in nc.iter_mut().zip(&creep) {
+            c.creep_y_n = t[1];
+            c.creep_ratio = 0.0;
         }
         let mut f = WheelsetForces::default();
         for (k, w) in work.iter().enumerate() {
