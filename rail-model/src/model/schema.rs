@@ -532,6 +532,10 @@ pub(crate) struct RawProfiles {
     pub(crate) right_radius: Option<SName>,
     #[serde(default)]
     pub(crate) creep: Option<SName>,
+    /// The profile files' z is up (e.g. the EN 15302 reference profiles):
+    /// flip it to this code's z down.
+    #[serde(default)]
+    pub(crate) mirror_z: Option<bool>,
 }
 
 /// `flange = { clearance, angle, stiffness }` of a `[[wheelset]]`.

@@ -460,6 +460,56 @@ mod tests {
         }
     }
 
+    /// The same wheelset on the hollow-worn EN 15302 wheel R-UIC 519 I and
+    /// rail S-UIC 519 A (models/wheelset_worn.toml, case E4, whose Delta r
+    /// has a negative slope through its zero): the centred running is stable
+    /// over 120-280 km/h both linearised and in time (no onset), yet the
+    /// down branch holds flange cycles down to 160 km/h on the 40 km/h grid
+    /// (148.8 km/h bisected, docs/simulation.md 6b): a hunting speed the
+    /// linear analysis cannot see.
+    #[test]
+    fn worn_wheel_hunts_in_flange_cycles_with_stable_centred_running() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/wheelset_worn.toml");
+        let model = crate::model::Model::from_path(&path).expect("model");
+        let asm = crate::assemble::Assembler::new(model).expect("asm");
+        let p = asm.parameters(&[]).expect("params");
+        let veh = Vehicle::new(&asm, &p, laws_of(&asm.model, &p, None, None).expect("laws")).expect("vehicle");
+        let kmh = |v: f64| v / 3.6;
+        let speeds = [120.0, 160.0, 200.0, 240.0, 280.0].map(kmh).to_vec();
+        let spec = ContinuationSpec {
+            speeds_m_s: speeds.clone(),
+            duration_s: 6.0,
+            window_s: 2.0,
+            disturbance_m: 3e-3,
+            small_disturbance_m: 2e-5,
+            dead_m: 2e-6,
+            steady_fraction: 0.05,
+            refine_m_s: 0.0,
+            integrator: Rosenbrock23 { rtol: 1e-4, atol: 1e-7, h_max: 5e-3 },
+        };
+        let d = continuation(&veh, &spec).expect("continuation");
+        assert_eq!(d.onset_m_s, None, "{:?}", d.up);
+        assert!(d.up.iter().all(|q| q.outcome == Outcome::Stationary), "{:?}", d.up);
+        let straight = |v: f64| Conditions { curvature_1_m: 0.0, cant_rad: 0.0, gauge_widening_m: 0.0, speed_m_s: v };
+        let (pts, lin) = curving::stability::critical_speed(
+            &asm.model,
+            &veh,
+            &straight,
+            &speeds,
+            &StabilityCriterion::default(),
+            &Newton::default(),
+        )
+        .expect("linearised");
+        assert!(lin.is_none() && pts.iter().all(|q| !q.unstable), "{pts:?}");
+        assert_eq!(d.nonlinear_critical_m_s, Some(kmh(160.0)), "{:?}", d.down);
+        assert!(
+            d.down.iter().filter(|q| q.speed_m_s >= kmh(160.0)).all(|q| q.max_amplitude_m() > 3e-3),
+            "{:?}",
+            d.down
+        );
+        assert_eq!(d.character, None);
+    }
+
     #[test]
     fn bad_specs_are_refused() {
         let ok = ContinuationSpec {

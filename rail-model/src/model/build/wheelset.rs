@@ -336,7 +336,7 @@ impl Builder<'_> {
             flange_back: mm(&p.flange_back, wd.flange_back, "flange_back")?,
             nominal_radius: [mm(&p.left_radius, radius, "left_radius")?, mm(&p.right_radius, radius, "right_radius")?],
         };
-        let opts = ProfileOptions::default();
+        let opts = ProfileOptions { mirror_z: p.mirror_z.unwrap_or(false), ..ProfileOptions::default() };
         let load = |s: &SName, kind: ProfileKind| {
             profile::load(s.get_ref(), self.base, Some(kind), &opts)
                 .map_err(|e| src.error(s.span(), format!("profiles: {}", e.brief())))
