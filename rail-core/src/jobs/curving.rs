@@ -337,7 +337,7 @@ pub fn curve_stability(job: &CurveStabilityJob) -> Result<CurveStabilityResult, 
     let curve = |v: f64| Conditions::curve(job.radius_m, job.right, job.cant_m, base, v);
     let (speeds, found) = curving::stability::critical_speed(model, &veh, &curve, &job.speeds_m_s, crit, &newton)
         .map_err(|e| e.to_string())?;
-    let straight = |v: f64| Conditions { curvature_1_m: 0.0, cant_rad: 0.0, gauge_widening_m: 0.0, speed_m_s: v };
+    let straight = Conditions::straight;
     let (_, straight_found) =
         curving::stability::critical_speed(model, &veh, &straight, &job.speeds_m_s, crit, &newton)
             .map_err(|e| e.to_string())?;

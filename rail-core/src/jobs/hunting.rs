@@ -186,7 +186,7 @@ pub fn continuation(asm: &Assembler, p: &[f64], req: &ContinuationRequest) -> Re
     let seconds = t0.elapsed().as_secs_f64();
     let speeds = &req.spec.speeds_m_s;
     let crit = StabilityCriterion::default();
-    let straight = |v: f64| Conditions { curvature_1_m: 0.0, cant_rad: 0.0, gauge_widening_m: 0.0, speed_m_s: v };
+    let straight = Conditions::straight;
     let (_, lin) = curving::stability::critical_speed(model, &veh, &straight, speeds, &crit, &Newton::default())
         .map_err(|e| e.to_string())?;
     let lin_model = crate::stability::root_locus(asm, p, speeds, &crit, &mut |_, _| {})?.critical_speed();

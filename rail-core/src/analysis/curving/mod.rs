@@ -67,6 +67,11 @@ pub struct Conditions {
 }
 
 impl Conditions {
+    /// Straight, level track at `speed_m_s`.
+    pub fn straight(speed_m_s: f64) -> Conditions {
+        Conditions { curvature_1_m: 0.0, cant_rad: 0.0, gauge_widening_m: 0.0, speed_m_s }
+    }
+
     /// A curve of radius `radius_m` (to the right if `right`), cant height
     /// `cant_m` over the cant base `cant_base_m`, at `speed_m_s`.
     pub fn curve(radius_m: f64, right: bool, cant_m: f64, cant_base_m: f64, speed_m_s: f64) -> Conditions {
@@ -311,7 +316,7 @@ pub fn solve(
         )));
     }
     let scale = veh.wheelsets.iter().map(|w| w.axle_load_n).fold(0.0, f64::max).max(1.0);
-    let straight = Conditions { curvature_1_m: 0.0, cant_rad: 0.0, gauge_widening_m: 0.0, speed_m_s: v };
+    let straight = Conditions::straight(v);
     let (start, mut q) = match from {
         Some(e) => (e.conditions, e.q.clone()),
         None => (straight, vec![0.0; veh.n]),

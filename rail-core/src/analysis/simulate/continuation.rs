@@ -395,6 +395,21 @@ mod tests {
     use crate::analysis::curving::{self, Conditions, Newton};
     use crate::analysis::stability::StabilityCriterion;
 
+    /// The CLI's defaults with 6 s runs and no bisection.
+    fn spec(speeds_m_s: &[f64]) -> ContinuationSpec {
+        ContinuationSpec {
+            speeds_m_s: speeds_m_s.to_vec(),
+            duration_s: 6.0,
+            window_s: 2.0,
+            disturbance_m: 3e-3,
+            small_disturbance_m: 2e-5,
+            dead_m: 2e-6,
+            steady_fraction: 0.05,
+            refine_m_s: 0.0,
+            integrator: Rosenbrock23 { rtol: 1e-4, atol: 1e-7, h_max: 5e-3 },
+        }
+    }
+
     /// The restrained wheelset on S1002/UIC60 (models/wheelset_s1002.toml,
     /// Polach, mu 0.3) over 120-240 km/h in 40 km/h steps, 6 s per speed:
     ///
@@ -415,19 +430,9 @@ mod tests {
             crate::test_models::load(include_str!("../../../../models/wheelset_s1002.toml"), "wheelset_s1002.toml");
         let veh = Vehicle::new(&asm, &p, laws_of(&asm.model, &p, None, None).expect("laws")).expect("vehicle");
         let kmh = |v: f64| v / 3.6;
-        let spec = ContinuationSpec {
-            speeds_m_s: [120.0, 160.0, 200.0, 240.0].map(kmh).to_vec(),
-            duration_s: 6.0,
-            window_s: 2.0,
-            disturbance_m: 3e-3,
-            small_disturbance_m: 2e-5,
-            dead_m: 2e-6,
-            steady_fraction: 0.05,
-            refine_m_s: 0.0,
-            integrator: Rosenbrock23 { rtol: 1e-4, atol: 1e-7, h_max: 5e-3 },
-        };
+        let spec = spec(&[120.0, 160.0, 200.0, 240.0].map(kmh));
         let d = continuation(&veh, &spec).expect("continuation");
-        let straight = |v: f64| Conditions { curvature_1_m: 0.0, cant_rad: 0.0, gauge_widening_m: 0.0, speed_m_s: v };
+        let straight = Conditions::straight;
         let grid: Vec<f64> = (0..=24).map(|k| kmh(120.0 + 5.0 * k as f64)).collect();
         let (_, lin) = curving::stability::critical_speed(
             &asm.model,
@@ -476,21 +481,11 @@ mod tests {
         let veh = Vehicle::new(&asm, &p, laws_of(&asm.model, &p, None, None).expect("laws")).expect("vehicle");
         let kmh = |v: f64| v / 3.6;
         let speeds = [120.0, 160.0, 200.0, 240.0, 280.0].map(kmh).to_vec();
-        let spec = ContinuationSpec {
-            speeds_m_s: speeds.clone(),
-            duration_s: 6.0,
-            window_s: 2.0,
-            disturbance_m: 3e-3,
-            small_disturbance_m: 2e-5,
-            dead_m: 2e-6,
-            steady_fraction: 0.05,
-            refine_m_s: 0.0,
-            integrator: Rosenbrock23 { rtol: 1e-4, atol: 1e-7, h_max: 5e-3 },
-        };
+        let spec = spec(&speeds);
         let d = continuation(&veh, &spec).expect("continuation");
         assert_eq!(d.onset_m_s, None, "{:?}", d.up);
         assert!(d.up.iter().all(|q| q.outcome == Outcome::Stationary), "{:?}", d.up);
-        let straight = |v: f64| Conditions { curvature_1_m: 0.0, cant_rad: 0.0, gauge_widening_m: 0.0, speed_m_s: v };
+        let straight = Conditions::straight;
         let (pts, lin) = curving::stability::critical_speed(
             &asm.model,
             &veh,
@@ -512,17 +507,7 @@ mod tests {
 
     #[test]
     fn bad_specs_are_refused() {
-        let ok = ContinuationSpec {
-            speeds_m_s: vec![10.0, 20.0],
-            duration_s: 4.0,
-            window_s: 1.0,
-            disturbance_m: 3e-3,
-            small_disturbance_m: 2e-5,
-            dead_m: 2e-6,
-            steady_fraction: 0.05,
-            refine_m_s: 0.0,
-            integrator: Rosenbrock23 { rtol: 1e-4, atol: 1e-7, h_max: 5e-3 },
-        };
+        let ok = ContinuationSpec { duration_s: 4.0, window_s: 1.0, ..spec(&[10.0, 20.0]) };
         assert!(ok.check().is_ok());
         let mut s = ok.clone();
         s.speeds_m_s = vec![20.0, 10.0];
