@@ -716,6 +716,47 @@ impl Model {
         to_dict(py, &r)
     }
 
+    /// The hunting bifurcation diagram by constant-speed continuation, as
+    /// `rail hunting --method continuation --json` (the default there for a
+    /// model whose wheelsets name profiles): speeds `low` to `high` [m/s] in
+    /// steps of about `step`, `duration` [s] per speed, both branches,
+    /// `nonlinear_critical_m_s`, `onset_m_s`, `character`, the linearised
+    /// critical speeds. `mu`: friction of the wheel-rail laws (None: the
+    /// profile default 0.3).
+    #[allow(clippy::too_many_arguments)]
+    #[pyo3(signature = (low, high, step, duration = 12.0, window = 2.0, disturbance = 3e-3, small_disturbance = 2e-5, dead = 2e-6, refine = 2.0 / 3.6, mu = None, rtol = 1e-4, atol = 1e-7))]
+    fn hunting_continuation<'py>(
+        &self,
+        py: Python<'py>,
+        low: f64,
+        high: f64,
+        step: f64,
+        duration: f64,
+        window: f64,
+        disturbance: f64,
+        small_disturbance: f64,
+        dead: f64,
+        refine: f64,
+        mu: Option<f64>,
+        rtol: f64,
+        atol: f64,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let spec = rail_core::simulate::continuation::ContinuationSpec {
+            speeds_m_s: jobs::hunting::speed_grid(low, high, step).map_err(Fail::from)?,
+            duration_s: duration,
+            window_s: window,
+            disturbance_m: disturbance,
+            small_disturbance_m: small_disturbance,
+            dead_m: dead,
+            steady_fraction: 0.05,
+            refine_m_s: refine,
+            integrator: rail_core::simulate::nonlinear::Rosenbrock23 { rtol, atol, h_max: 5e-3 },
+        };
+        let req = jobs::hunting::ContinuationRequest { spec, mu, flange: None };
+        let r = py.detach(|| jobs::hunting::continuation(&self.asm, &self.params, &req)).map_err(Fail::from)?;
+        to_dict(py, &r)
+    }
+
     /// A parameter study on every core, as `rail study --json`: `vary` maps
     /// each parameter to a list of values or a string `"LO:HI:N"`; `of` is
     /// `critical_speed`, `modes` or `rms` (with `speed`, `psd`, `output`);

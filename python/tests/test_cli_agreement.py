@@ -193,6 +193,21 @@ def test_hunting(tmp_path):
     assert_views_agree(drop(j), drop(py))
 
 
+def test_hunting_continuation(tmp_path):
+    # Speeds in m/s as the shortest round-trip decimal: the CLI parses them
+    # to the same f64 the package gets.
+    lo, hi, step = 120 * KMH, 240 * KMH, 40 * KMH
+    from conftest import ROOT
+
+    f = str(ROOT / "models" / "wheelset_s1002.toml")
+    j, npz = both(tmp_path, "hunting", f, "--from", f"{hi!r}m/s", "--to", f"{lo!r}m/s", "--step", f"{step!r}m/s",
+                  "--duration", "6", "--refine", "0m/s", "--out", tmp_path)
+    py = rail.Model.load(f).hunting_continuation(lo, hi, step, duration=6.0, refine=0.0)
+    assert_views_agree(drop(j), drop(py))
+    assert py["character"] == "subcritical"
+    assert py["nonlinear_critical_m_s"] < py["onset_m_s"]
+
+
 def test_contact(tmp_path):
     j, npz = both(tmp_path, "contact", "s1002", "uic60", "--out", tmp_path)
     py = rail.contact("s1002", "uic60")

@@ -79,14 +79,9 @@ pub struct HuntingArgs {
 /// Runs `rail hunting`.
 pub fn run(a: &HuntingArgs) -> anyhow::Result<()> {
     let (asm, p) = prepare(&a.m)?;
-    let profiles = asm.model.wheelsets.iter().any(|w| w.profiles.is_some());
     match a.method.as_deref() {
-        None if profiles => return continuation(a, &asm, &p),
+        None if hunting::has_profiles(&asm) => return continuation(a, &asm, &p),
         Some("continuation") => return continuation(a, &asm, &p),
-        Some("ramp") if profiles => anyhow::bail!(
-            "--method ramp runs the model's linear contact expressions with creep saturation, not the profiles its \
-             wheelsets name; use --method continuation (the profile contact tables)"
-        ),
         None | Some("ramp") => {}
         Some(m) => anyhow::bail!("--method {m}: expected ramp or continuation"),
     }
@@ -160,16 +155,8 @@ fn continuation(a: &HuntingArgs, asm: &Assembler, p: &[f64]) -> anyhow::Result<(
     let lo = parse_speed(&a.to).map_err(|e| anyhow::anyhow!("--to: {e}"))?;
     let step = parse_speed(&a.step).map_err(|e| anyhow::anyhow!("--step: {e}"))?;
     let refine = parse_speed(&a.refine).map_err(|e| anyhow::anyhow!("--refine: {e}"))?;
-    if !(lo < hi && step > 0.0 && (hi - lo) / step <= 200.0) {
-        anyhow::bail!(
-            "--to {} below --from {} with --step {}: expected a lower --to and at most 200 steps",
-            a.to,
-            a.from,
-            a.step
-        );
-    }
-    let n = ((hi - lo) / step).round().max(1.0) as usize;
-    let speeds: Vec<f64> = (0..=n).map(|k| lo + (hi - lo) * k as f64 / n as f64).collect();
+    let speeds = hunting::speed_grid(lo, hi, step)
+        .map_err(|e| anyhow::anyhow!("--to {}, --from {}, --step {}: {e}", a.to, a.from, a.step))?;
     let c = &a.contact;
     if c.flange_clearance.is_some() || c.flange_stiffness.is_some() || c.flange_angle.is_some() {
         anyhow::bail!(

@@ -98,20 +98,11 @@ pub(crate) fn straight(
     if !(f_min > 0.0 && f_max > f_min) {
         anyhow::bail!("--f-min {f_min} Hz, --f-max {f_max} Hz: expected 0 < f-min < f-max");
     }
-    let track = Track {
-        name: format!("straight, {length_m} m, alignment {}", spectrum.name()),
-        source: None,
-        design: rail_core::inputs::geometry::TrackDesign::straight(length_m).map_err(anyhow::Error::msg)?,
-        irregularities: Irregularities::Synthesized {
-            channels: vec![SynthChannel { channel: rail_core::model::TrackChannel::Alignment, spectrum, seed: c.seed }],
-            amplitudes,
-        },
-        // The band's wavelengths inside 3-70 m, the D1 and D2 alignment
-        // ranges of EN 13848-1: longer waves move the rails by more than
-        // the flangeway clearance, and the run starts centred.
-        wavelengths_m: Some(((c.speed_m_s / f_max).max(3.0), (c.speed_m_s / f_min).min(70.0))),
-        cant_base_given: false,
-    };
+    // The band's wavelengths inside 3-70 m, the D1 and D2 alignment ranges
+    // of EN 13848-1: longer waves move the rails by more than the
+    // flangeway clearance, and the run starts centred.
+    let band = ((c.speed_m_s / f_max).max(3.0), (c.speed_m_s / f_min).min(70.0));
+    let track = Track::straight_alignment(length_m, spectrum, c.seed, amplitudes, band)?;
     run_on(asm, p, &veh, integration, &track, c)
 }
 

@@ -175,7 +175,7 @@ fn hunting_continuation_on_profiles() {
     assert_layout_ok(&[&out.join("bifurcation.svg")]);
     fails_with(
         &["hunting", "models/wheelset_s1002.toml", "--method", "ramp", "--from", "240km/h", "--to", "120km/h"],
-        "--method continuation",
+        "rail hunting --method continuation",
     );
     let _ = std::fs::remove_dir_all(&out);
 }

@@ -580,6 +580,36 @@ impl Reader<'_> {
 }
 
 impl Track {
+    /// A straight track of `length_m` [m] whose two rails carry one
+    /// alignment synthesized from `spectrum` with `seed`, cut to
+    /// `wavelengths_m` (shortest, longest) [m]: the plain `rail simulate
+    /// --nonlinear` of a model whose wheelsets name profiles.
+    pub fn straight_alignment(
+        length_m: f64,
+        spectrum: TrackSpectrum,
+        seed: u64,
+        amplitudes: crate::inputs::synthesis::Amplitudes,
+        wavelengths_m: (f64, f64),
+    ) -> Result<Track, TrackFileError> {
+        let (lo, hi) = wavelengths_m;
+        if !(lo > 0.0 && hi > lo && hi.is_finite()) {
+            return Err(TrackFileError::Spec(format!(
+                "wavelengths {lo}-{hi} m: expected 0 < shortest < longest (a band that leaves some waves)"
+            )));
+        }
+        Ok(Track {
+            name: format!("straight, {length_m} m, alignment {}", spectrum.name()),
+            source: None,
+            design: TrackDesign::straight(length_m)?,
+            irregularities: Irregularities::Synthesized {
+                channels: vec![SynthChannel { channel: TrackChannel::Alignment, spectrum, seed }],
+                amplitudes,
+            },
+            wavelengths_m: Some(wavelengths_m),
+            cant_base_given: false,
+        })
+    }
+
     /// Parses a track file (TOML, docs/track-file.md); `file` names it in
     /// messages, `base` is the folder a measured record's path is relative
     /// to. `default_cant_base_m` is used when the file gives none.

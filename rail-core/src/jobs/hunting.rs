@@ -85,8 +85,23 @@ pub struct Hunting {
     pub points: Vec<RampPoint>,
 }
 
-/// The ramp and the linear critical speed beside it.
+/// Whether a wheelset of the model names profiles (its hunting analysis is
+/// then the continuation on the contact tables).
+pub fn has_profiles(asm: &Assembler) -> bool {
+    asm.model.wheelsets.iter().any(|w| w.profiles.is_some())
+}
+
+/// The ramp and the linear critical speed beside it. Refused for a model
+/// whose wheelsets name profiles: the ramp runs the model's linear contact
+/// expressions, not the tables ([`continuation`] does).
 pub fn run(asm: &Assembler, p: &[f64], req: &Request) -> Result<Hunting, JobError> {
+    if has_profiles(asm) {
+        return Err(JobError::Spec(
+            "the ramp runs the model's linear contact expressions with creep saturation, not the profiles its \
+             wheelsets name; use the continuation (rail hunting --method continuation, Model.hunting_continuation)"
+                .into(),
+        ));
+    }
     let run = req.contact.run(asm, p, 5e-3)?;
     let r = job::hunting(&HuntingJob { asm, params: p, run, ramp: req.ramp, linear_step_m_s: req.linear_step_m_s })?;
     let o = &run.options;
@@ -175,6 +190,18 @@ pub struct HuntingContinuation {
     pub linear_model_critical_speed_m_s: Option<f64>,
     /// Wall time of the continuation [s].
     pub seconds: f64,
+}
+
+/// The continuation's speed grid: `lo` to `hi` [m/s] in steps of about
+/// `step` (the interval divided evenly), at most 200 steps.
+pub fn speed_grid(lo: f64, hi: f64, step: f64) -> Result<Vec<f64>, JobError> {
+    if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && lo < hi && step > 0.0 && (hi - lo) / step <= 200.0) {
+        return Err(JobError::Spec(format!(
+            "speeds {lo} to {hi} m/s in steps of {step} m/s: expected 0 < lowest < highest and at most 200 steps"
+        )));
+    }
+    let n = ((hi - lo) / step).round().max(1.0) as usize;
+    Ok((0..=n).map(|k| lo + (hi - lo) * k as f64 / n as f64).collect())
 }
 
 /// The continuation and the linear critical speeds beside it.

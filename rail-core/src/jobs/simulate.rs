@@ -232,6 +232,14 @@ pub fn run<S: Dim, I: Dim>(
 where
     DefaultAllocator: Allocator<S, S>,
 {
+    if req.nonlinear.is_some() && super::hunting::has_profiles(asm) {
+        return Err(JobError::Spec(
+            "this nonlinear run saturates the model's linear contact expressions, not the profiles its wheelsets \
+             name; run the profile contact over a track (the whole-track run: rail simulate --nonlinear takes it, \
+             on a straight track of --length without --track/--curve)"
+                .into(),
+        ));
+    }
     if !(req.length_m.is_finite() && req.length_m > 0.0) {
         return Err(JobError::Spec(format!("--length {} m: expected a track length > 0", req.length_m)));
     }
