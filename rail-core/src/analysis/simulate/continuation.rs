@@ -37,8 +37,9 @@
 //! **Up branch** (the stationary solution): from the lowest speed upwards,
 //! each speed from the previous end state with the leading wheelset
 //! displaced by `small_disturbance_m` when the motion has died; the first
-//! speed where that small disturbance grows (still oscillating at the end,
-//! larger than it started) is the onset of instability of
+//! speed where that small disturbance grows (growing over the last two
+//! windows, or oscillating and larger than it started) is the onset of
+//! instability of
 //! the centred running (its linearisation's critical speed, a Hopf
 //! bifurcation, up to the grid step).
 //!
@@ -329,11 +330,12 @@ fn down_branch(veh: &Vehicle, spec: &ContinuationSpec) -> Result<DownBranch, Sim
     Ok((out, Some((lo, hi))))
 }
 
-/// Whether the up branch's small disturbance grew at this speed: still
-/// oscillating and larger than it started (a lightly damped mode near its
-/// onset decays too slowly to tell from a steady cycle in one window).
+/// Whether the up branch's small disturbance grew at this speed: growing
+/// over the last two windows, or oscillating and larger than it started (a
+/// lightly damped mode near its onset changes too slowly between two
+/// windows to tell a steady cycle from a slow decay).
 fn grew(p: &BranchPoint, spec: &ContinuationSpec) -> bool {
-    p.outcome.oscillating() && p.max_amplitude_m() > spec.small_disturbance_m
+    p.outcome == Outcome::Growing || (p.outcome.oscillating() && p.max_amplitude_m() > spec.small_disturbance_m)
 }
 
 /// The up branch (module docs).
