@@ -741,16 +741,17 @@ impl Model {
         rtol: f64,
         atol: f64,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let spec = rail_core::simulate::continuation::ContinuationSpec {
-            speeds_m_s: jobs::hunting::speed_grid(low, high, step).map_err(Fail::from)?,
+        use rail_core::simulate::continuation::ContinuationSpec;
+        let d = ContinuationSpec::defaults(jobs::hunting::speed_grid(low, high, step).map_err(Fail::from)?);
+        let spec = ContinuationSpec {
             duration_s: duration,
             window_s: window,
             disturbance_m: disturbance,
             small_disturbance_m: small_disturbance,
             dead_m: dead,
-            steady_fraction: 0.05,
             refine_m_s: refine,
-            integrator: rail_core::simulate::nonlinear::Rosenbrock23 { rtol, atol, h_max: 5e-3 },
+            integrator: rail_core::simulate::nonlinear::Rosenbrock23 { rtol, atol, ..d.integrator },
+            ..d
         };
         let req = jobs::hunting::ContinuationRequest { spec, mu, flange: None };
         let r = py.detach(|| jobs::hunting::continuation(&self.asm, &self.params, &req)).map_err(Fail::from)?;

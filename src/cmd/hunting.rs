@@ -163,16 +163,16 @@ fn continuation(a: &HuntingArgs, asm: &Assembler, p: &[f64]) -> anyhow::Result<(
             "--method continuation takes the flange from the profiles (or the model's [[wheelset]] flange), not --flange-*"
         );
     }
+    let d = ContinuationSpec::defaults(speeds);
     let spec = ContinuationSpec {
-        speeds_m_s: speeds,
         duration_s: a.duration,
         window_s: a.window,
         disturbance_m: a.disturbance,
         small_disturbance_m: a.small_disturbance,
         dead_m: a.dead,
-        steady_fraction: 0.05,
         refine_m_s: refine,
-        integrator: Rosenbrock23 { rtol: c.rtol, atol: c.atol, h_max: 5e-3 },
+        integrator: Rosenbrock23 { rtol: c.rtol, atol: c.atol, ..d.integrator },
+        ..d
     };
     let r = hunting::continuation(asm, p, &ContinuationRequest { spec, mu: c.mu, flange: None })?;
     a.export.write(&r)?;
@@ -204,7 +204,7 @@ fn continuation(a: &HuntingArgs, asm: &Assembler, p: &[f64]) -> anyhow::Result<(
         println!(
             "  {branch:>4} {:7.1} km/h  {:<12} {:>6}  amplitude [mm] {}{}",
             q.speed_m_s * 3.6,
-            serde_json::to_value(q.outcome).ok().and_then(|v| v.as_str().map(str::to_string)).unwrap_or_default(),
+            q.outcome.name(),
             q.frequency_hz.map(|f| format!("{f:.2} Hz")).unwrap_or_default(),
             amp.join(" "),
             if q.two_point_contact { "  two-point" } else { "" }

@@ -168,9 +168,7 @@ pub fn bifurcation_continuation(r: &crate::jobs::hunting::HuntingContinuation) -
             s.push(',');
             s.push_str(n.text(p.speed_m_s * 3.6));
             s.push(',');
-            s.push_str(
-                &serde_json::to_value(p.outcome).ok().and_then(|v| v.as_str().map(str::to_string)).unwrap_or_default(),
-            );
+            s.push_str(p.outcome.name());
             s.push(',');
             if let Some(f) = p.frequency_hz {
                 s.push_str(n.text(f));

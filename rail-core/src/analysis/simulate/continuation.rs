@@ -87,6 +87,25 @@ pub struct ContinuationSpec {
 }
 
 impl ContinuationSpec {
+    /// The defaults of `rail hunting --method continuation` on `speeds_m_s`:
+    /// 12 s per speed, 2 s windows, 3 mm and 20 um disturbances, 2 um dead
+    /// amplitude, 5 % steadiness, bisection to 2 km/h, and the integrator at
+    /// rtol 1e-4, atol 1e-7 with steps of at most 5 ms (a twentieth of a
+    /// 10 Hz period, above every hunting frequency seen).
+    pub fn defaults(speeds_m_s: Vec<f64>) -> ContinuationSpec {
+        ContinuationSpec {
+            speeds_m_s,
+            duration_s: 12.0,
+            window_s: 2.0,
+            disturbance_m: 3e-3,
+            small_disturbance_m: 2e-5,
+            dead_m: 2e-6,
+            steady_fraction: 0.05,
+            refine_m_s: 2.0 / 3.6,
+            integrator: Rosenbrock23 { rtol: 1e-4, atol: 1e-7, h_max: 5e-3 },
+        }
+    }
+
     fn check(&self) -> Result<(), SimulationError> {
         let bad = |m: String| Err(SimulationError::Spec(m));
         let s = &self.speeds_m_s;
@@ -136,6 +155,17 @@ pub enum Outcome {
 }
 
 impl Outcome {
+    /// The name in the views (`limit_cycle`, ..., as serialized).
+    pub fn name(self) -> &'static str {
+        match self {
+            Outcome::LimitCycle => "limit_cycle",
+            Outcome::Growing => "growing",
+            Outcome::Decaying => "decaying",
+            Outcome::Stationary => "stationary",
+            Outcome::ContactLost => "contact_lost",
+        }
+    }
+
     /// Oscillating at the end of the run (a limit cycle or on its way to one).
     pub fn oscillating(self) -> bool {
         matches!(self, Outcome::LimitCycle | Outcome::Growing)
@@ -399,16 +429,13 @@ mod tests {
 
     /// The CLI's defaults with 6 s runs and no bisection.
     fn spec(speeds_m_s: &[f64]) -> ContinuationSpec {
-        ContinuationSpec {
-            speeds_m_s: speeds_m_s.to_vec(),
-            duration_s: 6.0,
-            window_s: 2.0,
-            disturbance_m: 3e-3,
-            small_disturbance_m: 2e-5,
-            dead_m: 2e-6,
-            steady_fraction: 0.05,
-            refine_m_s: 0.0,
-            integrator: Rosenbrock23 { rtol: 1e-4, atol: 1e-7, h_max: 5e-3 },
+        ContinuationSpec { duration_s: 6.0, refine_m_s: 0.0, ..ContinuationSpec::defaults(speeds_m_s.to_vec()) }
+    }
+
+    #[test]
+    fn outcome_names_are_the_serialized_ones() {
+        for o in [Outcome::LimitCycle, Outcome::Growing, Outcome::Decaying, Outcome::Stationary, Outcome::ContactLost] {
+            assert_eq!(serde_json::to_value(o).expect("json"), o.name());
         }
     }
 
