@@ -15,10 +15,11 @@ impl ContactReport {
     /// The nominal radii, `460` or `459 (left) / 460 (right)` mm.
     fn radii_text(&self) -> String {
         let r = self.geometry.nominal_radius();
+        // `fmt`: the radius is stored in m and shown in mm, 476.00000000000006 otherwise.
         if r[0] == r[1] {
-            format!("{}", r[0])
+            fmt(r[0])
         } else {
-            format!("{} (left) / {} (right)", r[0], r[1])
+            format!("{} (left) / {} (right)", fmt(r[0]), fmt(r[1]))
         }
     }
 

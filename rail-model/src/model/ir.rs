@@ -311,6 +311,13 @@ pub struct FlangeData {
     pub stiffness: Expr,
 }
 
+/// The creep laws a `profiles` table may name (`creep`): FASTSIM (Kalker
+/// 1982), Polach (1999/2005), Shen-Hedrick-Elkins (1983) and Kalker's
+/// linear theory unsaturated (`linear`, the small-amplitude check's law).
+/// The one list: the model builder checks against it and
+/// `rail_core::analysis::wheelrail::creep::CreepLaw::parse` maps each name.
+pub const CREEP_LAW_NAMES: [&str; 4] = ["fastsim", "polach", "shen", "linear"];
+
 /// The profile pair of a `[[wheelset]]` (`profiles = { ... }`), placed on
 /// the track: the contact the nonlinear analyses take from the geometry
 /// (curving, stability in a curve, the whole-track run); the linear
@@ -319,7 +326,7 @@ pub struct FlangeData {
 pub struct WheelsetProfiles {
     /// The placed profiles (mm, frames of [`crate::profile::geometry`]).
     pub geometry: crate::profile::geometry::ContactGeometry,
-    /// The creep law's name (`fastsim`, `polach` or `shen`).
+    /// The creep law's name, one of [`CREEP_LAW_NAMES`].
     pub creep_law: String,
     /// What the pair is, for provenance: profiles and their sources, gauge,
     /// inclination, flange-back distance, radii.

@@ -47,6 +47,8 @@ pub mod linear;
 mod mbench;
 pub mod normal;
 pub mod profile;
+#[cfg(test)]
+mod small_amplitude;
 
 /// Index of the left rail/wheel (negative y) in `[left, right]` arrays.
 pub const LEFT: usize = 0;

@@ -355,10 +355,14 @@ impl Builder<'_> {
             None => "fastsim".to_string(),
             Some(c) => {
                 let name = c.get_ref().trim().to_ascii_lowercase();
-                if !["fastsim", "polach", "shen"].contains(&name.as_str()) {
+                if !crate::model::CREEP_LAW_NAMES.contains(&name.as_str()) {
                     return Err(src.error(
                         c.span(),
-                        format!("profiles `creep` = '{}': expected fastsim, polach or shen", c.get_ref()),
+                        format!(
+                            "profiles `creep` = '{}': expected one of {}",
+                            c.get_ref(),
+                            crate::model::CREEP_LAW_NAMES.join(", ")
+                        ),
                     ));
                 }
                 name
@@ -853,7 +857,7 @@ k23 = { value = "kalker_f23(W/2, r, Rw, Rr, E, nu)", source = "test" }
         at("\"s1002\"", "\"s1003\"", "neither a file nor a built-in profile");
         at("\"1435mm\"", "\"1435kg\"", "length");
         let e = err(&format!("{ELEMENT}{}", line.replace(" }", ", creep = \"kalker\" }")));
-        assert!(e.message().contains("expected fastsim, polach or shen"), "{e}");
+        assert!(e.message().contains("expected one of fastsim, polach, shen, linear"), "{e}");
         let e = err(&format!(
             "{}{line}",
             ELEMENT.replace("axle_load = \"W\"\n", "gravitational_lateral = false\ngravitational_yaw = false\n")

@@ -6,7 +6,10 @@
 //! * [`polach`]: Polach's fast method (Polach 1999, with the reduction
 //!   factors of Polach 2005);
 //! * [`shen`]: Kalker's linear theory saturated by the Johnson-Vermeulen
-//!   cubic (Shen, Hedrick & Elkins 1983).
+//!   cubic (Shen, Hedrick & Elkins 1983);
+//! * [`linear`]: Kalker's linear theory unsaturated (Kalker 1967), the
+//!   linear element's law on the profiles' geometry (a check, not a law for
+//!   limit cycles).
 //!
 //! # Frame and signs
 //!
@@ -27,10 +30,12 @@
 //! and at large creepage the resultant tends to `mu N` (tests in each file).
 
 pub mod fastsim;
+pub mod linear;
 pub mod polach;
 pub mod shen;
 
 pub use fastsim::Fastsim;
+pub use linear::KalkerLinear;
 pub use polach::Polach;
 pub use shen::Shen;
 
@@ -70,7 +75,7 @@ impl CreepInput {
 }
 
 /// The creep law of a simulation (module docs): one of the three, chosen
-/// by name (`fastsim`, `polach`, `shen`).
+/// by name (`rail_model::model::CREEP_LAW_NAMES`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum CreepLaw {
     /// FASTSIM (Kalker 1982).
@@ -79,16 +84,22 @@ pub enum CreepLaw {
     Polach(Polach),
     /// Shen-Hedrick-Elkins (1983).
     Shen(Shen),
+    /// Kalker's linear theory, unsaturated (Kalker 1967).
+    Linear(KalkerLinear),
 }
 
 impl CreepLaw {
-    /// The law by name: `fastsim`, `polach` or `shen`, with default settings.
+    /// The law by name (one of `rail_model::model::CREEP_LAW_NAMES`, or
+    /// `shen-hedrick-elkins`), with default settings.
     pub fn parse(name: &str) -> Result<CreepLaw, String> {
         match name.trim().to_ascii_lowercase().as_str() {
             "fastsim" => Ok(CreepLaw::Fastsim(Fastsim::default())),
             "polach" => Ok(CreepLaw::Polach(Polach::default())),
             "shen" | "shen-hedrick-elkins" => Ok(CreepLaw::Shen(Shen)),
-            other => Err(format!("creep law '{other}': expected fastsim, polach or shen")),
+            "linear" => Ok(CreepLaw::Linear(KalkerLinear)),
+            other => {
+                Err(format!("creep law '{other}': expected one of {}", rail_model::model::CREEP_LAW_NAMES.join(", ")))
+            }
         }
     }
 
@@ -107,6 +118,7 @@ impl CreepLaw {
             CreepLaw::Polach(p) if p.k_a == 1.0 && p.k_s == 1.0 => "Polach (1999)".into(),
             CreepLaw::Polach(p) => format!("Polach (2005), k_A = {}, k_S = {}", p.k_a, p.k_s),
             CreepLaw::Shen(_) => "Shen-Hedrick-Elkins (1983)".into(),
+            CreepLaw::Linear(_) => "Kalker linear theory (1967), unsaturated".into(),
         }
     }
 
@@ -119,6 +131,7 @@ impl CreepLaw {
             CreepLaw::Fastsim(f) => f.forces(c),
             CreepLaw::Polach(p) => p.forces(c),
             CreepLaw::Shen(s) => s.forces(c),
+            CreepLaw::Linear(l) => l.forces(c),
         }
     }
 }
@@ -126,6 +139,15 @@ impl CreepLaw {
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
+
+    #[test]
+    fn every_model_file_name_parses_and_others_are_refused() {
+        for n in rail_model::model::CREEP_LAW_NAMES {
+            assert!(CreepLaw::parse(n).is_ok(), "{n}");
+        }
+        let e = CreepLaw::parse("kalker").unwrap_err();
+        assert!(e.contains("expected one of fastsim, polach, shen, linear"), "{e}");
+    }
 
     /// CONTACT's FASTSIM example (eve70a/CONTACT examples/fastsim.inp,
     /// Apache-2.0): a = 8 mm, b = 4 mm, N = 82 kN, G = 82 GPa, nu = 0.28,
