@@ -741,20 +741,45 @@ impl Model {
         rtol: f64,
         atol: f64,
     ) -> PyResult<Bound<'py, PyDict>> {
-        use rail_core::simulate::continuation::ContinuationSpec;
-        let d = ContinuationSpec::defaults(jobs::hunting::speed_grid(low, high, step).map_err(Fail::from)?);
-        let spec = ContinuationSpec {
-            duration_s: duration,
-            window_s: window,
-            disturbance_m: disturbance,
-            small_disturbance_m: small_disturbance,
-            dead_m: dead,
-            refine_m_s: refine,
-            integrator: rail_core::simulate::nonlinear::Rosenbrock23 { rtol, atol, ..d.integrator },
-            ..d
-        };
-        let req = jobs::hunting::ContinuationRequest { spec, mu, flange: None };
+        let grid = (low, high, step);
+        let req =
+            continuation_request(grid, duration, window, disturbance, small_disturbance, dead, refine, mu, rtol, atol)?;
         let r = py.detach(|| jobs::hunting::continuation(&self.asm, &self.params, &req)).map_err(Fail::from)?;
+        to_dict(py, &r)
+    }
+
+    /// The speed-versus-conicity map, as `rail hunting --wheels ... --json`:
+    /// the continuation (arguments as `hunting_continuation`) on each wheel
+    /// profile of `wheels` (built-in names or files, relative to the working
+    /// directory), each on both wheels of every wheelset that names
+    /// profiles, with each pair's EN 15302 conicity at `amplitudes` [m].
+    /// Returns `rows` (per wheel: `wheel`, `conicity`, `hunting`) and
+    /// `amplitudes_m`.
+    #[allow(clippy::too_many_arguments)]
+    #[pyo3(signature = (wheels, low, high, step, amplitudes = vec![3e-3], duration = 12.0, window = 2.0, disturbance = 3e-3, small_disturbance = 2e-5, dead = 2e-6, refine = 2.0 / 3.6, mu = None, rtol = 1e-4, atol = 1e-7))]
+    fn conicity_map<'py>(
+        &self,
+        py: Python<'py>,
+        wheels: Vec<String>,
+        low: f64,
+        high: f64,
+        step: f64,
+        amplitudes: Vec<f64>,
+        duration: f64,
+        window: f64,
+        disturbance: f64,
+        small_disturbance: f64,
+        dead: f64,
+        refine: f64,
+        mu: Option<f64>,
+        rtol: f64,
+        atol: f64,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let grid = (low, high, step);
+        let continuation =
+            continuation_request(grid, duration, window, disturbance, small_disturbance, dead, refine, mu, rtol, atol)?;
+        let req = jobs::hunting::ConicityMapRequest { continuation, wheels, base: None, amplitudes_m: amplitudes };
+        let r = py.detach(|| jobs::hunting::conicity_map(&self.asm, &self.params, &req)).map_err(Fail::from)?;
         to_dict(py, &r)
     }
 
@@ -906,4 +931,34 @@ fn _rail(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("RailError", m.py().get_type::<RailError>())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
+}
+
+/// The continuation request of `hunting_continuation` and `conicity_map`:
+/// the speed grid `(low, high, step)` [m/s] and the run settings.
+#[allow(clippy::too_many_arguments)]
+fn continuation_request(
+    (low, high, step): (f64, f64, f64),
+    duration: f64,
+    window: f64,
+    disturbance: f64,
+    small_disturbance: f64,
+    dead: f64,
+    refine: f64,
+    mu: Option<f64>,
+    rtol: f64,
+    atol: f64,
+) -> PyResult<jobs::hunting::ContinuationRequest> {
+    use rail_core::simulate::continuation::ContinuationSpec;
+    let d = ContinuationSpec::defaults(jobs::hunting::speed_grid(low, high, step).map_err(Fail::from)?);
+    let spec = ContinuationSpec {
+        duration_s: duration,
+        window_s: window,
+        disturbance_m: disturbance,
+        small_disturbance_m: small_disturbance,
+        dead_m: dead,
+        refine_m_s: refine,
+        integrator: rail_core::simulate::nonlinear::Rosenbrock23 { rtol, atol, ..d.integrator },
+        ..d
+    };
+    Ok(jobs::hunting::ContinuationRequest { spec, mu, flange: None })
 }

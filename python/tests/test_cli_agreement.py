@@ -208,6 +208,28 @@ def test_hunting_continuation(tmp_path):
     assert py["nonlinear_critical_m_s"] < py["onset_m_s"]
 
 
+def test_conicity_map(tmp_path):
+    lo, hi, step = 160 * KMH, 240 * KMH, 40 * KMH
+    from conftest import ROOT
+
+    f = str(ROOT / "models" / "wheelset_worn.toml")
+    d = ROOT / "models" / "profiles" / "en15302"
+    wheels = [str(d / "RUIC519A.dat"), str(d / "RUIC519I.dat")]
+    j, npz = both(tmp_path, "hunting", f, "--from", f"{hi!r}m/s", "--to", f"{lo!r}m/s", "--step", f"{step!r}m/s",
+                  "--duration", "4", "--refine", "0m/s", "--wheels", ",".join(wheels), "--out", tmp_path)
+    py = rail.Model.load(f).conicity_map(wheels, lo, hi, step, duration=4.0, refine=0.0)
+
+    def deep(d):
+        # Wall times sit in every row's continuation too.
+        if isinstance(d, dict):
+            return {k: deep(v) for k, v in d.items() if k not in TIMES}
+        return [deep(v) for v in d] if isinstance(d, list) else d
+
+    assert_views_agree(deep(j), deep(py))
+    assert [r["wheel"] for r in py["rows"]] == ["RUIC519A.dat", "RUIC519I.dat"]
+    assert abs(py["rows"][1]["conicity"][0]["en15302"] - 0.504) < 1e-3
+
+
 def test_contact(tmp_path):
     j, npz = both(tmp_path, "contact", "s1002", "uic60", "--out", tmp_path)
     py = rail.contact("s1002", "uic60")

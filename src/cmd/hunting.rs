@@ -61,6 +61,17 @@ pub struct HuntingArgs {
     /// The limit cycle is dead below this fraction of the peak amplitude.
     #[arg(long, default_value_t = 0.1)]
     threshold: f64,
+    /// Continuation on each of these wheel profiles (built-in names or
+    /// files, comma-separated), each on both wheels of every wheelset that
+    /// names profiles, read as the model's are: the speed-versus-conicity map
+    /// (conicity_map.csv, conicity_map.svg). The rails, track, radii and
+    /// creep law stay the model's.
+    #[arg(long, value_delimiter = ',')]
+    wheels: Vec<String>,
+    /// The map's EN 15302 conicity amplitudes: a list (2mm,3mm) or a range
+    /// START:STOP:STEP with a unit.
+    #[arg(long, default_value = "3mm")]
+    conicity_amplitudes: String,
     /// Folder for bifurcation.csv and bifurcation.svg.
     #[arg(long, default_value = "out/hunting")]
     out: PathBuf,
@@ -79,6 +90,12 @@ pub struct HuntingArgs {
 /// Runs `rail hunting`.
 pub fn run(a: &HuntingArgs) -> anyhow::Result<()> {
     let (asm, p) = prepare(&a.m)?;
+    if !a.wheels.is_empty() {
+        if a.method.as_deref().is_some_and(|m| m != "continuation") {
+            anyhow::bail!("--wheels runs the continuation on each wheel profile: --method ramp cannot take it");
+        }
+        return conicity_map(a, &asm, &p);
+    }
     match a.method.as_deref() {
         None if hunting::has_profiles(&asm) => return continuation(a, &asm, &p),
         Some("continuation") => return continuation(a, &asm, &p),
@@ -149,8 +166,8 @@ pub fn run(a: &HuntingArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// `rail hunting --method continuation`.
-fn continuation(a: &HuntingArgs, asm: &Assembler, p: &[f64]) -> anyhow::Result<()> {
+/// The continuation request of the arguments.
+fn continuation_request(a: &HuntingArgs) -> anyhow::Result<ContinuationRequest> {
     let hi = parse_speed(&a.from).map_err(|e| anyhow::anyhow!("--from: {e}"))?;
     let lo = parse_speed(&a.to).map_err(|e| anyhow::anyhow!("--to: {e}"))?;
     let step = parse_speed(&a.step).map_err(|e| anyhow::anyhow!("--step: {e}"))?;
@@ -174,7 +191,46 @@ fn continuation(a: &HuntingArgs, asm: &Assembler, p: &[f64]) -> anyhow::Result<(
         integrator: Rosenbrock23 { rtol: c.rtol, atol: c.atol, ..d.integrator },
         ..d
     };
-    let r = hunting::continuation(asm, p, &ContinuationRequest { spec, mu: c.mu, flange: None })?;
+    Ok(ContinuationRequest { spec, mu: c.mu, flange: None })
+}
+
+/// `rail hunting --wheels`: the speed-versus-conicity map.
+fn conicity_map(a: &HuntingArgs, asm: &Assembler, p: &[f64]) -> anyhow::Result<()> {
+    let amplitudes_m: Vec<f64> = rail_core::units::parse_length_range(&a.conicity_amplitudes)
+        .map_err(|e| anyhow::anyhow!("--conicity-amplitudes: {e}"))?;
+    let req = hunting::ConicityMapRequest {
+        continuation: continuation_request(a)?,
+        wheels: a.wheels.clone(),
+        base: None,
+        amplitudes_m,
+    };
+    let r = hunting::conicity_map(asm, p, &req)?;
+    a.export.write(&r)?;
+    std::fs::create_dir_all(&a.out).map_err(|e| anyhow::anyhow!("cannot create '{}': {e}", a.out.display()))?;
+    let csv = a.out.join("conicity_map.csv");
+    std::fs::write(&csv, rail_core::report::csv::conicity_map(&r))
+        .map_err(|e| anyhow::anyhow!("cannot write '{}': {e}", csv.display()))?;
+    let mut files = vec![csv];
+    files.extend(rail_core::report::figures::write_all(
+        &a.out,
+        vec![("conicity_map.svg".into(), rail_core::report::figures::conicity_map(&r))],
+        a.png,
+    )?);
+    if a.json {
+        return print_json(&r);
+    }
+    print!("{}", rail_core::report::hunting::conicity_map(&r));
+    for f in &files {
+        println!("wrote {}", f.display());
+    }
+    Ok(())
+}
+
+/// `rail hunting --method continuation`.
+fn continuation(a: &HuntingArgs, asm: &Assembler, p: &[f64]) -> anyhow::Result<()> {
+    let req = continuation_request(a)?;
+    let (lo, hi) = (req.spec.speeds_m_s[0], req.spec.speeds_m_s[req.spec.speeds_m_s.len() - 1]);
+    let r = hunting::continuation(asm, p, &req)?;
     a.export.write(&r)?;
     std::fs::create_dir_all(&a.out).map_err(|e| anyhow::anyhow!("cannot create '{}': {e}", a.out.display()))?;
     let csv = a.out.join("bifurcation.csv");

@@ -180,6 +180,64 @@ fn hunting_continuation_on_profiles() {
     let _ = std::fs::remove_dir_all(&out);
 }
 
+/// `rail hunting --wheels`: one continuation per wheel profile on the
+/// model's rails, with each pair's conicity; JSON, CSV, text and plot carry
+/// the same rows (the library test `conicity_map_*` checks the numbers).
+#[test]
+fn hunting_conicity_map_of_two_wheels() {
+    let out = tmp("hunting-map");
+    let dir = out.to_str().expect("dir");
+    let args = [
+        "hunting",
+        "models/wheelset_worn.toml",
+        "--from",
+        "240km/h",
+        "--to",
+        "160km/h",
+        "--step",
+        "40km/h",
+        "--duration",
+        "4",
+        "--refine",
+        "0km/h",
+        "--wheels",
+        "models/profiles/en15302/RUIC519A.dat,models/profiles/en15302/RUIC519I.dat",
+        "--conicity-amplitudes",
+        "2mm,3mm",
+        "--out",
+        dir,
+    ];
+    let v = json(&[&args[..], &["--json"]].concat());
+    let rows = v["rows"].as_array().expect("rows");
+    assert_eq!(rows.len(), 2, "{v}");
+    assert_eq!(rows[1]["wheel"], "RUIC519I.dat");
+    let c3 = rows[1]["conicity"][1]["en15302"].as_f64().expect("conicity at 3 mm");
+    assert!((c3 - 0.504).abs() < 1e-3, "{c3}");
+    let csv = std::fs::read_to_string(out.join("conicity_map.csv")).unwrap_or_default();
+    assert!(csv.starts_with("wheel,conicity_2mm,conicity_3mm,nonlinear_critical_speed [km/h],"), "{csv}");
+    assert_eq!(csv.lines().count(), 3, "{csv}");
+    let text = ok(&args);
+    assert!(text.contains("speed-versus-conicity map, 2 wheel profiles") && text.contains("RUIC519A.dat"), "{text}");
+    assert!(text.contains(&format!("{c3:.4}")), "{text}");
+    assert_layout_ok(&[&out.join("conicity_map.svg")]);
+    fails_with(
+        &[
+            "hunting",
+            "models/wheelset_worn.toml",
+            "--from",
+            "240km/h",
+            "--to",
+            "160km/h",
+            "--method",
+            "ramp",
+            "--wheels",
+            "s1002",
+        ],
+        "--method ramp cannot take it",
+    );
+    let _ = std::fs::remove_dir_all(&out);
+}
+
 /// `rail simulate --nonlinear` of a model with profiles and no track file
 /// runs on the contact tables: the whole-track run over a straight track
 /// of `--length` with the `--psd` alignment.

@@ -250,40 +250,42 @@ pub fn run(req: &ContactRequest) -> Result<Contact, JobError> {
                     contact_angle_rad: pair(j, &|s| s.side(j.side).contact_angle),
                 })
                 .collect(),
-            conicity: r
-                .conicity
-                .iter()
-                .map(|(a, c)| match c {
-                    AmplitudeConicity::Computed(c) => ConicityAt {
-                        amplitude_m: m(*a),
-                        en15302: finite(c.tan_gamma_e),
-                        regression: finite(c.regression),
-                        harmonic: finite(c.harmonic),
-                        wavelength_m: finite(m(c.wavelength)),
-                        centre_m: finite(m(c.centre)),
-                        no_oscillation: false,
-                        smallest_amplitude_m: None,
-                        error: None,
-                    },
-                    other => ConicityAt {
-                        amplitude_m: m(*a),
-                        en15302: None,
-                        regression: None,
-                        harmonic: None,
-                        wavelength_m: None,
-                        centre_m: None,
-                        no_oscillation: matches!(other, AmplitudeConicity::NoOscillation { .. }),
-                        smallest_amplitude_m: match other {
-                            AmplitudeConicity::NoOscillation { smallest_mm, .. } => finite(m(*smallest_mm)),
-                            _ => None,
-                        },
-                        error: other.reason().map(str::to_string),
-                    },
-                })
-                .collect(),
+            conicity: r.conicity.iter().map(|(a, c)| conicity_at(*a, c)).collect(),
             parameters,
             parameters_error,
             report: r,
         },
     )
+}
+
+/// One amplitude of a conicity table (`a_mm` in mm) as the views show it.
+pub fn conicity_at(a_mm: f64, c: &AmplitudeConicity) -> ConicityAt {
+    let m = |x: f64| x * 1e-3;
+    match c {
+        AmplitudeConicity::Computed(c) => ConicityAt {
+            amplitude_m: m(a_mm),
+            en15302: finite(c.tan_gamma_e),
+            regression: finite(c.regression),
+            harmonic: finite(c.harmonic),
+            wavelength_m: finite(m(c.wavelength)),
+            centre_m: finite(m(c.centre)),
+            no_oscillation: false,
+            smallest_amplitude_m: None,
+            error: None,
+        },
+        other => ConicityAt {
+            amplitude_m: m(a_mm),
+            en15302: None,
+            regression: None,
+            harmonic: None,
+            wavelength_m: None,
+            centre_m: None,
+            no_oscillation: matches!(other, AmplitudeConicity::NoOscillation { .. }),
+            smallest_amplitude_m: match other {
+                AmplitudeConicity::NoOscillation { smallest_mm, .. } => finite(m(*smallest_mm)),
+                _ => None,
+            },
+            error: other.reason().map(str::to_string),
+        },
+    }
 }

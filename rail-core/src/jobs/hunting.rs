@@ -255,3 +255,208 @@ pub fn continuation(asm: &Assembler, p: &[f64], req: &ContinuationRequest) -> Re
         },
     )
 }
+
+/// What `rail hunting --wheels` computes: the continuation of the model
+/// on each of several wheel profiles, beside each pair's equivalent
+/// conicity (the speed-versus-conicity map of worn wheels).
+#[derive(Clone, Debug)]
+pub struct ConicityMapRequest {
+    /// The continuation run on every wheel profile.
+    pub continuation: ContinuationRequest,
+    /// The wheel profiles, built-in names or files (relative to `base`),
+    /// each put on both wheels of every wheelset that names profiles; the
+    /// rails, track, radii and creep law stay the model's, and the files
+    /// are read as the model's are (`mirror_z`).
+    pub wheels: Vec<String>,
+    /// Folder for relative profile paths (`None`: the working directory).
+    pub base: Option<std::path::PathBuf>,
+    /// Amplitudes of the EN 15302 conicity [m].
+    pub amplitudes_m: Vec<f64>,
+}
+
+/// One wheel profile of the map.
+#[derive(Clone, Debug, Serialize)]
+pub struct ConicityMapRow {
+    /// The profile's name (file name or built-in name).
+    pub wheel: String,
+    /// Where it was read from.
+    pub wheel_source: String,
+    /// The EN 15302 equivalent conicity of the first profiled wheelset's
+    /// pair at each amplitude (or why there is none at that amplitude).
+    pub conicity: Vec<super::contact::ConicityAt>,
+    /// The continuation on this wheel.
+    pub hunting: HuntingContinuation,
+}
+
+/// The result of `rail hunting --wheels`: one continuation per wheel
+/// profile, with its conicity.
+#[derive(Clone, Debug, Serialize)]
+pub struct ConicityMap {
+    /// Model, provenance, notes, warnings.
+    #[serde(flatten)]
+    pub about: About,
+    /// The conicity amplitudes [m].
+    pub amplitudes_m: Vec<f64>,
+    /// One row per wheel profile, in the order given.
+    pub rows: Vec<ConicityMapRow>,
+    /// Wall time of the whole map [s].
+    pub seconds: f64,
+}
+
+/// The speed-versus-conicity map (module docs, [`ConicityMapRequest`]).
+pub fn conicity_map(asm: &Assembler, p: &[f64], req: &ConicityMapRequest) -> Result<ConicityMap, JobError> {
+    let model = &asm.model;
+    let Some(first) = model.wheelsets.iter().find_map(|e| e.profiles.as_ref()) else {
+        return Err(JobError::Spec(format!(
+            "model '{}': --wheels puts other wheel profiles on the wheelsets that name `profiles`, and it has none \
+             (docs/model-format.md, Profiles)",
+            model.name
+        )));
+    };
+    if req.wheels.is_empty() {
+        return Err(JobError::Spec("--wheels: expected at least one wheel profile".into()));
+    }
+    if let Some(a) = req.amplitudes_m.iter().find(|a| !(a.is_finite() && **a > 0.0 && **a <= 0.012)) {
+        return Err(JobError::Spec(format!("conicity amplitude {a} m: expected 0 < A <= 12 mm")));
+    }
+    let t0 = std::time::Instant::now();
+    let amplitudes_mm: Vec<f64> = req.amplitudes_m.iter().map(|a| a * 1e3).collect();
+    let mut rows = Vec::with_capacity(req.wheels.len());
+    for name in &req.wheels {
+        let wheel = rail_model::profile::load(
+            name,
+            req.base.as_deref(),
+            Some(rail_model::profile::ProfileKind::Wheel),
+            &first.read_options,
+        )
+        .map_err(|e| JobError::Spec(format!("--wheels '{name}': {}", e.brief())))?;
+        let mut m = model.clone();
+        let mut conicity = None;
+        for e in m.wheelsets.iter_mut() {
+            if let Some(pr) = e.profiles.as_mut() {
+                *pr = pr
+                    .with_wheels([&wheel, &wheel])
+                    .map_err(|err| JobError::Spec(format!("--wheels '{name}' on wheelset '{}': {err}", e.name)))?;
+                if conicity.is_none() {
+                    let table = crate::inputs::profile::report::pair_conicity(&pr.geometry, &amplitudes_mm)
+                        .map_err(|err| JobError::Spec(format!("--wheels '{name}': conicity: {err}")))?;
+                    conicity = Some(table.iter().map(|(a, c)| super::contact::conicity_at(*a, c)).collect());
+                }
+            }
+        }
+        let wasm = Assembler::new(m)?;
+        let hunting = continuation(&wasm, p, &req.continuation)?;
+        rows.push(ConicityMapRow {
+            wheel: wheel.name.clone(),
+            wheel_source: wheel.source.clone(),
+            conicity: conicity.unwrap_or_default(),
+            hunting,
+        });
+    }
+    let mut about = About::full_characteristics(asm).from_(format!(
+        "conicity map: the model's continuation on each wheel profile (both wheels of every profiled wheelset; rails, \
+         track, radii and creep law the model's: {}); conicity EN 15302 over +-12 mm",
+        first.description
+    ));
+    for r in &rows {
+        for w in &r.hunting.about.warnings {
+            about.warnings.push(format!("{}: {w}", r.wheel));
+        }
+    }
+    finish(
+        "hunting --wheels",
+        ConicityMap { about, amplitudes_m: req.amplitudes_m.clone(), rows, seconds: t0.elapsed().as_secs_f64() },
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn worn() -> (Assembler, Vec<f64>) {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/wheelset_worn.toml");
+        let asm = Assembler::new(crate::model::Model::from_path(&path).expect("model")).expect("asm");
+        let p = asm.parameters(&[]).expect("params");
+        (asm, p)
+    }
+
+    fn request(wheels: &[&str]) -> ConicityMapRequest {
+        let speeds = [120.0, 160.0, 200.0, 240.0].map(|v: f64| v / 3.6).to_vec();
+        let spec = ContinuationSpec { duration_s: 6.0, refine_m_s: 0.0, ..ContinuationSpec::defaults(speeds) };
+        ConicityMapRequest {
+            continuation: ContinuationRequest { spec, mu: None, flange: None },
+            wheels: wheels.iter().map(|s| s.to_string()).collect(),
+            base: Some(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/profiles/en15302")),
+            amplitudes_m: vec![3e-3],
+        }
+    }
+
+    /// The map on models/wheelset_worn.toml (R-UIC 519 I on S-UIC 519 A)
+    /// with the new wheel A and the model's own worn wheel I:
+    ///
+    /// * the row of the model's own wheel is the model's continuation to
+    ///   the bit (the re-placed pair is the model's pair);
+    /// * each row's conicity is `rail contact`'s for that wheel on the same
+    ///   rail and track (an independent route: the contact report's own
+    ///   placement), here the EN 15302 cases E1 and E4 at 3 mm;
+    /// * the new wheel A (conicity 0.196 at 3 mm) hunts from the centred
+    ///   running, the worn wheel I (0.504, negative slope of Delta r through
+    ///   its zero) only in flange cycles: rows that differ as their
+    ///   geometry does.
+    #[test]
+    fn conicity_map_replaces_the_wheels_and_reports_each_pairs_conicity() {
+        let (asm, p) = worn();
+        let r = conicity_map(&asm, &p, &request(&["RUIC519A.dat", "RUIC519I.dat"])).expect("map");
+        assert_eq!(r.rows.iter().map(|w| w.wheel.as_str()).collect::<Vec<_>>(), ["RUIC519A.dat", "RUIC519I.dat"]);
+        let own = continuation(&asm, &p, &request(&[]).continuation).expect("continuation");
+        let i = &r.rows[1].hunting;
+        assert_eq!(i.diagram.nonlinear_critical_m_s, own.diagram.nonlinear_critical_m_s);
+        assert_eq!(i.diagram.down.len(), own.diagram.down.len());
+        for (a, b) in i.diagram.down.iter().zip(&own.diagram.down) {
+            assert_eq!(a.amplitude_m, b.amplitude_m);
+        }
+        let pair = asm.model.wheelsets[0].profiles.as_ref().expect("profiles");
+        for (row, wheel) in r.rows.iter().zip(["RUIC519A.dat", "RUIC519I.dat"]) {
+            let req = crate::inputs::profile::report::ContactRequest {
+                wheel: wheel.into(),
+                rail: "SUIC519A.dat".into(),
+                base: Some(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/profiles/en15302")),
+                profile: pair.read_options.clone(),
+                track: pair.track.clone(),
+                wheelset: pair.wheelset.clone(),
+                amplitudes: vec![3.0],
+                ..Default::default()
+            };
+            let c = crate::inputs::profile::report::contact_report(&req).expect("contact");
+            let want = c.conicity[0].1.computed().expect("computed").tan_gamma_e;
+            let got = row.conicity[0].en15302.expect("conicity");
+            assert!((got - want).abs() < 1e-12, "{wheel}: map {got}, rail contact {want}");
+        }
+        assert!((r.rows[0].conicity[0].en15302.expect("A") - 0.196).abs() < 1e-3, "{:?}", r.rows[0].conicity);
+        assert!((r.rows[1].conicity[0].en15302.expect("I") - 0.504).abs() < 1e-3, "{:?}", r.rows[1].conicity);
+        let a = &r.rows[0].hunting;
+        assert!(a.diagram.onset_m_s.is_some() && a.linearised_critical_speed_m_s.is_some(), "{:?}", a.diagram.up);
+        assert!(i.diagram.onset_m_s.is_none() && i.diagram.nonlinear_critical_m_s.is_some());
+        // The CSV has one row per wheel with the conicity and the speeds.
+        let csv = crate::report::csv::conicity_map(&r);
+        assert_eq!(csv.lines().count(), 3, "{csv}");
+        assert!(csv.lines().nth(2).is_some_and(|l| l.starts_with("\"RUIC519I.dat\",0.504")), "{csv}");
+    }
+
+    #[test]
+    fn conicity_map_refuses_a_model_without_profiles_and_an_unknown_wheel() {
+        let (asm, p) = crate::test_models::load(
+            include_str!("../../../models/wheelset_restrained.toml"),
+            "wheelset_restrained.toml",
+        );
+        let e = conicity_map(&asm, &p, &request(&["RUIC519A.dat"])).unwrap_err().to_string();
+        assert!(e.contains("has none"), "{e}");
+        let (asm, p) = worn();
+        let e = conicity_map(&asm, &p, &request(&["nosuch.dat"])).unwrap_err().to_string();
+        assert!(e.contains("--wheels 'nosuch.dat'"), "{e}");
+        let mut q = request(&["RUIC519A.dat"]);
+        q.amplitudes_m = vec![0.02];
+        let e = conicity_map(&asm, &p, &q).unwrap_err().to_string();
+        assert!(e.contains("expected 0 < A <= 12 mm"), "{e}");
+    }
+}

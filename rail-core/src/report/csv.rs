@@ -185,6 +185,51 @@ pub fn bifurcation_continuation(r: &crate::jobs::hunting::HuntingContinuation) -
     s
 }
 
+/// The speed-versus-conicity map: one row per wheel profile, its EN 15302
+/// conicity at each amplitude (empty: none at that amplitude) and the
+/// continuation's speeds (empty: not found on the grid), then the
+/// bifurcation's character.
+pub fn conicity_map(r: &crate::jobs::hunting::ConicityMap) -> String {
+    let amp: Vec<String> = r.amplitudes_m.iter().map(|a| format!("conicity_{}mm", display(a * 1e3))).collect();
+    let mut cols: Vec<(&str, &str)> = vec![("wheel", "")];
+    cols.extend(amp.iter().map(|a| (a.as_str(), "")));
+    cols.extend([
+        ("nonlinear_critical_speed", "km/h"),
+        ("onset", "km/h"),
+        ("linearised_critical_speed", "km/h"),
+        ("linear_model_critical_speed", "km/h"),
+        ("character", ""),
+    ]);
+    let mut s = header(&cols);
+    s.push('\n');
+    let mut n = Num::default();
+    for row in &r.rows {
+        s.push_str(&format!("\"{}\"", row.wheel.replace('"', "'")));
+        for c in &row.conicity {
+            s.push(',');
+            if let Some(x) = c.en15302 {
+                s.push_str(n.text(x));
+            }
+        }
+        let h = &row.hunting;
+        for v in [
+            h.diagram.nonlinear_critical_m_s,
+            h.diagram.onset_m_s,
+            h.linearised_critical_speed_m_s,
+            h.linear_model_critical_speed_m_s,
+        ] {
+            s.push(',');
+            if let Some(v) = v {
+                s.push_str(n.text(v * 3.6));
+            }
+        }
+        s.push(',');
+        s.push_str(h.diagram.character.unwrap_or(""));
+        s.push('\n');
+    }
+    s
+}
+
 /// The study table: the parameters, the quantities, then `note` (empty, or
 /// why the row has no result, quoted); a missing value is an empty field.
 pub fn study(r: &crate::jobs::study::Study) -> String {

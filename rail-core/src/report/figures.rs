@@ -602,6 +602,25 @@ pub fn bifurcation_continuation(r: &crate::jobs::hunting::HuntingContinuation) -
     plot
 }
 
+/// The speed-versus-conicity map: each wheel profile's nonlinear critical
+/// speed, onset and linearised critical speed against its EN 15302
+/// conicity at the first amplitude (a wheel without conicity there, or a
+/// speed not found, is left out).
+pub fn conicity_map(r: &crate::jobs::hunting::ConicityMap) -> Plot {
+    let a = r.amplitudes_m.first().copied().unwrap_or(0.0) * 1e3;
+    let pick = |f: &dyn Fn(&crate::jobs::hunting::HuntingContinuation) -> Option<f64>| -> Vec<(f64, f64)> {
+        r.rows.iter().filter_map(|row| Some((row.conicity.first()?.en15302?, f(&row.hunting)? * 3.6))).collect()
+    };
+    Plot::new(
+        format!("{}: critical speed against equivalent conicity", r.about.model),
+        format!("equivalent conicity tan(gamma_e) at {} mm (EN 15302)", super::csv::display(a)),
+        "speed [km/h]",
+    )
+    .with(Series::scatter("nonlinear critical (lowest limit cycle)", pick(&|h| h.diagram.nonlinear_critical_m_s)))
+    .with(Series::scatter("onset (a small disturbance grows)", pick(&|h| h.diagram.onset_m_s)))
+    .with(Series::scatter("linearised (centred running)", pick(&|h| h.linearised_critical_speed_m_s)))
+}
+
 /// The displacement and acceleration PSDs of a response (acceleration in
 /// g^2/Hz for a translation).
 pub fn psds(r: &crate::jobs::response::Response) -> [Plot; 2] {

@@ -13,6 +13,7 @@ pub mod export;
 pub mod figures;
 pub mod font;
 pub mod html;
+pub mod hunting;
 pub mod json;
 pub mod modeshape;
 pub mod plot;

@@ -331,6 +331,66 @@ pub struct WheelsetProfiles {
     /// What the pair is, for provenance: profiles and their sources, gauge,
     /// inclination, flange-back distance, radii.
     pub description: String,
+    /// The rails as read `[left, right]` (before the inclination): what
+    /// [`WheelsetProfiles::with_wheels`] places other wheels on.
+    pub rails: [crate::profile::Profile; 2],
+    /// The track and wheelset settings of the placement.
+    pub track: crate::profile::TrackGeometry,
+    /// See `track`.
+    pub wheelset: crate::profile::WheelsetGeometry,
+    /// How the files were read (`mirror_z`): how other wheels are read.
+    pub read_options: crate::profile::ProfileOptions,
+}
+
+impl WheelsetProfiles {
+    /// `wheels` placed on `rails` with the settings `track`, `wheelset`,
+    /// and the provenance text.
+    pub fn place(
+        wheels: [&crate::profile::Profile; 2],
+        rails: [crate::profile::Profile; 2],
+        track: crate::profile::TrackGeometry,
+        wheelset: crate::profile::WheelsetGeometry,
+        creep_law: String,
+        read_options: crate::profile::ProfileOptions,
+    ) -> Result<WheelsetProfiles, crate::profile::geometry::GeometryError> {
+        let geometry = crate::profile::ContactGeometry::new(wheels, [&rails[0], &rails[1]], &track, &wheelset)?;
+        let pair = |w: &crate::profile::Profile, r: &crate::profile::Profile| format!("{}/{}", w.name, r.name);
+        let sides = if wheels[0].name == wheels[1].name && rails[0].name == rails[1].name {
+            pair(wheels[0], &rails[0])
+        } else {
+            format!("left {}, right {}", pair(wheels[0], &rails[0]), pair(wheels[1], &rails[1]))
+        };
+        let round_um = |x: f64| (x * 1e6).round() / 1e6;
+        let description = format!(
+            "{sides}, gauge {} mm, inclination {}, back-to-back {} mm, radii {}/{} mm",
+            round_um(track.gauge),
+            if track.inclination == 0.0 {
+                "0".to_string()
+            } else {
+                format!("1:{}", round_um(1.0 / track.inclination.tan()))
+            },
+            round_um(wheelset.back_to_back),
+            round_um(wheelset.nominal_radius[0]),
+            round_um(wheelset.nominal_radius[1])
+        );
+        Ok(WheelsetProfiles { geometry, creep_law, description, rails, track, wheelset, read_options })
+    }
+
+    /// The same rails, track, radii and creep law with other wheels (a
+    /// worn pair for the conicity map of `rail hunting --wheels`).
+    pub fn with_wheels(
+        &self,
+        wheels: [&crate::profile::Profile; 2],
+    ) -> Result<WheelsetProfiles, crate::profile::geometry::GeometryError> {
+        WheelsetProfiles::place(
+            wheels,
+            self.rails.clone(),
+            self.track.clone(),
+            self.wheelset.clone(),
+            self.creep_law.clone(),
+            self.read_options.clone(),
+        )
+    }
 }
 
 /// One body of a `[[wheelset]]` table, with the table's contact data as

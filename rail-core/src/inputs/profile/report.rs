@@ -211,12 +211,27 @@ pub fn contact_report(req: &ContactRequest) -> Result<ContactReport, String> {
         (0..req.points).map(|i| -req.shift + 2.0 * req.shift * i as f64 / (req.points - 1) as f64).collect();
     let sweep = geometry.sweep(&ys).map_err(|e| e.to_string())?;
     let dr = DeltaR::new(&sweep.samples(|s| s.delta_r())).map_err(|e| e.to_string())?;
-    let r0 = 0.5 * (geometry.nominal_radius()[0] + geometry.nominal_radius()[1]);
-    let l0 = geometry.half_contact_spacing();
-    let conicity =
-        req.amplitudes.iter().map(|&a| (a, AmplitudeConicity::of(equivalent_conicity(&dr, r0, l0, a)))).collect();
+    let conicity = conicity_table(&geometry, &dr, &req.amplitudes);
     let parameters = linear_parameters(&geometry, &sweep, &dr, req.amplitude);
     Ok(ContactReport { request: req.clone(), wheels, rails, geometry, sweep, conicity, parameters })
+}
+
+/// The EN 15302 conicity of `dr` (of `geometry`) at each amplitude (mm):
+/// computed, or why not for that amplitude alone.
+pub fn conicity_table(geometry: &ContactGeometry, dr: &DeltaR, amplitudes: &[f64]) -> Vec<(f64, AmplitudeConicity)> {
+    let r0 = 0.5 * (geometry.nominal_radius()[0] + geometry.nominal_radius()[1]);
+    let l0 = geometry.half_contact_spacing();
+    amplitudes.iter().map(|&a| (a, AmplitudeConicity::of(equivalent_conicity(dr, r0, l0, a)))).collect()
+}
+
+/// The conicity table of a placed pair over `rail contact`'s default
+/// sweep (+-12 mm in 2001 shifts, [`ContactRequest::default`]).
+pub fn pair_conicity(geometry: &ContactGeometry, amplitudes: &[f64]) -> Result<Vec<(f64, AmplitudeConicity)>, String> {
+    let d = ContactRequest::default();
+    let ys: Vec<f64> = (0..d.points).map(|i| -d.shift + 2.0 * d.shift * i as f64 / (d.points - 1) as f64).collect();
+    let sweep = geometry.sweep(&ys).map_err(|e| e.to_string())?;
+    let dr = DeltaR::new(&sweep.samples(|s| s.delta_r())).map_err(|e| e.to_string())?;
+    Ok(conicity_table(geometry, &dr, amplitudes))
 }
 
 /// The linear parameters at amplitude `a` (mm, module docs).

@@ -44,7 +44,7 @@ use super::super::ir::{
 };
 use super::super::schema::{RawProfiles, RawWheelset, SExpr, SName};
 use super::{Builder, Scope};
-use crate::profile::{self, ContactGeometry, ProfileKind, ProfileOptions, TrackGeometry, WheelsetGeometry};
+use crate::profile::{self, ProfileKind, ProfileOptions, TrackGeometry, WheelsetGeometry};
 use crate::symbolic::{linear_in, Expr, Func};
 use indexmap::IndexMap;
 
@@ -53,10 +53,6 @@ const VARS: [&str; 14] = ["y", "psi", "dy", "dpsi", "z", "dz", "phi", "dphi", "u
 
 /// A length in mm rounded to 1 nm for messages (a unit conversion leaves
 /// 476.00000000000006).
-fn round_um(x: f64) -> f64 {
-    (x * 1e6).round() / 1e6
-}
-
 /// The contact data of one `[[wheelset]]` table, as expressions in the parameters.
 struct Data {
     lambda_e: Expr,
@@ -349,8 +345,6 @@ impl Builder<'_> {
             load(p.left_rail.as_ref().unwrap_or(&p.rail), ProfileKind::Rail)?,
             load(p.right_rail.as_ref().unwrap_or(&p.rail), ProfileKind::Rail)?,
         ];
-        let geometry = ContactGeometry::new([&wheels[0], &wheels[1]], [&rails[0], &rails[1]], &track, &wheelset)
-            .map_err(|e| src.error(p.wheel.span(), format!("profiles: {e}")))?;
         let creep_law = match &p.creep {
             None => "fastsim".to_string(),
             Some(c) => {
@@ -368,25 +362,9 @@ impl Builder<'_> {
                 name
             }
         };
-        let pair = |w: &profile::Profile, r: &profile::Profile| format!("{}/{}", w.name, r.name);
-        let sides = if wheels[0].name == wheels[1].name && rails[0].name == rails[1].name {
-            pair(&wheels[0], &rails[0])
-        } else {
-            format!("left {}, right {}", pair(&wheels[0], &rails[0]), pair(&wheels[1], &rails[1]))
-        };
-        let description = format!(
-            "{sides}, gauge {} mm, inclination {}, back-to-back {} mm, radii {}/{} mm",
-            round_um(track.gauge),
-            if track.inclination == 0.0 {
-                "0".to_string()
-            } else {
-                format!("1:{}", round_um(1.0 / track.inclination.tan()))
-            },
-            round_um(wheelset.back_to_back),
-            round_um(wheelset.nominal_radius[0]),
-            round_um(wheelset.nominal_radius[1])
-        );
-        Ok(WheelsetProfiles { geometry, creep_law, description })
+        let [left, right] = &wheels;
+        WheelsetProfiles::place([left, right], rails, track, wheelset, creep_law, opts)
+            .map_err(|e| src.error(p.wheel.span(), format!("profiles: {e}")))
     }
 
     /// The table's keys as expressions in the parameters, with the defaults
