@@ -226,8 +226,9 @@ def test_conicity_map(tmp_path):
         return [deep(v) for v in d] if isinstance(d, list) else d
 
     assert_views_agree(deep(j), deep(py))
-    assert [r["wheel"] for r in py["rows"]] == ["RUIC519A.dat", "RUIC519I.dat"]
-    assert abs(py["rows"][1]["conicity"][0]["en15302"] - 0.504) < 1e-3
+    # The rows as columns (one list per field, rail_core::export::tree).
+    assert list(py["rows"]["wheel"]) == ["RUIC519A.dat", "RUIC519I.dat"]
+    assert abs(np.asarray(py["rows"]["conicity"]["en15302"])[1][0] - 0.504) < 1e-3
 
 
 def test_contact(tmp_path):

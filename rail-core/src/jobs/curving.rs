@@ -197,6 +197,18 @@ pub fn curving(job: &CurvingJob) -> Result<CurvingResult, JobError> {
         match (&p.state, &p.error) {
             (_, Some(e)) => warnings.push(e.clone()),
             (Some(s), None) => {
+                // Newton converges to 1e-10 W, below 1e-3 N for any axle load
+                // under 10 MN: a larger residual is `Newton::jump_tolerance`'s.
+                if s.residual_n > 1e-3 {
+                    warnings.push(format!(
+                        "R = {} m, {:.1} km/h: equilibrium accepted with a residual of {:.1} N at a point where the \
+                         contact forces are not smooth (a second contact point of a profile table appearing or \
+                         vanishing inside the Hertz approach, docs/contact-geometry.md); the indices carry that error",
+                        p.radius_m,
+                        p.speed_m_s * 3.6,
+                        s.residual_n
+                    ));
+                }
                 for w in &s.wheelsets {
                     for wh in &w.wheels {
                         if let (Some(lim), Some(yq)) = (wh.nadal_limit, wh.y_over_q) {

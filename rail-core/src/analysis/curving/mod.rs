@@ -131,11 +131,19 @@ pub struct Newton {
     pub max_iterations: usize,
     /// Continuation: the smallest fraction of the path a step may take.
     pub min_step: f64,
+    /// A point where Newton finds no descent (the residual is not smooth
+    /// there: a contact jump of a profile table, where the rigid contact
+    /// point switches between two tread points and the table's roll and
+    /// contact angles step) is accepted when its largest residual is below
+    /// `jump_tolerance W`; the state reports the residual (`residual_n`).
+    pub jump_tolerance: f64,
 }
 
 impl Default for Newton {
+    /// Convergence to 1e-10 W; at a contact jump 1e-3 W (130 N on the
+    /// coach's 127 kN axle, under 1 % of a curving guiding force).
     fn default() -> Self {
-        Newton { tolerance: 1e-10, max_iterations: 40, min_step: 1.0 / 4096.0 }
+        Newton { tolerance: 1e-10, max_iterations: 40, min_step: 1.0 / 4096.0, jump_tolerance: 1e-3 }
     }
 }
 
@@ -279,6 +287,7 @@ fn newton(
                     break;
                 }
                 _ if a > 1e-6 => a *= 0.5,
+                Ok(_) if norm <= opts.jump_tolerance * scale => return Ok((q, it, norm)),
                 Ok((rt, _)) => {
                     return Err(format!(
                         "no descent: residual {:.3e} N after {it} iterations (line search down to {a:.1e}, {:.3e} N)",

@@ -379,3 +379,27 @@ fn free_wheelset_on_profiles_steers_radially() {
         }
     }
 }
+
+/// The coach on S1002/UIC60 (models/emu17_s1002.toml, FASTSIM) in an
+/// 11,000 m curve at 80 km/h, no cant: the continuation crosses the
+/// discontinuity of docs/curving.md section 6 (the left wheel's second
+/// tread contact vanishing inside the Hertz approach near 0.28 mm), where
+/// Newton finds no descent. With `jump_tolerance` 0 the solve fails there;
+/// with the default 1e-3 W it is accepted, with a residual above the
+/// smooth convergence (1e-10 W) and below 1e-3 W, and the wheelsets sit
+/// within 0.5 mm of the centre (a large radius: a small shift).
+#[test]
+fn coach_on_profiles_crosses_the_contact_discontinuity_with_a_stated_residual() {
+    let (asm, p) = crate::test_models::load(include_str!("../../../../models/emu17_s1002.toml"), "emu17_s1002.toml");
+    let veh = Vehicle::new(&asm, &p, vehicle::laws_of(&asm.model, &p, None, None).expect("laws")).expect("vehicle");
+    let c = Conditions::curve(11_000.0, true, 0.0, 1.5, 80.0 / 3.6);
+    let strict = Newton { jump_tolerance: 0.0, ..Newton::default() };
+    assert!(solve(&veh, &c, None, &strict).is_err(), "converges without the jump tolerance");
+    let eq = solve(&veh, &c, None, &Newton::default()).expect("accepted at the discontinuity");
+    let w = veh.wheelsets.iter().map(|w| w.axle_load_n).fold(0.0, f64::max);
+    assert!(eq.residual > 1e-10 * w && eq.residual <= 1e-3 * w, "residual {} N, W {w} N", eq.residual);
+    let st = state(&veh, &eq, 0.0, 1.5, &LIMITS).expect("state");
+    for ws in &st.wheelsets {
+        assert!(ws.lateral_position_m.abs() < 5e-4, "{}: y {} m", ws.body, ws.lateral_position_m);
+    }
+}

@@ -51,11 +51,12 @@
 //! proportional. It is not the default because the curving Newton
 //! (`curving::solve`) then stalls on `emu17_s1002` in most canted curves
 //! (600 m with 100 mm cant at 80 km/h stops at 5.4 % of the continuation;
-//! 400 m with 120 mm converges). The stall sits at S1002/UIC60's tread
-//! contact jump near 0.2 mm shift, which stalls the default scheme too in
-//! uncanted curves (600 m and 11,000 m at 80 km/h): the curving solver's
-//! robustness at a contact jump, not the normal problem, is what needs
-//! the work.
+//! 400 m with 120 mm converges). The default scheme stalls too in
+//! uncanted curves (600-2000 m at 80 km/h) at a discontinuity of these
+//! forces near 0.28 mm shift: the left wheel's second tread contact
+//! vanishes from the contact search while still inside the Hertz approach
+//! (docs/curving.md section 6); that, not the normal problem, is what
+//! needs the work.
 //!
 //! The wheels turn at `Omega = v / r_m`, `r_m` the mean of the two wheels'
 //! (first) rolling radii at the wheelset's shift
