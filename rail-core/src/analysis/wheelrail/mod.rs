@@ -13,10 +13,14 @@
 //! * [`profile`]: the contact from wheel and rail profiles (contact tables,
 //!   `rail_model::profile::table`), with [`normal`] (the normal forces from
 //!   the wheelset's vertical and roll equilibrium) and the creep laws of
-//!   [`creep`] (FASTSIM, Polach, Shen-Hedrick-Elkins).
+//!   [`creep`] (FASTSIM, Polach, Shen-Hedrick-Elkins, Kalker's linear
+//!   theory).
 //! * `mbench` (tests only): the Manchester Contact Benchmark case,
 //!   this contact against CONTACT's exact theory per wheel, case and law
 //!   (docs/contact-geometry.md, "Manchester benchmark A-2.2").
+//! * `small_amplitude` (tests only): a coned tread through the tables
+//!   against the linear element with the same pair's numbers
+//!   (docs/contact-geometry.md, "Small-amplitude limit").
 //!
 //! # Frame and signs
 //!
