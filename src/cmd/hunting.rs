@@ -172,6 +172,14 @@ fn continuation_request(a: &HuntingArgs) -> anyhow::Result<ContinuationRequest> 
     let lo = parse_speed(&a.to).map_err(|e| anyhow::anyhow!("--to: {e}"))?;
     let step = parse_speed(&a.step).map_err(|e| anyhow::anyhow!("--step: {e}"))?;
     let refine = parse_speed(&a.refine).map_err(|e| anyhow::anyhow!("--refine: {e}"))?;
+    if hi < lo {
+        anyhow::bail!(
+            "--from {} is below --to {}: the continuation starts its down branch at --from, the grid's highest speed, \
+             and ends at --to, the lowest (as the ramp falls from --from to --to)",
+            a.from,
+            a.to
+        );
+    }
     let speeds = hunting::speed_grid(lo, hi, step)
         .map_err(|e| anyhow::anyhow!("--to {}, --from {}, --step {}: {e}", a.to, a.from, a.step))?;
     let c = &a.contact;

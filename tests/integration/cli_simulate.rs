@@ -235,6 +235,10 @@ fn hunting_conicity_map_of_two_wheels() {
         ],
         "--method ramp cannot take it",
     );
+    fails_with(
+        &["hunting", "models/wheelset_worn.toml", "--from", "160km/h", "--to", "240km/h"],
+        "the grid's highest speed",
+    );
     let _ = std::fs::remove_dir_all(&out);
 }
 

@@ -3,7 +3,9 @@
 //! model's linear contact with saturation ([`run`],
 //! [`crate::simulate::job::hunting`]), or by constant-speed continuation
 //! with the wheelsets' wheel-rail laws, profile contact tables included
-//! ([`continuation`], [`crate::simulate::continuation`]).
+//! ([`continuation`], [`crate::simulate::continuation`]); and that
+//! continuation on each of several wheel profiles beside each pair's EN
+//! 15302 conicity, the speed-versus-conicity map ([`conicity_map`]).
 
 use super::simulate::Contact;
 use super::{finish, About, JobError};
@@ -303,7 +305,8 @@ pub struct ConicityMap {
     pub seconds: f64,
 }
 
-/// The speed-versus-conicity map (module docs, [`ConicityMapRequest`]).
+/// The speed-versus-conicity map: the continuation of [`continuation`] on
+/// each wheel of [`ConicityMapRequest::wheels`], in order.
 pub fn conicity_map(asm: &Assembler, p: &[f64], req: &ConicityMapRequest) -> Result<ConicityMap, JobError> {
     let model = &asm.model;
     let Some(first) = model.wheelsets.iter().find_map(|e| e.profiles.as_ref()) else {
