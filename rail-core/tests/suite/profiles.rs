@@ -445,3 +445,48 @@ fn profile_contact_lateral_creep_force_is_kalkers_at_small_creepage() {
         assert!((got - want).abs() < 5e-3 * want.abs(), "contact {i}: dT_y {got} N against Kalker's {want} N");
     }
 }
+
+/// Every number of `a` within `rel` of `b`'s (same structure otherwise).
+fn json_close(a: &serde_json::Value, b: &serde_json::Value, rel: f64) -> bool {
+    use serde_json::Value::{Array, Number, Object};
+    match (a, b) {
+        (Number(x), Number(y)) => {
+            let (x, y) = (x.as_f64().unwrap_or(f64::NAN), y.as_f64().unwrap_or(f64::NAN));
+            (x - y).abs() <= rel * x.abs().max(y.abs())
+        }
+        (Array(x), Array(y)) => x.len() == y.len() && x.iter().zip(y).all(|(p, q)| json_close(p, q, rel)),
+        (Object(x), Object(y)) => {
+            x.len() == y.len() && x.iter().all(|(k, p)| y.get(k).is_some_and(|q| json_close(p, q, rel)))
+        }
+        _ => a == b,
+    }
+}
+
+#[test]
+fn a_contact_table_survives_its_json_export() {
+    // The export the scipy peer reads (benches/nonlinear_peer.py). Rebuilt
+    // from its export the table is the same, bit for bit. Through JSON:
+    // serde_json writes the shortest round-trip digits (Python reads them
+    // exactly), but reads them back without its `float_roundtrip` feature
+    // to within an ulp, so the table read back from the text is compared
+    // lookup for lookup to 1e-12 relative (an ulp of a sample's shift moves
+    // the interpolation weight by 1e-14 relative at most: 1.8e-14 measured
+    // when written, on a value interpolated towards zero). A reordered
+    // export is refused.
+    let g = manchester();
+    let opts = TableOptions { reach_mm: 8.0, step_mm: 0.1, ..TableOptions::default() };
+    let t = WheelsetTable::build(&g, &opts, "s1002/uic60").unwrap();
+    assert_eq!(WheelsetTable::from_export(t.export()).unwrap(), t);
+    let text = serde_json::to_string(&t.export()).unwrap();
+    let back = WheelsetTable::from_export(serde_json::from_str(&text).unwrap()).unwrap();
+    assert_eq!((back.len(), back.jumps.len(), back.range()), (t.len(), t.jumps.len(), t.range()));
+    // Off the grid: at a sample an ulp decides which segment's slope is taken.
+    for k in 0..=320 {
+        let y = (-7.993 + 0.0497 * k as f64) * 1e-3;
+        let (a, b) = (serde_json::to_value(back.at(y)).unwrap(), serde_json::to_value(t.at(y)).unwrap());
+        assert!(!b.is_null() && json_close(&a, &b, 1e-12), "y {y}: {a} vs {b}");
+    }
+    let mut e = t.export();
+    e.states.swap(3, 4);
+    assert!(WheelsetTable::from_export(e).is_err());
+}

@@ -48,7 +48,7 @@ pub use geometry::{
 };
 pub use read::{builtin, builtin_names, load, read_file, ProfileError, ProfileOptions};
 pub use spline::CubicSpline;
-pub use table::{Material, TableContact, TableError, TableOptions, TableState, WheelsetTable};
+pub use table::{Material, TableContact, TableError, TableExport, TableOptions, TableState, WheelsetTable};
 
 /// Wheel or rail.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

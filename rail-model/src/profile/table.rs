@@ -52,7 +52,7 @@ use crate::contact::{hertz_from_curvatures, kalker_coefficients, ContactError};
 pub const CURVATURE_RATIO_LIMIT: f64 = 28.0;
 
 /// Elastic constants of wheel and rail (the same steel for both).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Material {
     /// Young's modulus [Pa].
     pub youngs_modulus_pa: f64,
@@ -100,7 +100,7 @@ impl Default for TableOptions {
 /// One possible contact of one wheel (SI units; frames of
 /// [`super::geometry`]: track `Y` right, `Z` down from the plane of the
 /// tops of rail).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TableContact {
     /// Contact point on the wheel profile, `u` [m] (side-local, field side +).
     pub wheel_u_m: f64,
@@ -161,7 +161,7 @@ impl TableContact {
 
 /// The table at one shift: the wheelset's position and the possible
 /// contacts of each wheel, `[left, right]`, the contact first.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TableState {
     /// Lateral shift relative to the track [m].
     pub y_m: f64,
@@ -184,6 +184,8 @@ pub struct WheelsetTable {
     states: Vec<TableState>,
     /// Grid origin and inverse step of the uniform index [m, 1/m].
     grid: (f64, f64),
+    /// The grid step [m] (exactly, for the export).
+    step_m: f64,
     /// `index[k]`: the last sample with `y <= y0 + k h`.
     index: Vec<u32>,
     /// Nominal rolling radii `[left, right]` [m].
@@ -198,6 +200,31 @@ pub struct WheelsetTable {
     pub notes: Vec<String>,
     /// The contact-point jumps, `(side index, y [m])`.
     pub jumps: Vec<(usize, f64)>,
+}
+
+/// Everything a [`WheelsetTable`] holds, in SI units, for use outside
+/// rail (the scipy peer of `benches/nonlinear_peer.py` reads it as JSON):
+/// the states in increasing `y` (a jump's two sides 1e-13 m or more apart)
+/// and the grid step of the uniform index. [`WheelsetTable::at`]'s lookup
+/// (module docs, "Interpolation") on these states is the whole table.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct TableExport {
+    /// Grid step of the sweep [m].
+    pub step_m: f64,
+    /// Nominal rolling radii `[left, right]` [m].
+    pub nominal_radius_m: [f64; 2],
+    /// Half the distance between the nominal rolling circles [m].
+    pub half_spacing_m: f64,
+    /// Elastic constants of the Hertz ellipses.
+    pub material: Material,
+    /// Where the table came from.
+    pub source: String,
+    /// The table's remarks.
+    pub notes: Vec<String>,
+    /// The contact-point jumps, `(side index, y [m])`.
+    pub jumps: Vec<(usize, f64)>,
+    /// The tabulated states.
+    pub states: Vec<TableState>,
 }
 
 /// Why a table could not be built.
@@ -279,8 +306,25 @@ impl WheelsetTable {
                  Kalker's coefficients at the table's end"
             ));
         }
+        let jumps = sweep.jumps.iter().map(|j| (super::geometry::side_index(j.side), j.y * 1e-3)).collect();
+        Ok(Self::indexed(TableExport {
+            step_m: opts.step_mm * 1e-3,
+            nominal_radius_m: [r0[0] * 1e-3, r0[1] * 1e-3],
+            half_spacing_m: g.half_contact_spacing() * 1e-3,
+            material: opts.material,
+            source: source.into(),
+            notes,
+            jumps,
+            states: rows,
+        }))
+    }
+
+    /// The table of `e` (states ascending, at least two) with the uniform
+    /// index of its grid step that makes [`WheelsetTable::at`] O(1).
+    fn indexed(e: TableExport) -> Self {
+        let (rows, h) = (e.states, e.step_m);
         let y: Vec<f64> = rows.iter().map(|r| r.y_m).collect();
-        let h = opts.step_mm * 1e-3;
+        let n = y.len();
         let y0 = y[0];
         let cells = ((y[n - 1] - y0) / h).ceil() as usize + 1;
         let mut index = Vec::with_capacity(cells + 1);
@@ -292,19 +336,55 @@ impl WheelsetTable {
             }
             index.push(k as u32);
         }
-        let jumps = sweep.jumps.iter().map(|j| (super::geometry::side_index(j.side), j.y * 1e-3)).collect();
-        Ok(WheelsetTable {
+        WheelsetTable {
             y,
             states: rows,
             grid: (y0, 1.0 / h),
+            step_m: h,
             index,
-            nominal_radius_m: [r0[0] * 1e-3, r0[1] * 1e-3],
-            half_spacing_m: g.half_contact_spacing() * 1e-3,
-            material: opts.material,
-            source: source.into(),
-            notes,
-            jumps,
-        })
+            nominal_radius_m: e.nominal_radius_m,
+            half_spacing_m: e.half_spacing_m,
+            material: e.material,
+            source: e.source,
+            notes: e.notes,
+            jumps: e.jumps,
+        }
+    }
+
+    /// The table's content for use outside rail ([`TableExport`]).
+    pub fn export(&self) -> TableExport {
+        TableExport {
+            step_m: self.step_m,
+            nominal_radius_m: self.nominal_radius_m,
+            half_spacing_m: self.half_spacing_m,
+            material: self.material,
+            source: self.source.clone(),
+            notes: self.notes.clone(),
+            jumps: self.jumps.clone(),
+            states: self.states.clone(),
+        }
+    }
+
+    /// The table of an export (the same lookups as the table exported).
+    pub fn from_export(e: TableExport) -> Result<Self, TableError> {
+        let bad = |m: String| Err(TableError::Options(format!("table export: {m}")));
+        if !(e.step_m.is_finite() && e.step_m > 0.0) {
+            return bad(format!("grid step {} m: expected > 0", e.step_m));
+        }
+        if e.states.len() < 2 {
+            return bad(format!("{} state(s): expected at least two", e.states.len()));
+        }
+        if let Some(w) = e.states.windows(2).find(|w| !(w[1].y_m > w[0].y_m)) {
+            return bad(format!("shifts {} m then {} m: expected increasing, finite shifts", w[0].y_m, w[1].y_m));
+        }
+        let (lo, hi) = (e.states[0].y_m, e.states[e.states.len() - 1].y_m);
+        if !(lo.is_finite() && hi.is_finite()) || (hi - lo) / e.step_m > 1e7 {
+            return bad(format!(
+                "range {lo} .. {hi} m with step {} m: expected a finite range of at most 1e7 steps",
+                e.step_m
+            ));
+        }
+        Ok(Self::indexed(e))
     }
 
     /// The tabulated states, in increasing `y` (the jumps' two sides included).
