@@ -53,7 +53,7 @@
 //! basins in the hysteresis band) are not computed: a time integration
 //! finds only stable solutions.
 
-use super::nonlinear::{ForceState, NoInput, Rosenbrock23};
+use super::nonlinear::{ForceState, NoInput, Observer, Rosenbrock23, Stats};
 use super::whole_track::WholeTrackOde;
 use super::SimulationError;
 use crate::analysis::curving::vehicle::Vehicle;
@@ -227,6 +227,28 @@ pub struct Continuation {
     pub character: Option<&'static str>,
 }
 
+/// One constant-speed run of the continuation (module docs): `veh` at `v`
+/// [m/s] on straight, ideal track from the state `x0 = [q; q']` for
+/// `duration_s`, `observe` called at the start and after every accepted
+/// step with `(t, x, dx/dt, force state)`; the end state and the
+/// integrator's statistics. (The `nonlinear` bench times this against its
+/// scipy peer, benches/nonlinear_peer.py.)
+pub fn constant_speed_run(
+    veh: &Vehicle,
+    v: f64,
+    x0: &[f64],
+    duration_s: f64,
+    integrator: &Rosenbrock23,
+    observe: &mut Observer,
+) -> Result<(Vec<f64>, Stats), SimulationError> {
+    let ode = WholeTrackOde::new(veh, v)?;
+    if x0.len() != 2 * veh.n {
+        return Err(SimulationError::Spec(format!("start state of {} values: expected 2 x {} DOFs", x0.len(), veh.n)));
+    }
+    let (x, stats, _) = integrator.integrate(&ode, &NoInput, (0.0, x0), duration_s, 1e-4, observe)?;
+    Ok((x, stats))
+}
+
 /// One run at speed `v` from `x0` (module docs): the end state and the point.
 fn run_at(
     veh: &Vehicle,
@@ -234,7 +256,6 @@ fn run_at(
     x0: &[f64],
     spec: &ContinuationSpec,
 ) -> Result<(Vec<f64>, BranchPoint), SimulationError> {
-    let ode = WholeTrackOde::new(veh, v)?;
     let nw = veh.wheelsets.len();
     let (t_prev, t_last) = (spec.duration_s - 2.0 * spec.window_s, spec.duration_s - spec.window_s);
     let lead = lead_index(veh);
@@ -259,7 +280,7 @@ fn run_at(
             *s = (s.0.min(y), s.1.max(y));
         }
     };
-    let (x, stats, _) = spec.integrator.integrate(&ode, &NoInput, (0.0, x0), spec.duration_s, 1e-4, &mut observe)?;
+    let (x, stats) = constant_speed_run(veh, v, x0, spec.duration_s, &spec.integrator, &mut observe)?;
     let half = |r: &(f64, f64)| if r.1 >= r.0 { 0.5 * (r.1 - r.0) } else { 0.0 };
     let amplitude_m: Vec<f64> = last.iter().map(half).collect();
     let previous = prev.iter().map(half).fold(0.0, f64::max);
