@@ -29,6 +29,16 @@ Benches (each a results file benches/results/NAME.json):
 - decomposition: one 34 x 34 decomposition of emu17's A(100 km/h) with
   vectors and V^-1, criterion's median of `cargo bench --bench eigen --
   new_decompose`, against numpy eig + inv, best of 200 in process.
+- nonlinear: the profile-contact ODE (issue 22 item 8).
+  `examples/nonlinear_cpu_time.rs` (release, in process, CPU time):
+  `WheelsetTable::build` of S1002/UIC60 (best of 10, target < 100 ms), the
+  continuation's constant-speed run of models/wheelset_s1002.toml for 10 s
+  at 100, 180 and 240 km/h from its 3 mm start with the states at 1 kHz
+  (best of 10), and 100 s of models/emu17_s1002.toml at 100 km/h (best of
+  3, target <= 2 s, no peer); against benches/nonlinear_peer.py, the same
+  equations in Python on the exported table, `scipy.integrate.solve_ivp`
+  LSODA, BDF and Radau at rail's tolerances (best of 3 each), its forces
+  and runs checked against rail's (the peer's docstring).
 - study: `rail study emu17 --vary k_px=2e5:2e6:10 --vary
   lambda_e=0.05:0.4:10` (100 critical speeds, default grid, 0.001 km/h),
   CPU per variant on 1 and 2 threads; no peer (target <= 4 ms CPU).
@@ -66,6 +76,7 @@ except ImportError:
 
 import eigen_peer  # noqa: E402
 import make_train  # noqa: E402
+import nonlinear_peer  # noqa: E402
 import sweep_peer  # noqa: E402
 
 
@@ -244,6 +255,52 @@ def bench_decomposition(rail, note):
             "ratio": round(rail_us / (best * 1e6), 2), "target": "<= 0.7"}], note, lb)
 
 
+def bench_nonlinear(rail, note):
+    lb = load()
+    methods = ("LSODA", "BDF", "Radau")
+    with tempfile.TemporaryDirectory() as tmp:
+        subprocess.run(["cargo", "run", "--release", "--example", "nonlinear_cpu_time", "--", tmp, "--coach"],
+                       cwd=ROOT, check=True, capture_output=True)
+        res, bad = nonlinear_peer.peer(tmp, methods, 3)
+    if bad:
+        sys.exit("nonlinear peer disagrees with rail:\n  " + "\n  ".join(bad))
+    rail_doc = res["rail"]
+    rows = [{"case": "S1002/UIC60 table build (1213 states)", "rail_cpu_s": round(rail_doc["table_build_cpu_s"], 4),
+             "target": "< 0.1 s"}]
+    by_speed = {}
+    for r in res["rows"]:
+        by_speed.setdefault(r["speed_kmh"], []).append(r)
+    for v, rs in by_speed.items():
+        peer = {r["method"]: r for r in rs}
+        fastest = min(rs, key=lambda r: r["peer_cpu_s"])
+        lead = peer["LSODA"]
+        rows.append({
+            "case": f"wheelset_s1002, 10 s at {v:g} km/h", "rail_cpu_s": round(lead["rail_cpu_s"], 4),
+            **{f"{m.lower()}_cpu_s": round(peer[m]["peer_cpu_s"], 3) for m in methods},
+            "ratio": round(lead["rail_cpu_s"] / fastest["peer_cpu_s"], 4), "fastest": fastest["method"],
+            "amplitude_rail_mm": round(lead["amplitude_rail_m"] * 1e3, 4),
+            "amplitude_peer_mm": round(lead["amplitude_peer_m"] * 1e3, 4),
+            "frequency_rail_hz": None if lead["frequency_rail_hz"] is None else round(lead["frequency_rail_hz"], 3),
+            "frequency_peer_hz": None if lead["frequency_peer_hz"] is None else round(lead["frequency_peer_hz"], 3),
+            "rail_steps": lead["rail_steps"], "rail_rejected": lead["rail_rejected"],
+            "rail_f_evals": lead["rail_f_evals"], "peer_f_evals": {m: peer[m]["peer_f_evals"] for m in methods},
+            "target": "-"})
+    c = rail_doc.get("coach")
+    if c:
+        rows.append({"case": "emu17_s1002, 100 s at 100 km/h", "rail_cpu_s": round(c["cpu_s"], 3),
+                     "rail_steps": c["stats"]["steps"], "rail_rejected": c["stats"]["rejected"],
+                     "target": "<= 2 s"})
+    fc = res["force_check"]
+    write("nonlinear", "cargo run --release --example nonlinear_cpu_time (in process) vs "
+          "benches/nonlinear_peer.py (solve_ivp, in process)",
+          [["case", "case"], ["rail_cpu_s", "rail [s CPU]"], ["lsoda_cpu_s", "LSODA [s CPU]"],
+           ["bdf_cpu_s", "BDF [s CPU]"], ["radau_cpu_s", "Radau [s CPU]"], ["ratio", "rail / fastest"],
+           ["amplitude_rail_mm", "amplitude rail [mm]"], ["amplitude_peer_mm", "amplitude LSODA [mm]"],
+           ["frequency_rail_hz", "f rail [Hz]"], ["frequency_peer_hz", "f LSODA [Hz]"], ["target", "target"]],
+          rows, (note + " " if note else "") + f"Peer forces within {max(fc.values()):.0e} of rail's (over W, "
+          "W x 1 m, creepage) at the 14 exported states.", lb)
+
+
 def bench_study(rail, note):
     lb = load()
     rows = []
@@ -287,6 +344,7 @@ BENCHES = {
     "contact": bench_contact,
     "decomposition": bench_decomposition,
     "study": bench_study,
+    "nonlinear": bench_nonlinear,
 }
 
 
