@@ -331,7 +331,8 @@ def compare(rail_y, peer_y, rate, start):
 
 def peer(directory, methods=("Radau",), repeat=3):
     """Every check and timing: a dict for the results file (rows per speed
-    and method) and the list of failures."""
+    and method) and the list of failures. `repeat`: runs per method, the
+    best CPU time kept (a number, or a dict by method)."""
     d = Path(directory)
     rail = json.loads((d / "rail.json").read_text())
     table = Table(json.loads((d / "table.json").read_text()))
@@ -343,7 +344,7 @@ def peer(directory, methods=("Radau",), repeat=3):
         rail_y = np.array(run["series"])[:, rail["y_index"]]
         for method in methods:
             best, sol, ode = math.inf, None, None
-            for _ in range(repeat):
+            for _ in range(repeat[method] if isinstance(repeat, dict) else repeat):
                 ode = Ode(rail, ws, run)
                 t = time.process_time()
                 sol = integrate(ode, rail, method)

@@ -34,11 +34,12 @@ Benches (each a results file benches/results/NAME.json):
   `WheelsetTable::build` of S1002/UIC60 (best of 10, target < 100 ms), the
   continuation's constant-speed run of models/wheelset_s1002.toml for 10 s
   at 100, 180 and 240 km/h from its 3 mm start with the states at 1 kHz
-  (best of 10), and 100 s of models/emu17_s1002.toml at 100 km/h (best of
-  3, target <= 2 s, no peer); against benches/nonlinear_peer.py, the same
-  equations in Python on the exported table, `scipy.integrate.solve_ivp`
-  LSODA, BDF and Radau at rail's tolerances (best of 3 each), its forces
-  and runs checked against rail's (the peer's docstring).
+  (best of 10), and models/emu17_s1002.toml at 100 km/h from the same
+  start, 100 s with Polach and 10 s with the model's FASTSIM (best of 3,
+  target <= 2 s per 100 s, no peer); against benches/nonlinear_peer.py, the
+  same equations in Python on the exported table, `scipy.integrate.solve_ivp`
+  LSODA (best of 3), BDF and Radau (one run each) at rail's tolerances, its
+  forces and runs checked against rail's (the peer's docstring).
 - study: `rail study emu17 --vary k_px=2e5:2e6:10 --vary
   lambda_e=0.05:0.4:10` (100 critical speeds, default grid, 0.001 km/h),
   CPU per variant on 1 and 2 threads; no peer (target <= 4 ms CPU).
@@ -259,9 +260,9 @@ def bench_nonlinear(rail, note):
     lb = load()
     methods = ("LSODA", "BDF", "Radau")
     with tempfile.TemporaryDirectory() as tmp:
-        subprocess.run(["cargo", "run", "--release", "--example", "nonlinear_cpu_time", "--", tmp, "--coach"],
-                       cwd=ROOT, check=True, capture_output=True)
-        res, bad = nonlinear_peer.peer(tmp, methods, 3)
+        subprocess.run(["cargo", "run", "--release", "--example", "nonlinear_cpu_time", "--", tmp, "--coach=100",
+                        "--coach-fastsim=10"], cwd=ROOT, check=True, capture_output=True)
+        res, bad = nonlinear_peer.peer(tmp, methods, {"LSODA": 3, "BDF": 1, "Radau": 1})
     if bad:
         sys.exit("nonlinear peer disagrees with rail:\n  " + "\n  ".join(bad))
     rail_doc = res["rail"]
@@ -285,11 +286,12 @@ def bench_nonlinear(rail, note):
             "rail_steps": lead["rail_steps"], "rail_rejected": lead["rail_rejected"],
             "rail_f_evals": lead["rail_f_evals"], "peer_f_evals": {m: peer[m]["peer_f_evals"] for m in methods},
             "target": "-"})
-    c = rail_doc.get("coach")
-    if c:
-        rows.append({"case": "emu17_s1002, 100 s at 100 km/h", "rail_cpu_s": round(c["cpu_s"], 3),
+    for c in rail_doc.get("coach", []):
+        law = "Polach" if "Polach" in c["law"] else "FASTSIM" if "FASTSIM" in c["law"] else c["law"]
+        rows.append({"case": f"emu17_s1002 ({law}), {c['duration_s']:g} s at 100 km/h", "rail_cpu_s": round(c["cpu_s"], 3),
                      "rail_steps": c["stats"]["steps"], "rail_rejected": c["stats"]["rejected"],
-                     "target": "<= 2 s"})
+                     "amplitude_rail_mm": round(c["lead_amplitude_last_2s_m"] * 1e3, 3),
+                     "target": "<= 2 s per 100 s"})
     fc = res["force_check"]
     write("nonlinear", "cargo run --release --example nonlinear_cpu_time (in process) vs "
           "benches/nonlinear_peer.py (solve_ivp, in process)",
