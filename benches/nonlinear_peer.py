@@ -32,14 +32,18 @@ Checks (they fail the run, exit 1):
   (both are the same double-precision formulas: differences are rounding,
   1e-12 relative and below when written);
 * per speed the two runs: the largest difference of `y` over the first
-  second within 2 % of the 3 mm start (60 um); where the motion lives
+  0.25 s within 1 % of the 3 mm start (30 um: the first one and a half
+  hunting periods, before the first flange impact at 240 km/h, 0.3 s,
+  after which the two integrators' different steps through the impacts
+  part them by 0.1 mm within the second); where the motion lives
   (amplitude above 0.1 mm) the amplitude (half peak-to-peak of `y` over the
   last 2 s) and the frequency (up-crossings of `y - mean` over the last
   4 s) within 2 % of rail's; a decayed run must have decayed in both (below
   1 um) and stay within 60 um of rail's over the whole run. On a cycle the
   two runs drift apart in phase (each integrator's phase error at rtol
-  1e-4, 5e-4 relative in frequency at 180 km/h: 0.3 mm after 10 s), so the
-  whole run is compared by amplitude and frequency there.
+  1e-4, 5e-4 relative in frequency at 180 km/h: 0.3 mm after 10 s; at
+  240 km/h the flange impacts part them faster), so the whole run is
+  compared by amplitude and frequency there.
 
 The integrator: `solve_ivp(method=METHOD)` with rail's tolerances, rtol 1e-4
 and atol 1e-7 on displacements, 1e-7 x 2 pi 10 Hz on rates (rail's
@@ -309,14 +313,14 @@ def compare(rail_y, peer_y, rate, start):
     """The run check of the module docs: (figures, failures)."""
     a_r, a_p = amplitude(rail_y, rate), amplitude(peer_y, rate)
     f_r, f_p = frequency(rail_y, rate), frequency(peer_y, rate)
-    first = int(rate) + 1
+    first = int(0.25 * rate) + 1
     diff_1s = float(np.abs(rail_y[:first] - peer_y[:first]).max())
     diff = float(np.abs(rail_y - peer_y).max())
     fig = {"amplitude_rail_m": a_r, "amplitude_peer_m": a_p, "frequency_rail_hz": f_r, "frequency_peer_hz": f_p,
-           "max_difference_first_s_m": diff_1s, "max_difference_m": diff}
+           "max_difference_first_quarter_s_m": diff_1s, "max_difference_m": diff}
     bad = []
-    if diff_1s > 0.02 * start:
-        bad.append(f"largest difference of y over the first second {diff_1s:.2e} m above 2 % of the {start} m start")
+    if diff_1s > 0.01 * start:
+        bad.append(f"largest difference of y over the first 0.25 s {diff_1s:.2e} m above 1 % of the {start} m start")
     if max(a_r, a_p) > 1e-4:
         if abs(a_p / a_r - 1.0) > 0.02:
             bad.append(f"amplitude {a_p:.4e} m against rail's {a_r:.4e} m")
