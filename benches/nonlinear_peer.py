@@ -50,10 +50,13 @@ and atol 1e-7 on displacements, 1e-7 x 2 pi 10 Hz on rates (rail's
 Rosenbrock23 weighs the rates so, nonlinear.rs), the same largest step 5 ms
 and first step 0.1 ms, and the states at 1 kHz by `t_eval` (solve_ivp's
 dense output, as rail writes its 1 kHz series by cubic Hermite between its
-steps). Radau is the default: an implicit method, like rail's
-(Rosenbrock, L-stable), for an ODE whose flange contact is stiff (the
+steps). Radau is the default here: an implicit method, like rail's
+(Rosenbrock, L-stable), for an ODE with a stiff flange contact (the
 flank's Hertz stiffness over the wheelset mass); BDF and LSODA are timed
-beside it with `--methods`.
+beside it with `--methods`. benches/run_all.py takes the ratio against the
+fastest of the three, LSODA on every case measured (it switches between
+Adams and BDF by itself: no Jacobian at all on the tread cycle at
+180 km/h, 16,605 in the flange cycle at 240 km/h).
 
     python3 benches/nonlinear_peer.py DIR [--methods Radau,BDF,LSODA] [--repeat 3]
 """
