@@ -59,6 +59,12 @@ Adams and BDF by itself: no Jacobian at all on the tread cycle at
 180 km/h, 16,605 in the flange cycle at 240 km/h).
 
     python3 benches/nonlinear_peer.py DIR [--methods Radau,BDF,LSODA] [--repeat 3]
+
+The coach (`--coach`, after `nonlinear_cpu_time DIR --coach-peer=SECONDS`):
+models/emu17_s1002.toml with Polach's law at 100 km/h from the same 3 mm
+start, its 17 x 17 M, K, C from rail and the same forces at each of its
+four wheelsets (y and yaw DOFs only), one solve_ivp run with the first
+method; every wheelset's `y` within 1 % of the start over the first 0.25 s.
 """
 
 import argparse
@@ -261,6 +267,58 @@ class Ode:
         return np.concatenate((qd, f / self.m))
 
 
+class CoachOde:
+    """The coach's equations (the wheelset's with every wheelset's forces
+    at its own DOFs: each wheelset of emu17_s1002 has y and yaw only)."""
+
+    def __init__(self, c, table, mu):
+        self.m = np.array(c["mass"])
+        self.k = np.array(c["k_susp"]) + np.array(c["k_other"])
+        self.c = np.array(c["c_susp"]) + np.array(c["c_other"])
+        self.n = len(self.m)
+        self.v = c["speed_m_s"]
+        for w in c["wheelsets"]:
+            if w["z"] is not None or w["roll"] is not None:
+                raise ValueError(f"wheelset {w['name']}: vertical or roll DOF, not posed by the peer")
+        self.ws = [(w["y_index"], w["yaw_index"], Wheelset(table, w["axle_load_n"], mu)) for w in c["wheelsets"]]
+
+    def __call__(self, _t, x):
+        n = self.n
+        q, qd = x[:n], x[n:]
+        f = -(self.k @ q) - (self.c @ qd)
+        for iy, ipsi, ws in self.ws:
+            fy, mz = ws.forces(q[iy], qd[iy], q[ipsi], qd[ipsi], self.v)
+            f[iy] += fy
+            f[ipsi] += mz
+        return np.concatenate((qd, f / self.m))
+
+
+def coach(directory, method="LSODA"):
+    """The coach run of `--coach-peer=SECONDS` (rail.json "coach_peer"):
+    rail's CPU, the peer's (one run), and the largest difference of each
+    wheelset's `y` over the first 0.25 s and over the run."""
+    d = Path(directory)
+    rail = json.loads((d / "rail.json").read_text())
+    c = rail["coach_peer"]
+    table = Table(json.loads((d / "table.json").read_text()))
+    ode = CoachOde(c, table, rail["mu"])
+    it = rail["integrator"]
+    n = ode.n
+    atol = np.array([it["atol"]] * n + [it["atol"] * it["rate_atol_factor"]] * n)
+    t_eval = np.arange(int(round(c["duration_s"] * rail["rate_hz"])) + 1) / rail["rate_hz"]
+    t = time.process_time()
+    sol = solve_ivp(ode, (0.0, c["duration_s"]), np.array(c["start"], dtype=float), method=method, t_eval=t_eval,
+                    rtol=it["rtol"], atol=atol, max_step=it["h_max"], first_step=1e-4)
+    cpu = time.process_time() - t
+    if not sol.success:
+        raise RuntimeError(sol.message)
+    q = int(0.25 * rail["rate_hz"]) + 1
+    diffs = [(w["name"], float(np.abs(np.array(w["y"])[:q] - sol.y[w["y_index"]][:q]).max()),
+              float(np.abs(np.array(w["y"]) - sol.y[w["y_index"]]).max())) for w in c["wheelsets"]]
+    return {"duration_s": c["duration_s"], "rail_cpu_s": c["cpu_s"], "peer_cpu_s": cpu, "ratio": c["cpu_s"] / cpu,
+            "method": method, "peer_nfev": int(sol.nfev), "rail_stats": c["stats"], "differences_m": diffs}
+
+
 def integrate(ode, rail, method):
     it = rail["integrator"]
     n = ode.n
@@ -372,7 +430,17 @@ def main():
     ap.add_argument("dir")
     ap.add_argument("--methods", default="Radau")
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--coach", action="store_true", help="only the coach run of --coach-peer=SECONDS")
     args = ap.parse_args()
+    if args.coach:
+        r = coach(args.dir, args.methods.split(",")[0])
+        print(r)
+        start = max(abs(x) for x in json.loads((Path(args.dir) / "rail.json").read_text())["coach_peer"]["start"])
+        bad = [f"{n}: y differs by {d:.2e} m over the first 0.25 s" for n, d, _ in r["differences_m"] if d > 0.01 * start]
+        if bad:
+            print("FAILED:\n  " + "\n  ".join(bad))
+            sys.exit(1)
+        return
     res, bad = peer(args.dir, tuple(args.methods.split(",")), args.repeat)
     print(f"force check (largest difference over W, W x 1 m, creepage): {res['force_check']}")
     for r in res["rows"]:

@@ -40,6 +40,9 @@ Benches (each a results file benches/results/NAME.json):
   same equations in Python on the exported table, `scipy.integrate.solve_ivp`
   LSODA (best of 3), BDF and Radau (one run each) at rail's tolerances, its
   forces and runs checked against rail's (the peer's docstring).
+- nonlinear_coach: the same for models/emu17_s1002.toml with Polach's law,
+  5 s at 100 km/h from the 3 mm start (17 DOF, four profile wheelsets),
+  rail best of 3 against one LSODA run of the peer (`--coach`).
 - study: `rail study emu17 --vary k_px=2e5:2e6:10 --vary
   lambda_e=0.05:0.4:10` (100 critical speeds, default grid, 0.001 km/h),
   CPU per variant on 1 and 2 threads; no peer (target <= 4 ms CPU).
@@ -303,6 +306,29 @@ def bench_nonlinear(rail, note):
           "W x 1 m, creepage) at the 14 exported states.", lb)
 
 
+def bench_nonlinear_coach(rail, note):
+    """The coach emu17_s1002 (Polach) against the same peer for 5 s."""
+    lb = load()
+    with tempfile.TemporaryDirectory() as tmp:
+        subprocess.run(["cargo", "run", "--release", "--example", "nonlinear_cpu_time", "--", tmp,
+                        "--coach-peer=5", "--only-coach"], cwd=ROOT, check=True, capture_output=True)
+        r = nonlinear_peer.coach(tmp, "LSODA")
+    worst = max(d for _, d, _ in r["differences_m"])
+    if worst > 3e-5:
+        sys.exit(f"nonlinear coach peer disagrees with rail: {r['differences_m']}")
+    write("nonlinear_coach", "cargo run --release --example nonlinear_cpu_time -- DIR --coach-peer=5 (in process) vs "
+          "benches/nonlinear_peer.py --coach (solve_ivp LSODA, in process)",
+          [["case", "case"], ["rail_cpu_s", "rail [s CPU]"], ["peer_cpu_s", "LSODA [s CPU]"], ["ratio", "rail / LSODA"],
+           ["max_difference_um", "largest y difference [um]"]],
+          [{"case": "emu17_s1002 (Polach), 5 s at 100 km/h", "rail_cpu_s": round(r["rail_cpu_s"], 3),
+            "peer_cpu_s": round(r["peer_cpu_s"], 2), "ratio": round(r["ratio"], 4),
+            "max_difference_um": round(max(d for _, _, d in r["differences_m"]) * 1e6, 1),
+            "rail_steps": r["rail_stats"]["steps"], "rail_rejected": r["rail_stats"]["rejected"],
+            "peer_nfev": r["peer_nfev"]}],
+          (note + " " if note else "") + "Rail best of 3, the peer one run; the four wheelsets' y over the whole run.",
+          lb)
+
+
 def bench_study(rail, note):
     lb = load()
     rows = []
@@ -347,6 +373,7 @@ BENCHES = {
     "decomposition": bench_decomposition,
     "study": bench_study,
     "nonlinear": bench_nonlinear,
+    "nonlinear_coach": bench_nonlinear_coach,
 }
 
 

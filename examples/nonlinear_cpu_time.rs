@@ -130,6 +130,39 @@ fn run(veh: &Vehicle, v: f64, duration: f64, integ: &Rosenbrock23, x0: &[f64]) -
     Ok((out, st))
 }
 
+/// The coach with Polach's law for the peer (`--coach-peer=SECONDS`, a
+/// short run: Python takes minutes per simulated second of the coach): its
+/// matrices at 100 km/h, each wheelset's DOFs and axle load, the run's CPU
+/// time (best of 3) and every wheelset's `y` at 1 kHz.
+fn coach_peer(seconds: f64, integ: &Rosenbrock23, disturbance_m: f64) -> Result<Value> {
+    let (_, cv) = load_with("emu17_s1002.toml", Some(CreepLaw::parse("polach").map_err(|m| anyhow!(m))?))?;
+    let v = 100.0 / 3.6;
+    let mut x0 = vec![0.0; 2 * cv.n];
+    x0[cv.wheelsets[lead(&cv)].y] = disturbance_m;
+    let mut res = None;
+    let mut cpu = f64::INFINITY;
+    for _ in 0..3 {
+        let t = cpu_seconds();
+        res = Some(run(&cv, v, seconds, integ, &x0));
+        cpu = cpu.min(cpu_seconds() - t);
+    }
+    let (series, stats) = res.ok_or_else(|| anyhow!("no run"))??;
+    println!("emu17_s1002 (Polach) {seconds} s at 100 km/h for the peer: {cpu:.3} s CPU (best of 3), {stats}");
+    let (k_o, c_o) = cv.other_matrices(v).map_err(|e| anyhow!("{e}"))?;
+    let ws: Vec<Value> = cv
+        .wheelsets
+        .iter()
+        .map(|w| {
+            let y: Vec<f64> = series.iter().map(|s| s[w.y]).collect();
+            json!({"name": w.name, "y_index": w.y, "yaw_index": w.yaw, "axle_load_n": w.axle_load_n, "y": y,
+                   "z": w.z, "roll": w.roll})
+        })
+        .collect();
+    Ok(json!({"model": cv.model, "speed_m_s": v, "duration_s": seconds, "cpu_s": cpu, "stats": stats,
+        "mass": cv.mass, "k_susp": matrix(&cv.k_susp), "c_susp": matrix(&cv.c_susp), "k_other": matrix(&k_o),
+        "c_other": matrix(&c_o), "start": x0, "wheelsets": ws}))
+}
+
 fn matrix(m: &rail_core::nalgebra::DMatrix<f64>) -> Value {
     json!((0..m.nrows()).map(|i| (0..m.ncols()).map(|j| m[(i, j)]).collect::<Vec<f64>>()).collect::<Vec<_>>())
 }
@@ -237,6 +270,9 @@ fn main() -> Result<()> {
         "forces": forces, "runs": runs,
     });
     let mut doc = rail;
+    if let Some(seconds) = seconds("--coach-peer=")? {
+        doc["coach_peer"] = coach_peer(seconds, &integ, spec.disturbance_m)?;
+    }
     // The coach with the model's creep law (FASTSIM, its default) and with
     // Polach's, the wheelset's: the law is most of the cost.
     let mut rows = Vec::new();
