@@ -23,7 +23,8 @@
 //! contact law's constants, `ProfileWheelRail::forces` at a few states for
 //! the peer's force check, and per speed the CPU time, the integrator's
 //! statistics and the 1 kHz series). Run:
-//! `cargo run --release --example nonlinear_cpu_time -- DIR [--coach=SECONDS] [--coach-fastsim=SECONDS] [--only-coach]`.
+//! `cargo run --release --example nonlinear_cpu_time -- DIR [--coach=SECONDS] [--coach-fastsim=SECONDS] [--coach-peer=SECONDS] [--only-coach]`
+//! (`--coach-peer`: the coach with Polach's law for `nonlinear_peer.py --coach`).
 
 #[path = "../benches/common/cpu_time.rs"]
 mod cpu_time;
@@ -180,6 +181,10 @@ fn main() -> Result<()> {
             },
         }
     };
+    let known = ["--coach=", "--coach-fastsim=", "--coach-peer=", "--only-coach"];
+    if let Some(a) = args.iter().find(|a| a.starts_with("--") && !known.iter().any(|k| a.starts_with(k))) {
+        bail!("unknown option {a}: expected --coach=SECONDS, --coach-fastsim=SECONDS, --coach-peer=SECONDS or --only-coach");
+    }
     let coach = [
         (seconds("--coach-fastsim=")?, None),
         (seconds("--coach=")?, Some(CreepLaw::parse("polach").map_err(|m| anyhow!(m))?)),
