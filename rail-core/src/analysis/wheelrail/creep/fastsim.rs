@@ -118,9 +118,12 @@ impl Fastsim {
                         TractionBound::Parabolic => r,
                         TractionBound::Elliptic => r.sqrt(),
                     };
-                let p = px.hypot(py);
-                if p > bound {
-                    let s = if p > 0.0 { bound / p } else { 0.0 };
+                // Squares, not hypot: libm's hypot was half the CPU of a coach
+                // run (perf, helper's nonlinear bench); tractions of ~1e9 Pa
+                // square far from overflow. The root only where it slips.
+                let p2 = px * px + py * py;
+                if p2 > bound * bound {
+                    let s = bound / p2.sqrt();
                     px *= s;
                     py *= s;
                 }
