@@ -198,7 +198,11 @@ pub struct NonlinearSystem {
 pub struct ForceState {
     /// Largest `e = F_R / (mu N)` over the wheelsets.
     pub max_creep_ratio: f64,
-    /// Whether some flange is in contact.
+    /// Whether some flange is in contact: the linear element's flange
+    /// spring; for a profile contact (the whole-track run), some wheel
+    /// touching at more than one point, which is tread and flange but also
+    /// S1002/UIC60's two tread points near the centre (the continuation
+    /// reports it as `two_point_contact`).
     pub flange_contact: bool,
     /// A wheelset's wheel-rail forces could not be evaluated at this state
     /// (its lateral shift outside the contact table: the flange climbs or
