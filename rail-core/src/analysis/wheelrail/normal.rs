@@ -168,6 +168,19 @@ pub fn solve(contacts: &[NormalContact], w: f64, opts: NormalOptions) -> NormalS
     };
     let mut lifted = [false; 2];
     for _ in 0..30 {
+        if opts.load_transfer && lifted.iter().any(|l| *l) {
+            // A lifted wheel carries nothing: the other takes the whole load
+            // (vertical balance alone; the roll moment the rigid contact
+            // cannot balance then is the wheel lift's, reported by `lifted`).
+            let s = if lifted[0] { 1 } else { 0 };
+            let (v, dv) = side_vertical(s, d[s]);
+            let r = v - w;
+            if r.abs() <= 1e-10 * w || !(dv > 0.0) {
+                break;
+            }
+            d[s] = (d[s] - r / dv).max(0.0);
+            continue;
+        }
         if opts.load_transfer {
             let (vl, dvl) = side_vertical(0, d[0]);
             let (vr, dvr) = side_vertical(1, d[1]);
@@ -261,5 +274,37 @@ mod tests {
         c[2].gap_m = 1e-3;
         let s = solve(&c, w, NormalOptions::default());
         assert_eq!(s.normal_n[2], 0.0);
+    }
+
+    /// A flange (right wheel, 1.1 rad) whose lateral force tips the
+    /// wheelset: with a large enough creep force the left wheel lifts, and
+    /// then the right wheel alone carries the load vertically (to 1e-6 W),
+    /// the left carries nothing, and `lifted` says so. Before the lift the
+    /// roll moment balances as well.
+    #[test]
+    fn a_lifted_wheel_leaves_the_load_to_the_other() {
+        let w = 120e3;
+        let mut lifted_once = false;
+        for k in 0..40 {
+            let mut c = vec![contact(0, 0.0, 0.02, -0.75), contact(1, 0.0, 1.1, 0.72)];
+            c[1].lever_z_m = 0.5;
+            c[1].creep_y_n = -5e3 * k as f64;
+            let s = solve(&c, w, NormalOptions::default());
+            let (mut fz, mut mx) = (0.0, 0.0);
+            for (j, n) in s.normal_n.iter().enumerate() {
+                let (fy, f) = c[j].force(*n);
+                fz += f;
+                mx += c[j].lever_y_m * f - c[j].lever_z_m * fy;
+            }
+            assert!((fz + w).abs() < 1e-6 * w, "creep {}: vertical {fz} against {w} ({s:?})", c[1].creep_y_n);
+            if s.lifted[0] {
+                lifted_once = true;
+                assert_eq!(s.normal_n[0], 0.0, "{s:?}");
+                assert!(!s.lifted[1] && s.normal_n[1] > 0.0, "{s:?}");
+            } else {
+                assert!(mx.abs() < 1e-6 * w, "creep {}: roll moment {mx} ({s:?})", c[1].creep_y_n);
+            }
+        }
+        assert!(lifted_once, "no lift over the creep forces tried");
     }
 }
