@@ -36,6 +36,16 @@
 //! linear `[[wheelset]]` element) each wheel carries `W/2` vertically.
 //! A wheel whose approach would be negative has lifted: `d_s = 0`, the other
 //! carries the load, and [`NormalSolution::lifted`] says so.
+//!
+//! **Known defect.** After a wheel lifts, the two-equation Newton keeps
+//! iterating with that wheel clamped at `d = 0` and stops after 30
+//! iterations without balancing the vertical load (a flank case of the
+//! nonlinear bench: 142.6 kN against 127.5 kN). Solving the other wheel's
+//! vertical balance alone once a wheel lifts was tried and reverted: with
+//! the lift sticky, the curving equilibrium of emu17_s1002 at 600 m, 100 mm
+//! cant, 80 km/h was lost (probably a transient overshoot in an early
+//! iteration marking a wheel lifted for good; not verified). The fix must
+//! let a wheel come back.
 
 /// One contact for the normal problem.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -168,19 +178,6 @@ pub fn solve(contacts: &[NormalContact], w: f64, opts: NormalOptions) -> NormalS
     };
     let mut lifted = [false; 2];
     for _ in 0..30 {
-        if opts.load_transfer && lifted.iter().any(|l| *l) {
-            // A lifted wheel carries nothing: the other takes the whole load
-            // (vertical balance alone; the roll moment the rigid contact
-            // cannot balance then is the wheel lift's, reported by `lifted`).
-            let s = if lifted[0] { 1 } else { 0 };
-            let (v, dv) = side_vertical(s, d[s]);
-            let r = v - w;
-            if r.abs() <= 1e-10 * w || !(dv > 0.0) {
-                break;
-            }
-            d[s] = (d[s] - r / dv).max(0.0);
-            continue;
-        }
         if opts.load_transfer {
             let (vl, dvl) = side_vertical(0, d[0]);
             let (vr, dvr) = side_vertical(1, d[1]);
@@ -274,37 +271,5 @@ mod tests {
         c[2].gap_m = 1e-3;
         let s = solve(&c, w, NormalOptions::default());
         assert_eq!(s.normal_n[2], 0.0);
-    }
-
-    /// A flange (right wheel, 1.1 rad) whose lateral force tips the
-    /// wheelset: with a large enough creep force the left wheel lifts, and
-    /// then the right wheel alone carries the load vertically (to 1e-6 W),
-    /// the left carries nothing, and `lifted` says so. Before the lift the
-    /// roll moment balances as well.
-    #[test]
-    fn a_lifted_wheel_leaves_the_load_to_the_other() {
-        let w = 120e3;
-        let mut lifted_once = false;
-        for k in 0..40 {
-            let mut c = vec![contact(0, 0.0, 0.02, -0.75), contact(1, 0.0, 1.1, 0.72)];
-            c[1].lever_z_m = 0.5;
-            c[1].creep_y_n = -5e3 * k as f64;
-            let s = solve(&c, w, NormalOptions::default());
-            let (mut fz, mut mx) = (0.0, 0.0);
-            for (j, n) in s.normal_n.iter().enumerate() {
-                let (fy, f) = c[j].force(*n);
-                fz += f;
-                mx += c[j].lever_y_m * f - c[j].lever_z_m * fy;
-            }
-            assert!((fz + w).abs() < 1e-6 * w, "creep {}: vertical {fz} against {w} ({s:?})", c[1].creep_y_n);
-            if s.lifted[0] {
-                lifted_once = true;
-                assert_eq!(s.normal_n[0], 0.0, "{s:?}");
-                assert!(!s.lifted[1] && s.normal_n[1] > 0.0, "{s:?}");
-            } else {
-                assert!(mx.abs() < 1e-6 * w, "creep {}: roll moment {mx} ({s:?})", c[1].creep_y_n);
-            }
-        }
-        assert!(lifted_once, "no lift over the creep forces tried");
     }
 }
