@@ -116,16 +116,11 @@ pub fn run(a: &HuntingArgs) -> anyhow::Result<()> {
     };
     let r = hunting::run(&asm, &p, &Request { ramp, contact: a.contact.contact(), linear_step_m_s: 5.0 / 3.6 })?;
     a.export.write(&r)?;
-    std::fs::create_dir_all(&a.out).map_err(|e| anyhow::anyhow!("cannot create '{}': {e}", a.out.display()))?;
-    let csv = a.out.join("bifurcation.csv");
-    std::fs::write(&csv, rail_core::report::csv::bifurcation(&r))
-        .map_err(|e| anyhow::anyhow!("cannot write '{}': {e}", csv.display()))?;
-    let mut files = vec![csv];
-    files.extend(rail_core::report::figures::write_all(
-        &a.out,
-        vec![("bifurcation.svg".into(), rail_core::report::figures::bifurcation(&r))],
-        a.png,
-    )?);
+    let files = write_views(
+        a,
+        ("bifurcation.csv", rail_core::report::csv::bifurcation(&r)),
+        ("bifurcation.svg", rail_core::report::figures::bifurcation(&r)),
+    )?;
     if a.json {
         return print_json(&r);
     }
@@ -214,16 +209,11 @@ fn conicity_map(a: &HuntingArgs, asm: &Assembler, p: &[f64]) -> anyhow::Result<(
     };
     let r = hunting::conicity_map(asm, p, &req)?;
     a.export.write(&r)?;
-    std::fs::create_dir_all(&a.out).map_err(|e| anyhow::anyhow!("cannot create '{}': {e}", a.out.display()))?;
-    let csv = a.out.join("conicity_map.csv");
-    std::fs::write(&csv, rail_core::report::csv::conicity_map(&r))
-        .map_err(|e| anyhow::anyhow!("cannot write '{}': {e}", csv.display()))?;
-    let mut files = vec![csv];
-    files.extend(rail_core::report::figures::write_all(
-        &a.out,
-        vec![("conicity_map.svg".into(), rail_core::report::figures::conicity_map(&r))],
-        a.png,
-    )?);
+    let files = write_views(
+        a,
+        ("conicity_map.csv", rail_core::report::csv::conicity_map(&r)),
+        ("conicity_map.svg", rail_core::report::figures::conicity_map(&r)),
+    )?;
     if a.json {
         return print_json(&r);
     }
@@ -240,16 +230,11 @@ fn continuation(a: &HuntingArgs, asm: &Assembler, p: &[f64]) -> anyhow::Result<(
     let (lo, hi) = (req.spec.speeds_m_s[0], req.spec.speeds_m_s[req.spec.speeds_m_s.len() - 1]);
     let r = hunting::continuation(asm, p, &req)?;
     a.export.write(&r)?;
-    std::fs::create_dir_all(&a.out).map_err(|e| anyhow::anyhow!("cannot create '{}': {e}", a.out.display()))?;
-    let csv = a.out.join("bifurcation.csv");
-    std::fs::write(&csv, rail_core::report::csv::bifurcation_continuation(&r))
-        .map_err(|e| anyhow::anyhow!("cannot write '{}': {e}", csv.display()))?;
-    let mut files = vec![csv];
-    files.extend(rail_core::report::figures::write_all(
-        &a.out,
-        vec![("bifurcation.svg".into(), rail_core::report::figures::bifurcation_continuation(&r))],
-        a.png,
-    )?);
+    let files = write_views(
+        a,
+        ("bifurcation.csv", rail_core::report::csv::bifurcation_continuation(&r)),
+        ("bifurcation.svg", rail_core::report::figures::bifurcation_continuation(&r)),
+    )?;
     if a.json {
         return print_json(&r);
     }
@@ -306,4 +291,19 @@ fn continuation(a: &HuntingArgs, asm: &Assembler, p: &[f64]) -> anyhow::Result<(
         println!("wrote {}", f.display());
     }
     Ok(())
+}
+
+/// The CSV and the plot of one result in `--out` (and the PNG with
+/// `--png`): the files written, for the "wrote" lines.
+fn write_views(
+    a: &HuntingArgs,
+    (csv_name, csv_text): (&str, String),
+    (svg_name, plot): (&str, rail_core::plot::Plot),
+) -> anyhow::Result<Vec<PathBuf>> {
+    std::fs::create_dir_all(&a.out).map_err(|e| anyhow::anyhow!("cannot create '{}': {e}", a.out.display()))?;
+    let csv = a.out.join(csv_name);
+    std::fs::write(&csv, csv_text).map_err(|e| anyhow::anyhow!("cannot write '{}': {e}", csv.display()))?;
+    let mut files = vec![csv];
+    files.extend(rail_core::report::figures::write_all(&a.out, vec![(svg_name.into(), plot)], a.png)?);
+    Ok(files)
 }
