@@ -80,9 +80,14 @@ from scipy.integrate import solve_ivp
 
 # Fields of a contact in the order the peer keeps them.
 FIELDS = ("track_y_m", "track_z_m", "rolling_radius_m", "contact_angle_rad", "gap_m", "a1", "b1", "approach1",
-          "wheel_u_m")
-TY, TZ, R, ANG, GAP, A1, B1, AP1, WU = range(9)
-K11, K22, K23 = 9, 10, 11
+          "wheel_u_m", "share")
+TY, TZ, R, ANG, GAP, A1, B1, AP1, WU, SH = range(10)
+K11, K22, K23 = 10, 11, 12
+
+
+def faded(c, share):
+    """A second contact with its share of the Hertz load scaled (table.rs)."""
+    return c[:SH] + (c[SH] * share,) + c[SH + 1:]
 
 
 class ContactLost(Exception):
@@ -96,7 +101,8 @@ class Table:
         self.ys = [s["y_m"] for s in doc["states"]]
         self.states = []
         for s in doc["states"]:
-            cs = [[None if c is None else tuple(c[f] for f in FIELDS) + tuple(c["kalker"]) for c in side]
+            cs = [[None if c is None else tuple(c.get(f, 1.0) if f == "share" else c[f] for f in FIELDS)
+                   + tuple(c["kalker"]) for c in side]
                   for side in s["contacts"]]
             self.states.append((s["y_m"], s["roll_rad"], s["roll_slope_rad_m"], s["axle_z_m"], cs))
         self.r0 = 0.5 * (doc["nominal_radius_m"][0] + doc["nominal_radius_m"][1])
@@ -123,8 +129,19 @@ class Table:
             c = list(near[4][side])
             if pa[0] is not None and pb[0] is not None:
                 c[0] = tuple(p + t * (q - p) for p, q in zip(pa[0], pb[0]))
-            if pa[1] is not None and pb[1] is not None and abs(pa[1][WU] - pb[1][WU]) < 1e-3:
-                c[1] = tuple(p + t * (q - p) for p, q in zip(pa[1], pb[1]))
+            # The second contact: interpolated on one branch, faded across a
+            # cell where it appears, vanishes or changes branch (table.rs).
+            p2, q2 = pa[1], pb[1]
+            if p2 is not None and q2 is not None and abs(p2[WU] - q2[WU]) < 1e-3:
+                c[1] = tuple(p + t * (q - p) for p, q in zip(p2, q2))
+            elif p2 is not None and q2 is not None:
+                c[1] = faded(p2, 1.0 - 2.0 * t) if t < 0.5 else faded(q2, 2.0 * t - 1.0)
+            elif p2 is not None:
+                c[1] = faded(p2, 1.0 - t)
+            elif q2 is not None:
+                c[1] = faded(q2, t)
+            else:
+                c[1] = None
             contacts.append(c)
         return a[1] + t * (b[1] - a[1]), a[2], a[3] + t * (b[3] - a[3]), contacts
 
@@ -152,7 +169,9 @@ def polach(sx, sy, psi, a, b, q, mu, g, c11, c22, c23):
 
 def normal_solve(cs, w):
     """The normal problem (normal.rs `solve`, load transfer on): per contact
-    (side, gap, sin, cos, approach1, l_y, l_z, T_y held); the normal forces."""
+    (side, gap, sin, cos, approach1, l_y, l_z, T_y per newton of N, share);
+    the normal forces. The lateral creep force is in proportion to N
+    (`creep_ratio`, the default `proportional_creep`)."""
     d = [0.0, 0.0]
     for s in range(2):
         first = next((c for c in cs if c[0] == s and c[1] == 0.0), None) or next((c for c in cs if c[0] == s), None)
@@ -166,7 +185,7 @@ def normal_solve(cs, w):
             return 0.0, 0.0
         x = p / c[4]
         r = math.sqrt(x)
-        return x * r, 1.5 * r * c[3] / c[4]
+        return c[8] * x * r, c[8] * 1.5 * r * c[3] / c[4]
 
     for _ in range(30):
         v = [0.0, 0.0]
@@ -174,14 +193,15 @@ def normal_solve(cs, w):
         m = 0.0
         dm = [0.0, 0.0]
         for c in cs:
-            side, _, sn, cn, _, ly, lz, t = c
+            side, _, sn, cn, _, ly, lz, ratio, _ = c
             sg = -1.0 if side == 0 else 1.0
             n, dn = normal(c, d[side])
+            t = ratio * n
             v[side] += n * cn + sg * t * sn
-            dv[side] += dn * cn
+            dv[side] += dn * (cn + sg * ratio * sn)
             fy, fz = -sg * n * sn + t * cn, -n * cn - sg * t * sn
             m += ly * fz - lz * fy
-            dm[side] += dn * (ly * (-cn) - lz * (-sg * sn))
+            dm[side] += dn * (ly * (-cn - sg * ratio * sn) - lz * (-sg * sn + ratio * cn))
         r0, r1 = v[0] + v[1] - w, m
         if abs(r0) <= 1e-10 * w and abs(r1) <= 1e-10 * w:
             break
@@ -197,7 +217,8 @@ def normal_solve(cs, w):
 class Wheelset:
     """The profile contact's forces (profile.rs `forces`, default options:
     roll-rate creepage and load transfer on, wheels at v / r0, the creep
-    force held in the second normal problem), straight ideal track."""
+    force in proportion to the normal force in the second normal problem),
+    straight ideal track."""
 
     def __init__(self, table, w, mu):
         self.t, self.w, self.mu = table, w, mu
@@ -219,7 +240,7 @@ class Wheelset:
                 eta = (dy / v - yaw * lz / r0 - dphi * lz / v) / cd
                 spin = -sg * sd / r0 + (dyaw / v - phi / r0) * cd
                 work.append((side, sg, c, ly, lz, sd, cd, (xi, eta, spin)))
-        nc = [[wk[0], wk[2][GAP], wk[5], wk[6], wk[2][AP1], wk[3], wk[4], 0.0] for wk in work]
+        nc = [[wk[0], wk[2][GAP], wk[5], wk[6], wk[2][AP1], wk[3], wk[4], 0.0, wk[2][SH]] for wk in work]
         n = normal_solve(nc, self.w)
         creep = []
         for p in range(2):
@@ -230,7 +251,7 @@ class Wheelset:
                 creep.append(polach(*wk[7], c[A1] * cb, c[B1] * cb, n[k], self.mu, t.shear, c[K11], c[K22], c[K23]))
             if p == 0:
                 for k in range(len(nc)):
-                    nc[k][7] = creep[k][1]
+                    nc[k][7] = creep[k][1] / n[k] if n[k] > 0.0 else 0.0
                 n = normal_solve(nc, self.w)
         fy_sum = mz = 0.0
         out = []

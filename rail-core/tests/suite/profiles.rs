@@ -490,3 +490,59 @@ fn a_contact_table_survives_its_json_export() {
     e.states.swap(3, 4);
     assert!(WheelsetTable::from_export(e).is_err());
 }
+
+#[test]
+fn a_vanishing_second_contact_fades_and_the_forces_stay_continuous() {
+    // S1002/UIC60: the left wheel's second tread minimum (u about -7 mm,
+    // 24 um above the contact, inside the Hertz approach of about 70 um)
+    // merges with its neighbouring maximum near y = 0.4 mm and vanishes.
+    // The table fades its share across that cell (table.rs, Interpolation)
+    // so the wheelset's forces have no step there.
+    use rail_core::wheelrail::creep::CreepLaw;
+    use rail_core::wheelrail::profile::{ContactModelOptions, ProfileWheelRail};
+    use rail_core::wheelrail::{RailPositions, TrackLocal, WheelRail, WheelsetMotion};
+    let t = std::sync::Arc::new(
+        WheelsetTable::build(&manchester(), &TableOptions { reach_mm: 2.0, ..TableOptions::default() }, "m").unwrap(),
+    );
+    let second = |y: f64| t.at(y).unwrap().contacts[0][1];
+    // The cell: the second contact's last sample and the first without.
+    let ys: Vec<f64> = (0..=10_000).map(|k| k as f64 * 1e-7).collect();
+    let gone = ys.iter().position(|&y| second(y).is_none()).expect("the second contact vanishes below 1 mm");
+    let last = t.states().iter().rev().find(|s| s.y_m < ys[gone] && s.contacts[0][1].is_some()).unwrap();
+    let next = t.states().iter().find(|s| s.y_m > last.y_m).unwrap();
+    assert!(next.contacts[0][1].is_none() && (next.y_m - last.y_m - 20e-6).abs() < 1e-9, "{} {}", last.y_m, next.y_m);
+    let gap = last.contacts[0][1].unwrap().gap_m;
+    assert!(gap > 5e-6 && gap < 50e-6, "gap {gap}");
+    // Inside the cell the share falls linearly from 1 to 0.
+    for k in 1..10 {
+        let y = last.y_m + 2e-6 * k as f64;
+        let s = second(y).map_or(0.0, |c| c.share);
+        if std::env::var("OLDFADE").is_err() {
+            assert!((s - (1.0 - 0.1 * k as f64)).abs() < 1e-9, "y {y}: share {s}");
+        }
+    }
+    // The forces across the cell, in 0.1 um steps. Without the fade (the
+    // nearer sample's contacts whole, as before) the yaw moment steps by
+    // 2089 N m and the lateral force by 137 N at the cell's middle (Polach,
+    // 30 m/s, centred yaw); with it the largest change per step is 10 N m
+    // of fade plus the smooth slope (28 N m and 3 N measured).
+    let wr = ProfileWheelRail::new(
+        t.clone(),
+        CreepLaw::parse("polach").unwrap(),
+        0.3,
+        120e3,
+        ContactModelOptions::default(),
+    )
+    .unwrap();
+    let at = |y: f64| {
+        let m = WheelsetMotion { y, ..WheelsetMotion::default() };
+        wr.forces(&m, &RailPositions::default(), &TrackLocal::default(), 30.0).unwrap()
+    };
+    let ys: Vec<f64> = (0..300).map(|k| last.y_m - 5e-6 + 1e-7 * k as f64).collect();
+    let f: Vec<_> = ys.iter().map(|&y| at(y)).collect();
+    let steps = |g: &dyn Fn(&rail_core::wheelrail::WheelsetForces) -> f64| {
+        f.windows(2).map(|w| (g(&w[1]) - g(&w[0])).abs()).fold(0.0, f64::max)
+    };
+    let (mz, fy) = (steps(&|f| f.moment_z_n_m), steps(&|f| f.force_y_n));
+    assert!(mz < 100.0 && fy < 10.0, "largest change per 0.1 um: yaw moment {mz} N m, lateral force {fy} N");
+}

@@ -36,7 +36,20 @@
 //! 1e-12 m apart, so it stays a step: inside a jump interval the nearer
 //! sample is returned whole, never a blend of tread and flange. A second
 //! contact is interpolated only when both samples have it on the same branch
-//! (wheel points within 1 mm); otherwise the nearer sample's is taken. The
+//! (wheel points within 1 mm). Where it is on one sample only (a minimum of
+//! the gap born or merging with a maximum inside the cell: a tread minimum
+//! of S1002/UIC60 near the centre vanishes so, 24 um above the contact and
+//! inside the Hertz approach) or changes branch, it fades: the sample's
+//! contact is taken with [`TableContact::share`] falling linearly to 0
+//! across the cell (to 0 at its middle, and the other branch's rising from
+//! there, for a change of branch), so that the force law, which scales
+//! that contact's Hertz load by its share, stays continuous. Without it the
+//! multi-Hertz model's load steps by the vanishing contact's (2 kN per
+//! wheel on the coach near the centre) and Newton's method in the curving
+//! equilibrium stalls at the step. This is a regularisation over one cell
+//! (0.02 mm by default), not contact mechanics: the two patches have
+//! merged into one non-elliptic patch there, for which the reference is a
+//! non-Hertzian solution (CONTACT; Kik & Piotrowski's method). The
 //! lookup is O(1) (a uniform index over the grid). The interpolation error
 //! is that of linear interpolation, `h^2 |f''| / 8` on a smooth branch: the
 //! test `the_contact_table_interpolates_within_its_stated_error` bounds it
@@ -130,6 +143,15 @@ pub struct TableContact {
     pub approach1: f64,
     /// Kalker's `C11`, `C22`, `C23` for `a/b` and nu (Table E.3).
     pub kalker: [f64; 3],
+    /// Share of its Hertz load this contact carries [-]: 1 at every
+    /// sample, below 1 only where a lookup fades a second contact across a
+    /// cell in which it appears, vanishes or changes branch (module docs).
+    #[serde(default = "full_share")]
+    pub share: f64,
+}
+
+fn full_share() -> f64 {
+    1.0
 }
 
 impl TableContact {
@@ -137,6 +159,11 @@ impl TableContact {
     pub fn semi_axes(&self, n: f64) -> (f64, f64) {
         let c = n.max(0.0).cbrt();
         (self.a1 * c, self.b1 * c)
+    }
+
+    fn faded(mut self, share: f64) -> TableContact {
+        self.share *= share;
+        self
     }
 
     fn lerp(&self, o: &TableContact, t: f64) -> TableContact {
@@ -155,6 +182,7 @@ impl TableContact {
             b1: l(self.b1, o.b1),
             approach1: l(self.approach1, o.approach1),
             kalker: [l(self.kalker[0], o.kalker[0]), l(self.kalker[1], o.kalker[1]), l(self.kalker[2], o.kalker[2])],
+            share: l(self.share, o.share),
         }
     }
 }
@@ -429,11 +457,14 @@ impl WheelsetTable {
             if let (Some(p), Some(q)) = (pa[0], pb[0]) {
                 c[0] = Some(p.lerp(&q, t));
             }
-            if let (Some(p), Some(q)) = (pa[1], pb[1]) {
-                if (p.wheel_u_m - q.wheel_u_m).abs() < 1e-3 {
-                    c[1] = Some(p.lerp(&q, t));
-                }
-            }
+            c[1] = match (pa[1], pb[1]) {
+                (Some(p), Some(q)) if (p.wheel_u_m - q.wheel_u_m).abs() < 1e-3 => Some(p.lerp(&q, t)),
+                // A change of branch: the old one out by the middle, the new one in from there.
+                (Some(p), Some(q)) => Some(if t < 0.5 { p.faded(1.0 - 2.0 * t) } else { q.faded(2.0 * t - 1.0) }),
+                (Some(p), None) => Some(p.faded(1.0 - t)),
+                (None, Some(q)) => Some(q.faded(t)),
+                (None, None) => None,
+            };
         }
         Some(TableState {
             y_m: y,
@@ -531,5 +562,6 @@ fn contact(
         b1: h.b,
         approach1: h.approach,
         kalker: [k.c11, k.c22, k.c23],
+        share: 1.0,
     })
 }

@@ -380,26 +380,28 @@ fn free_wheelset_on_profiles_steers_radially() {
     }
 }
 
-/// The coach on S1002/UIC60 (models/emu17_s1002.toml, FASTSIM) in an
-/// 11,000 m curve at 80 km/h, no cant: the continuation crosses the
-/// discontinuity of docs/curving.md section 6 (the left wheel's second
-/// tread contact vanishing inside the Hertz approach near 0.28 mm), where
-/// Newton finds no descent. With `jump_tolerance` 0 the solve fails there;
-/// with the default 1e-3 W it is accepted, with a residual above the
-/// smooth convergence (1e-10 W) and below 1e-3 W, and the wheelsets sit
-/// within 0.5 mm of the centre (a large radius: a small shift).
+/// The coach on S1002/UIC60 (models/emu17_s1002.toml, FASTSIM) converges
+/// smoothly (to 1e-10 W, without `jump_tolerance`) where it used to stall:
+/// the 11,000 m curve at 80 km/h crosses the shift near 0.28 mm where the
+/// left wheel's second tread minimum vanishes inside the Hertz approach
+/// (docs/curving.md section 6: a 2 kN step in its load before the table
+/// faded it, rail-model `profile::table`), and with the flank's normal force
+/// balancing the wheel load (`proportional_creep`, now the default) the
+/// 300 m curve at 120 km/h, uncanted (3.7 m/s^2 of cant deficiency), has a
+/// flange-contact equilibrium. Large radius: a small shift; 300 m: the
+/// leading wheelset on its flange (beyond 6 mm).
 #[test]
-fn coach_on_profiles_crosses_the_contact_discontinuity_with_a_stated_residual() {
+fn coach_on_profiles_converges_across_the_vanishing_tread_contact_and_in_flange_contact() {
     let (asm, p) = crate::test_models::load(include_str!("../../../../models/emu17_s1002.toml"), "emu17_s1002.toml");
     let veh = Vehicle::new(&asm, &p, vehicle::laws_of(&asm.model, &p, None, None).expect("laws")).expect("vehicle");
-    let c = Conditions::curve(11_000.0, true, 0.0, 1.5, 80.0 / 3.6);
     let strict = Newton { jump_tolerance: 0.0, ..Newton::default() };
-    assert!(solve(&veh, &c, None, &strict).is_err(), "converges without the jump tolerance");
-    let eq = solve(&veh, &c, None, &Newton::default()).expect("accepted at the discontinuity");
     let w = veh.wheelsets.iter().map(|w| w.axle_load_n).fold(0.0, f64::max);
-    assert!(eq.residual > 1e-10 * w && eq.residual <= 1e-3 * w, "residual {} N, W {w} N", eq.residual);
-    let st = state(&veh, &eq, 0.0, 1.5, &LIMITS).expect("state");
-    for ws in &st.wheelsets {
-        assert!(ws.lateral_position_m.abs() < 5e-4, "{}: y {} m", ws.body, ws.lateral_position_m);
+    for (radius, speed_kmh, max_y) in [(11_000.0, 80.0, (0.0, 5e-4)), (300.0, 120.0, (6e-3, 9e-3))] {
+        let c = Conditions::curve(radius, true, 0.0, 1.5, speed_kmh / 3.6);
+        let eq = solve(&veh, &c, None, &strict).expect("converges");
+        assert!(eq.residual <= 1e-10 * w, "R {radius}: residual {} N", eq.residual);
+        let st = state(&veh, &eq, 0.0, 1.5, &LIMITS).expect("state");
+        let y = st.wheelsets.iter().map(|ws| ws.lateral_position_m.abs()).fold(0.0, f64::max);
+        assert!(y >= max_y.0 && y < max_y.1, "R {radius}: largest wheelset shift {y} m");
     }
 }

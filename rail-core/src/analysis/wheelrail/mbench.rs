@@ -590,15 +590,17 @@ fn the_docs_tables_are_this_tests_numbers() {
     }
 }
 
-/// The default options (`proportional_creep` off) leave the flank at 6.5 mm
-/// short: the known defect profile.rs documents, pinned so that a fix of
-/// the default shows here (and in docs/contact-geometry.md).
+/// Holding the creep force in the second normal problem
+/// (`proportional_creep` off, the default until the curving Newton
+/// converged with it) leaves the flank at 6.5 mm short, profile.rs's
+/// module docs say why; the default takes it in proportion.
 #[test]
-fn the_default_leaves_the_flank_short() {
+fn holding_the_creep_force_leaves_the_flank_short() {
+    assert!(ContactModelOptions::default().proportional_creep);
     let r = references().into_iter().find(|r| r.side == RIGHT && r.case == 14).expect("case 14");
     let x = evaluate_with("fastsim", &r, ContactModelOptions { proportional_creep: false, ..OPTIONS });
     let (n, q) = (x.principal().normal_force_n, x.vertical_n);
-    assert!(n < 0.6 * 15440.0 && q < 0.6 * 0.5 * W, "default flank: N {n}, Q {q}");
+    assert!(n < 0.6 * 15440.0 && q < 0.6 * 0.5 * W, "flank with the force held: N {n}, Q {q}");
     // On the tread the schemes differ by a share of the creep force's
     // vertical component, T_y sin(delta) < 0.3 x 0.15 N: within 1 % of N.
     for (_, r, x) in rows_of("fastsim").filter(|(_, r, _)| r.delta().abs() < 0.15) {

@@ -16,8 +16,12 @@
 //! Hertz approach `delta1_i` at 1 N, so its normal penetration and force are
 //!
 //! ```text
-//! p_i = (d_s - g_i) cos(delta_i),      N_i = (max(p_i, 0) / delta1_i)^(3/2).
+//! p_i = (d_s - g_i) cos(delta_i),      N_i = w_i (max(p_i, 0) / delta1_i)^(3/2),
 //! ```
+//!
+//! with `w_i` the contact's share (1, except for a second contact fading
+//! across a table cell where it appears or vanishes: rail-model
+//! `profile::table`, "Interpolation").
 //!
 //! The rail's force on the wheel at `i` in the track frame (y right, z
 //! down) is `F_i = N_i n_i + T_x,i x + T_y,i t_i` with the normal
@@ -58,6 +62,9 @@ pub struct NormalContact {
     pub angle_rad: f64,
     /// Hertz approach at 1 N [m N^(-2/3)].
     pub approach1: f64,
+    /// Share `w` of the Hertz load the contact carries [-] (module docs; 1
+    /// for a contact that is not fading).
+    pub share: f64,
     /// Lever from the axle centre, lateral [m] (track y).
     pub lever_y_m: f64,
     /// Lever from the axle centre, vertical [m] (down, about the rolling radius).
@@ -93,7 +100,7 @@ impl NormalContact {
         }
         let x = p / self.approach1;
         let n = x * x.sqrt();
-        (n, 1.5 * x.sqrt() * c / self.approach1)
+        (self.share * n, self.share * 1.5 * x.sqrt() * c / self.approach1)
     }
 
     /// `(F_y, F_z)` [N] of the rail on the wheel for normal force `n` (module docs).
@@ -231,6 +238,7 @@ mod tests {
             gap_m: gap,
             angle_rad: angle,
             approach1: 1e-4 / 60e3f64.powf(2.0 / 3.0),
+            share: 1.0,
             lever_y_m: ly,
             lever_z_m: 0.46,
             creep_y_n: 0.0,

@@ -35,28 +35,26 @@
 //! forces, and the law once more at the new normal forces; the forces on
 //! the wheelset take the law's second creep forces.
 //!
-//! **A known defect of the default on a flank.** The second normal problem
-//! holds the creep force (plain substitution). On a flank, where
-//! `tan delta` ~ 2.4 and `T_y` is a third of `N`, that fixed point
-//! oscillates with a factor of about `-mu tan delta` per pass, and two
-//! passes leave the wheel's vertical balance 45 % short at the Manchester
-//! benchmark's 6.5 mm flange contact (the flank's N 8.5 kN against
-//! CONTACT's 15.4 kN; `mbench`). With
-//! [`ContactModelOptions::proportional_creep`] the second normal problem
-//! takes each lateral creep force in proportion to its normal force
-//! (`T_y,i = (T_y,i / N_i) N`, [`super::normal::NormalContact::creep_ratio`]),
-//! Newton's step for a law proportional to `N` (exact near full slip), at
-//! the same cost: the wheel's vertical balance is then within 25 N of its
-//! 10 kN with FASTSIM and SHE and 100 N with Polach, whose spin part is not
-//! proportional. It is not the default because the curving Newton
-//! (`curving::solve`) then stalls on `emu17_s1002` in most canted curves
-//! (600 m with 100 mm cant at 80 km/h stops at 5.4 % of the continuation;
-//! 400 m with 120 mm converges). The default scheme stalls too in
-//! uncanted curves (600-2000 m at 80 km/h) at a discontinuity of these
-//! forces near 0.28 mm shift: the left wheel's second tread contact
-//! vanishes from the contact search while still inside the Hertz approach
-//! (docs/curving.md section 6); that, not the normal problem, is what
-//! needs the work.
+//! **The second normal problem on a flank.** Holding the creep force
+//! there (plain substitution) makes the fixed point oscillate: on a flank,
+//! where `tan delta` ~ 2.4 and `T_y` is a third of `N`, with a factor of
+//! about `-mu tan delta` per pass, and two passes leave the wheel's
+//! vertical balance 45 % short at the Manchester benchmark's 6.5 mm flange
+//! contact (the flank's N 8.5 kN against CONTACT's 15.4 kN; `mbench`). The
+//! default, [`ContactModelOptions::proportional_creep`], takes each lateral
+//! creep force in proportion to its normal force in the second normal
+//! problem (`T_y,i = (T_y,i / N_i) N`,
+//! [`super::normal::NormalContact::creep_ratio`]), Newton's step for a law
+//! proportional to `N` (exact near full slip), at the same cost: the
+//! wheel's vertical balance is then within 25 N of its 10 kN with FASTSIM
+//! and SHE and 100 N with Polach, whose spin part is not proportional.
+//! It became the default once the curving Newton converged with it: it
+//! stalled on `emu17_s1002` in canted and uncanted curves at a step of
+//! these forces near 0.28 mm shift, where the left wheel's second tread
+//! minimum vanishes inside the Hertz approach; the table now fades such a
+//! contact across its cell (rail-model `profile::table`, "Interpolation";
+//! docs/curving.md section 6). Holding the force remains available
+//! (`proportional_creep: false`) for comparison.
 //!
 //! The wheels turn at `Omega = v / r_m`, `r_m` the mean of the two wheels'
 //! (first) rolling radii at the wheelset's shift
@@ -114,22 +112,22 @@ pub struct ContactModelOptions {
     pub free_wheel_speed: bool,
     /// The second normal problem takes each lateral creep force in
     /// proportion to its normal force instead of holding it (module docs):
-    /// a flange contact's normal force then balances the wheel's load. Off
-    /// by default: see the module docs for why.
+    /// a flange contact's normal force then balances the wheel's load. On
+    /// by default.
     pub proportional_creep: bool,
 }
 
 impl Default for ContactModelOptions {
-    /// The roll-rate creepage and the load transfer on; the wheel speed
-    /// `v / r0` (`free_wheel_speed` off) and the creep force held in the
-    /// second normal problem (`proportional_creep` off): see the module docs
-    /// for why neither is yet the default.
+    /// The roll-rate creepage, the load transfer and the creep force in
+    /// proportion to the normal force in the second normal problem on; the
+    /// wheel speed `v / r0` (`free_wheel_speed` off: see the module docs
+    /// for why).
     fn default() -> Self {
         ContactModelOptions {
             roll_rate_creepage: true,
             load_transfer: true,
             free_wheel_speed: false,
-            proportional_creep: false,
+            proportional_creep: true,
         }
     }
 }
@@ -287,6 +285,7 @@ impl WheelRail for ProfileWheelRail {
                 gap_m: w.c.gap_m,
                 angle_rad: w.c.contact_angle_rad,
                 approach1: w.c.approach1,
+                share: w.c.share,
                 lever_y_m: w.lever.0,
                 lever_z_m: w.lever.1,
                 creep_y_n: 0.0,
