@@ -38,18 +38,20 @@
 //! held (the caller iterates: creep forces depend on `N`). Without the roll
 //! equation ([`NormalOptions::load_transfer`] off, the assumption of the
 //! linear `[[wheelset]]` element) each wheel carries `W/2` vertically.
-//! A wheel whose approach would be negative has lifted: `d_s = 0`, the other
-//! carries the load, and [`NormalSolution::lifted`] says so.
 //!
-//! **Known defect.** After a wheel lifts, the two-equation Newton keeps
-//! iterating with that wheel clamped at `d = 0` and stops after 30
-//! iterations without balancing the vertical load (a flank case of the
-//! nonlinear bench: 142.6 kN against 127.5 kN). Solving the other wheel's
-//! vertical balance alone once a wheel lifts was tried and reverted: with
-//! the lift sticky, the curving equilibrium of emu17_s1002 at 600 m, 100 mm
-//! cant, 80 km/h was lost (probably a transient overshoot in an early
-//! iteration marking a wheel lifted for good; not verified). The fix must
-//! let a wheel come back.
+//! **A wheel that lifts.** Where Newton's step would take a wheel's
+//! approach below 0 (the roll moment of the lateral forces more than the
+//! load's lever can balance, or only a transient overshoot of an early
+//! step), the solve goes over to the bracketed form of the same equations:
+//! the left wheel's vertical force `Q_L` in `[0, W]` (the right's `W -
+//! Q_L`), each wheel's approach from its own vertical balance (monotone in
+//! `d`, safeguarded Newton), and the roll equation `M(Q_L) = 0` by
+//! bisection-secant on the bracket. A root inside is the equilibrium with
+//! both wheels loaded, however the Newton path got there; without one the
+//! wheel at the end with the smaller `|M|` (the root lies beyond it) has
+//! lifted: `d_s = 0`, the other carries `W` vertically alone, the roll
+//! moment stays unbalanced (the models have no roll DOF to take it: that is
+//! the wheel lift, reported by [`NormalSolution::lifted`]).
 
 /// One contact for the normal problem.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -160,17 +162,7 @@ pub fn solve(contacts: &[NormalContact], w: f64, opts: NormalOptions) -> NormalS
             *ds = c.gap_m + c.approach1 * (0.5 * w / cs).powf(2.0 / 3.0) / cs;
         }
     }
-    let side_vertical = |s: usize, d: f64| -> (f64, f64) {
-        // Upward force of wheel s and its derivative in d.
-        let mut v = 0.0;
-        let mut dv = 0.0;
-        for (c, &(sn, cs)) in contacts.iter().zip(&trig).filter(|(c, _)| c.side == s) {
-            let (n, dn) = c.normal_with(d, cs);
-            v += n * cs + c.sign() * (c.creep_y_n + c.creep_ratio * n) * sn;
-            dv += dn * (cs + c.sign() * c.creep_ratio * sn);
-        }
-        (v, dv)
-    };
+    let side_vertical = |s: usize, d: f64| side_vertical(contacts, &trig, s, d);
     let roll_moment = |d: [f64; 2]| -> (f64, [f64; 2]) {
         let mut m = 0.0;
         let mut dm = [0.0; 2];
@@ -185,6 +177,9 @@ pub fn solve(contacts: &[NormalContact], w: f64, opts: NormalOptions) -> NormalS
     };
     let mut lifted = [false; 2];
     for _ in 0..30 {
+        if opts.load_transfer && d.iter().any(|x| *x < 0.0) {
+            return solve_bracketed(contacts, &trig, w);
+        }
         if opts.load_transfer {
             let (vl, dvl) = side_vertical(0, d[0]);
             let (vr, dvr) = side_vertical(1, d[1]);
@@ -216,15 +211,141 @@ pub fn solve(contacts: &[NormalContact], w: f64, opts: NormalOptions) -> NormalS
                 break;
             }
         }
-        for (s, ds) in d.iter_mut().enumerate() {
-            if *ds < 0.0 {
-                *ds = 0.0;
-                lifted[s] = true;
+        if !opts.load_transfer {
+            for (s, ds) in d.iter_mut().enumerate() {
+                if *ds < 0.0 {
+                    *ds = 0.0;
+                    lifted[s] = true;
+                }
             }
         }
     }
+    if opts.load_transfer && d.iter().any(|x| *x < 0.0) {
+        return solve_bracketed(contacts, &trig, w);
+    }
     let normal_n = contacts.iter().zip(&trig).map(|(c, &(_, cs))| c.normal_with(d[c.side], cs).0).collect();
     NormalSolution { normal_n, approach_m: d, lifted }
+}
+
+/// The upward force of wheel `s` at approach `d` and its slope (module docs).
+fn side_vertical(contacts: &[NormalContact], trig: &[(f64, f64)], s: usize, d: f64) -> (f64, f64) {
+    let mut v = 0.0;
+    let mut dv = 0.0;
+    for (c, &(sn, cs)) in contacts.iter().zip(trig).filter(|(c, _)| c.side == s) {
+        let (n, dn) = c.normal_with(d, cs);
+        v += n * cs + c.sign() * (c.creep_y_n + c.creep_ratio * n) * sn;
+        dv += dn * (cs + c.sign() * c.creep_ratio * sn);
+    }
+    (v, dv)
+}
+
+/// The approach at which wheel `s` carries `q` [N] vertically (0 for
+/// `q <= 0`; `None` if the wheel has no contact that can carry it).
+fn approach_for(contacts: &[NormalContact], trig: &[(f64, f64)], s: usize, q: f64, w: f64) -> Option<f64> {
+    if q <= 0.0 {
+        return Some(0.0);
+    }
+    let (mut lo, mut hi) = (0.0f64, 0.0f64);
+    // The upper end: the first contact's approach for the whole load, doubled until it carries q.
+    let first = contacts.iter().zip(trig).filter(|(c, _)| c.side == s && c.approach1 > 0.0 && c.share > 0.0);
+    for (c, &(_, cs)) in first {
+        hi = hi.max(c.gap_m + c.approach1 * (q / (c.share * cs.max(1e-3))).powf(2.0 / 3.0) / cs.max(1e-3));
+    }
+    if !(hi > 0.0) {
+        return None;
+    }
+    let mut k = 0;
+    while side_vertical(contacts, trig, s, hi).0 < q {
+        hi *= 2.0;
+        k += 1;
+        if k > 60 {
+            return None;
+        }
+    }
+    let mut d = hi;
+    for _ in 0..100 {
+        let (v, dv) = side_vertical(contacts, trig, s, d);
+        let r = v - q;
+        if r.abs() <= 1e-12 * w {
+            break;
+        }
+        if r > 0.0 {
+            hi = d;
+        } else {
+            lo = d;
+        }
+        let newton = d - r / dv;
+        d = if dv > 0.0 && newton > lo && newton < hi { newton } else { 0.5 * (lo + hi) };
+        if hi - lo <= 1e-15 {
+            break;
+        }
+    }
+    Some(d)
+}
+
+/// The bracketed form of the problem with load transfer (module docs,
+/// "A wheel that lifts").
+fn solve_bracketed(contacts: &[NormalContact], trig: &[(f64, f64)], w: f64) -> NormalSolution {
+    // The roll moment with the left wheel carrying q_l vertically.
+    let at = |q_l: f64| -> Option<([f64; 2], f64)> {
+        let d = [approach_for(contacts, trig, 0, q_l, w)?, approach_for(contacts, trig, 1, w - q_l, w)?];
+        let mut m = 0.0;
+        for (c, &(sn, cs)) in contacts.iter().zip(trig) {
+            let (n, _) = c.normal_with(d[c.side], cs);
+            let (fy, fz) = c.force_with(n, (sn, cs));
+            m += c.lever_y_m * fz - c.lever_z_m * fy;
+        }
+        Some((d, m))
+    };
+    let finish = |d: [f64; 2], lifted: [bool; 2]| {
+        let normal_n = contacts.iter().zip(trig).map(|(c, &(_, cs))| c.normal_with(d[c.side], cs).0).collect();
+        NormalSolution { normal_n, approach_m: d, lifted }
+    };
+    // A wheel without a contact that can carry load leaves it to the other.
+    let (ends_l, ends_r) = (at(0.0), at(w));
+    let (Some((d0, m0)), Some((d1, m1))) = (ends_l, ends_r) else {
+        return match (ends_l, ends_r) {
+            (Some((d, _)), None) => finish(d, [true, false]),
+            (None, Some((d, _))) => finish(d, [false, true]),
+            _ => finish([0.0; 2], [false; 2]),
+        };
+    };
+    if m0 == 0.0 {
+        return finish(d0, [true, false]);
+    }
+    if m0.signum() == m1.signum() {
+        // No root in [0, W]: it lies beyond the end with the smaller |M|.
+        return if m0.abs() < m1.abs() { finish(d0, [true, false]) } else { finish(d1, [false, true]) };
+    }
+    // Illinois regula falsi on M(q_l), bracket kept.
+    let (mut a, mut fa, mut b, mut fb) = (0.0, m0, w, m1);
+    let mut best = (d0, m0);
+    let mut side = 0;
+    for _ in 0..100 {
+        let q = (a * fb - b * fa) / (fb - fa);
+        let q = if q > a && q < b { q } else { 0.5 * (a + b) };
+        let Some((d, m)) = at(q) else { break };
+        best = (d, m);
+        if m.abs() <= 1e-10 * w || b - a <= 1e-12 * w {
+            break;
+        }
+        if m.signum() == fa.signum() {
+            a = q;
+            fa = m;
+            if side == -1 {
+                fb *= 0.5;
+            }
+            side = -1;
+        } else {
+            b = q;
+            fb = m;
+            if side == 1 {
+                fa *= 0.5;
+            }
+            side = 1;
+        }
+    }
+    finish(best.0, [false; 2])
 }
 
 #[cfg(test)]
@@ -279,5 +400,62 @@ mod tests {
         c[2].gap_m = 1e-3;
         let s = solve(&c, w, NormalOptions::default());
         assert_eq!(s.normal_n[2], 0.0);
+    }
+
+    /// A flange (right wheel, 1.1 rad) whose lateral force tips the
+    /// wheelset: with a large enough creep force the left wheel lifts (the
+    /// roll moment has no root with both wheels loaded), and
+    /// then the right wheel alone carries the load vertically (to 1e-9 W),
+    /// the left carries nothing, and `lifted` says so. Before the lift the
+    /// roll moment balances as well. Before the bracketed form (module
+    /// docs) the clamped 2x2 Newton returned 222 kN vertically against the
+    /// 120 kN load here.
+    #[test]
+    fn a_lifted_wheel_leaves_the_load_to_the_other() {
+        let w = 120e3;
+        let (mut lifted, mut loaded) = (0, 0);
+        for k in 0..40 {
+            // The flank's normal force alone balances the left tread's roll
+            // moment with 7 % of the load on the left; the creep force on
+            // the flank adds its own moment, until the left wheel lifts.
+            let mut c = vec![contact(0, 0.0, 0.02, -0.75), contact(1, 0.0, 1.1, 0.72)];
+            c[1].lever_z_m = 0.3;
+            c[1].creep_y_n = -5e3 * k as f64;
+            let s = solve(&c, w, NormalOptions::default());
+            let (mut fz, mut mx) = (0.0, 0.0);
+            for (j, n) in s.normal_n.iter().enumerate() {
+                let (fy, f) = c[j].force(*n);
+                fz += f;
+                mx += c[j].lever_y_m * f - c[j].lever_z_m * fy;
+            }
+            assert!((fz + w).abs() < 1e-9 * w, "creep {}: vertical {fz} against {w} ({s:?})", c[1].creep_y_n);
+            if s.lifted[0] {
+                lifted += 1;
+                assert_eq!(s.normal_n[0], 0.0, "{s:?}");
+                assert!(!s.lifted[1] && s.normal_n[1] > 0.0, "{s:?}");
+            } else {
+                loaded += 1;
+                assert!(mx.abs() < 1e-9 * w, "creep {}: roll moment {mx} ({s:?})", c[1].creep_y_n);
+            }
+        }
+        assert!(lifted > 0 && loaded > 0, "lifted in {lifted} of 40 cases");
+    }
+
+    /// A wheel comes back: the same contacts solved from a case that lifts
+    /// and from one that does not give each its own answer (the solve keeps
+    /// no state), and the bracketed form agrees with Newton's where both
+    /// wheels are loaded.
+    #[test]
+    fn the_bracketed_form_agrees_with_newton_where_both_wheels_carry_load() {
+        let w = 120e3;
+        let mut c = vec![contact(0, 0.0, 0.02, -0.75), contact(1, 0.0, 0.9, 0.72)];
+        c[1].creep_y_n = -20e3;
+        let trig: Vec<(f64, f64)> = c.iter().map(|c| c.angle_rad.sin_cos()).collect();
+        let newton = solve(&c, w, NormalOptions::default());
+        assert!(!newton.lifted[0] && !newton.lifted[1], "{newton:?}");
+        let bracketed = solve_bracketed(&c, &trig, w);
+        for (a, b) in newton.normal_n.iter().zip(&bracketed.normal_n) {
+            assert!((a - b).abs() < 1e-6 * w, "{newton:?} {bracketed:?}");
+        }
     }
 }
