@@ -167,27 +167,138 @@ def polach(sx, sy, psi, a, b, q, mu, g, c11, c22, c23):
     return -f * sx / sc, -f * sy / sc + fys
 
 
+def _normal(c, ds):
+    """N(d) and dN/dd of one contact (normal.rs `normal_with`)."""
+    p = (ds - c[1]) * c[3]
+    if p <= 0.0 or c[4] <= 0.0:
+        return 0.0, 0.0
+    x = p / c[4]
+    r = math.sqrt(x)
+    return c[8] * x * r, c[8] * 1.5 * r * c[3] / c[4]
+
+
+def _side_vertical(cs, s, ds):
+    v = dv = 0.0
+    for c in cs:
+        if c[0] != s:
+            continue
+        sg = -1.0 if s == 0 else 1.0
+        n, dn = _normal(c, ds)
+        v += n * c[3] + sg * c[7] * n * c[2]
+        dv += dn * (c[3] + sg * c[7] * c[2])
+    return v, dv
+
+
+def _roll_moment(cs, d):
+    m = 0.0
+    for c in cs:
+        side, _, sn, cn, _, ly, lz, ratio, _ = c
+        sg = -1.0 if side == 0 else 1.0
+        n, _ = _normal(c, d[side])
+        t = ratio * n
+        m += ly * (-n * cn - sg * t * sn) - lz * (-sg * n * sn + t * cn)
+    return m
+
+
+def _approach_for(cs, s, q, w):
+    """normal.rs `approach_for`: the approach at which wheel s carries q."""
+    if q <= 0.0:
+        return 0.0
+    lo = hi = 0.0
+    for c in cs:
+        if c[0] == s and c[4] > 0.0 and c[8] > 0.0:
+            cn = max(c[3], 1e-3)
+            hi = max(hi, c[1] + c[4] * (q / (c[8] * cn)) ** (2.0 / 3.0) / cn)
+    if not hi > 0.0:
+        return None
+    k = 0
+    while _side_vertical(cs, s, hi)[0] < q:
+        hi *= 2.0
+        k += 1
+        if k > 60:
+            return None
+    d = hi
+    for _ in range(100):
+        v, dv = _side_vertical(cs, s, d)
+        r = v - q
+        if abs(r) <= 1e-12 * w:
+            break
+        if r > 0.0:
+            hi = d
+        else:
+            lo = d
+        newton = d - r / dv if dv != 0.0 else float("nan")
+        d = newton if dv > 0.0 and lo < newton < hi else 0.5 * (lo + hi)
+        if hi - lo <= 1e-15:
+            break
+    return d
+
+
+def _solve_bracketed(cs, w):
+    """normal.rs `solve_bracketed`: Q_L in [0, W], M(Q_L) = 0 (normal forces)."""
+    def at(q_l):
+        a, b = _approach_for(cs, 0, q_l, w), _approach_for(cs, 1, w - q_l, w)
+        if a is None or b is None:
+            return None
+        return [a, b], _roll_moment(cs, [a, b])
+
+    def finish(d):
+        return [_normal(c, d[c[0]])[0] for c in cs]
+
+    e0, e1 = at(0.0), at(w)
+    if e0 is None or e1 is None:
+        if e0 is not None:
+            return finish(e0[0])
+        if e1 is not None:
+            return finish(e1[0])
+        return finish([0.0, 0.0])
+    (d0, m0), (d1, m1) = e0, e1
+    if m0 == 0.0:
+        return finish(d0)
+    if math.copysign(1.0, m0) == math.copysign(1.0, m1):
+        return finish(d0) if abs(m0) < abs(m1) else finish(d1)
+    a, fa, b, fb = 0.0, m0, w, m1
+    best = d0
+    side = 0
+    for _ in range(100):
+        q = (a * fb - b * fa) / (fb - fa)
+        if not a < q < b:
+            q = 0.5 * (a + b)
+        r = at(q)
+        if r is None:
+            break
+        d, m = r
+        best = d
+        if abs(m) <= 1e-10 * w or b - a <= 1e-12 * w:
+            break
+        if math.copysign(1.0, m) == math.copysign(1.0, fa):
+            a, fa = q, m
+            if side == -1:
+                fb *= 0.5
+            side = -1
+        else:
+            b, fb = q, m
+            if side == 1:
+                fa *= 0.5
+            side = 1
+    return finish(best)
+
+
 def normal_solve(cs, w):
     """The normal problem (normal.rs `solve`, load transfer on): per contact
     (side, gap, sin, cos, approach1, l_y, l_z, T_y per newton of N, share);
     the normal forces. The lateral creep force is in proportion to N
-    (`creep_ratio`, the default `proportional_creep`)."""
+    (`creep_ratio`, the default `proportional_creep`); where Newton's step
+    takes a wheel's approach below 0, the bracketed form (a wheel that lifts)."""
     d = [0.0, 0.0]
     for s in range(2):
         first = next((c for c in cs if c[0] == s and c[1] == 0.0), None) or next((c for c in cs if c[0] == s), None)
         if first is not None:
             c = max(first[3], 1e-3)
             d[s] = first[1] + first[4] * (0.5 * w / c) ** (2.0 / 3.0) / c
-
-    def normal(c, ds):
-        p = (ds - c[1]) * c[3]
-        if p <= 0.0 or c[4] <= 0.0:
-            return 0.0, 0.0
-        x = p / c[4]
-        r = math.sqrt(x)
-        return c[8] * x * r, c[8] * 1.5 * r * c[3] / c[4]
-
     for _ in range(30):
+        if d[0] < 0.0 or d[1] < 0.0:
+            return _solve_bracketed(cs, w)
         v = [0.0, 0.0]
         dv = [0.0, 0.0]
         m = 0.0
@@ -195,7 +306,7 @@ def normal_solve(cs, w):
         for c in cs:
             side, _, sn, cn, _, ly, lz, ratio, _ = c
             sg = -1.0 if side == 0 else 1.0
-            n, dn = normal(c, d[side])
+            n, dn = _normal(c, d[side])
             t = ratio * n
             v[side] += n * cn + sg * t * sn
             dv[side] += dn * (cn + sg * ratio * sn)
@@ -210,8 +321,9 @@ def normal_solve(cs, w):
             break
         d[0] += (-r0 * dm[1] + r1 * dv[1]) / det
         d[1] += (-r1 * dv[0] + r0 * dm[0]) / det
-        d = [max(x, 0.0) for x in d]
-    return [normal(c, d[c[0]])[0] for c in cs]
+    if d[0] < 0.0 or d[1] < 0.0:
+        return _solve_bracketed(cs, w)
+    return [_normal(c, d[c[0]])[0] for c in cs]
 
 
 class Wheelset:
