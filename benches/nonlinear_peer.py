@@ -256,7 +256,7 @@ def _solve_bracketed(cs, w):
     if m0 == 0.0:
         return finish(d0)
     if math.copysign(1.0, m0) == math.copysign(1.0, m1):
-        return finish(d0) if abs(m0) < abs(m1) else finish(d1)
+        return finish(d0) if m0 > 0.0 else finish(d1)
     a, fa, b, fb = 0.0, m0, w, m1
     best = d0
     side = 0

@@ -251,12 +251,13 @@ fn continuation(a: &HuntingArgs, asm: &Assembler, p: &[f64]) -> anyhow::Result<(
     let row = |branch: &str, q: &rail_core::simulate::continuation::BranchPoint| {
         let amp: Vec<String> = q.amplitude_m.iter().map(|x| format!("{:.3}", x * 1e3)).collect();
         println!(
-            "  {branch:>4} {:7.1} km/h  {:<12} {:>6}  amplitude [mm] {}{}",
+            "  {branch:>4} {:7.1} km/h  {:<12} {:>6}  amplitude [mm] {}{}{}",
             q.speed_m_s * 3.6,
             q.outcome.name(),
             q.frequency_hz.map(|f| format!("{f:.2} Hz")).unwrap_or_default(),
             amp.join(" "),
-            if q.two_point_contact { "  two-point" } else { "" }
+            if q.two_point_contact { "  two-point" } else { "" },
+            if q.wheel_lift { "  wheel lift" } else { "" }
         )
     };
     for q in &r.diagram.down {

@@ -166,10 +166,23 @@ fn hunting_continuation_on_profiles() {
     assert_eq!(down[0]["outcome"], "limit_cycle");
     assert!(v["contact"][0].as_str().is_some_and(|c| c.contains("s1002") && c.contains("Polach")), "{}", v["contact"]);
     let csv = std::fs::read_to_string(out.join("bifurcation.csv")).unwrap_or_default();
-    assert!(csv.starts_with("branch,speed [km/h],outcome,frequency [Hz],two_point_contact,amplitude_w [m]\n"), "{csv}");
+    assert!(
+        csv.starts_with("branch,speed [km/h],outcome,frequency [Hz],two_point_contact,wheel_lift,amplitude_w [m]\n"),
+        "{csv}"
+    );
+    // The flange cycles at 240 km/h (6.2 mm) lift a wheel (the flank's
+    // saturated creep force), the tread cycles below do not; the CSV, JSON
+    // and text say the same.
+    assert_eq!(down[0]["wheel_lift"], true, "{}", down[0]);
+    for p in down.iter().chain(up) {
+        let flange = p["amplitude_m"][0].as_f64().unwrap_or(0.0) > 5e-3;
+        assert_eq!(p["wheel_lift"], flange, "{p}");
+    }
+    assert!(csv.lines().nth(1).is_some_and(|l| l.starts_with("down,240") && l.contains(",true,true,")), "{csv}");
     assert_eq!(csv.lines().count(), 1 + down.len() + up.len(), "{csv}");
     let text = ok(&args);
     assert!(text.contains("bifurcation: subcritical"), "{text}");
+    assert!(text.lines().any(|l| l.contains("240.0 km/h") && l.contains("wheel lift")), "{text}");
     let svg = std::fs::read_to_string(out.join("bifurcation.svg")).unwrap_or_default();
     assert!(svg.contains("down branch") && svg.contains("nonlinear critical"), "bifurcation.svg");
     assert_layout_ok(&[&out.join("bifurcation.svg")]);

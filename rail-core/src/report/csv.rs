@@ -146,7 +146,8 @@ pub fn bifurcation(r: &crate::jobs::hunting::Hunting) -> String {
 }
 
 /// The continuation's bifurcation diagram: one row per run, the branch,
-/// speed, outcome, frequency, two-point contact and each wheelset's amplitude.
+/// speed, outcome, frequency, two-point contact, wheel lift and each
+/// wheelset's amplitude.
 pub fn bifurcation_continuation(r: &crate::jobs::hunting::HuntingContinuation) -> String {
     let mut cols: Vec<(String, &str)> = vec![
         ("branch".into(), ""),
@@ -154,6 +155,7 @@ pub fn bifurcation_continuation(r: &crate::jobs::hunting::HuntingContinuation) -
         ("outcome".into(), ""),
         ("frequency".into(), "Hz"),
         ("two_point_contact".into(), ""),
+        ("wheel_lift".into(), ""),
     ];
     for w in &r.diagram.wheelsets {
         cols.push((format!("amplitude_{w}"), "m"));
@@ -175,6 +177,8 @@ pub fn bifurcation_continuation(r: &crate::jobs::hunting::HuntingContinuation) -
             }
             s.push(',');
             s.push_str(if p.two_point_contact { "true" } else { "false" });
+            s.push(',');
+            s.push_str(if p.wheel_lift { "true" } else { "false" });
             for a in &p.amplitude_m {
                 s.push(',');
                 s.push_str(n.text(*a));

@@ -546,3 +546,33 @@ fn a_vanishing_second_contact_fades_and_the_forces_stay_continuous() {
     let (mz, fy) = (steps(&|f| f.moment_z_n_m), steps(&|f| f.force_y_n));
     assert!(mz < 100.0 && fy < 10.0, "largest change per 0.1 um: yaw moment {mz} N m, lateral force {fy} N");
 }
+
+#[test]
+fn a_wheel_lifts_on_the_flank_and_the_forces_say_so() {
+    // S1002/UIC60 at 6.5 mm (right flank, 70 deg), no yaw, no lateral
+    // velocity, Polach at 30 m/s: the flank's saturated spin creep force
+    // leaves no roll equilibrium with both wheels loaded, so the left wheel
+    // lifts (normal.rs, "A wheel that lifts"): it carries nothing, the right
+    // wheel the load (the normal problem balances W with the first pass's
+    // creep forces; the final ones move Q by 2.4 %), and Y/Q on the flank
+    // is beyond Nadal's limit (1.34 at 70 deg and mu = 0.3).
+    use rail_core::wheelrail::creep::CreepLaw;
+    use rail_core::wheelrail::profile::{ContactModelOptions, ProfileWheelRail};
+    use rail_core::wheelrail::{RailPositions, TrackLocal, WheelRail, WheelsetMotion};
+    let t = std::sync::Arc::new(WheelsetTable::build(&manchester(), &TableOptions::default(), "m").unwrap());
+    let w = 120e3;
+    let wr =
+        ProfileWheelRail::new(t, CreepLaw::parse("polach").unwrap(), 0.3, w, ContactModelOptions::default()).unwrap();
+    let at = |y: f64| {
+        let m = WheelsetMotion { y, ..WheelsetMotion::default() };
+        wr.forces(&m, &RailPositions::default(), &TrackLocal::default(), 30.0).unwrap()
+    };
+    let f = at(6.5e-3);
+    assert_eq!(f.lifted, [true, false]);
+    let (ql, qr) = (f.wheel_load_n(Side::Left), f.wheel_load_n(Side::Right));
+    assert!(ql.abs() < 1e-9 * w && (qr - w).abs() < 0.05 * w, "Q {ql} {qr}");
+    let yq = f.guiding_force_n(Side::Right) / qr;
+    assert!(yq > 1.34, "Y/Q {yq}");
+    // On the tread nothing lifts.
+    assert_eq!(at(2e-3).lifted, [false, false]);
+}

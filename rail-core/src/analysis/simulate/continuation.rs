@@ -191,6 +191,11 @@ pub struct BranchPoint {
     /// contact, or the two-point contact S1002 on UIC60 1:40 has near the
     /// centred position: it is not a flange criterion).
     pub two_point_contact: bool,
+    /// A wheel lifted off its rail at some step of the run (the normal
+    /// problem carried a wheelset's load on one wheel: the flange is
+    /// climbing or the wheelset tips, which the models' wheelsets, without a
+    /// roll or vertical DOF of their own, cannot follow).
+    pub wheel_lift: bool,
     /// Accepted integration steps of this speed.
     pub steps: usize,
 }
@@ -264,8 +269,10 @@ fn run_at(
     let mut lead_series: Vec<f64> = Vec::new();
     let mut lost = false;
     let mut flange = false;
+    let mut lift = false;
     let mut observe = |t: f64, x: &[f64], _dx: &[f64], fs: ForceState| {
         lost |= fs.contact_lost;
+        lift |= fs.wheel_lift;
         let slot = if t >= t_last {
             flange |= fs.flange_contact;
             lead_series.push(x[veh.wheelsets[lead].y]);
@@ -304,6 +311,7 @@ fn run_at(
         frequency_hz,
         outcome,
         two_point_contact: flange,
+        wheel_lift: lift,
         steps: stats.steps,
     };
     Ok((x, point))

@@ -204,6 +204,10 @@ pub struct ForceState {
     /// S1002/UIC60's two tread points near the centre (the continuation
     /// reports it as `two_point_contact`).
     pub flange_contact: bool,
+    /// A wheel lifted off its rail at this state (profile contact: the
+    /// normal problem carried the wheelset's load on the other wheel alone,
+    /// [`crate::wheelrail::WheelsetForces::lifted`]).
+    pub wheel_lift: bool,
     /// A wheelset's wheel-rail forces could not be evaluated at this state
     /// (its lateral shift outside the contact table: the flange climbs or
     /// the profiles end); its forces are missing from this evaluation.

@@ -400,6 +400,7 @@ impl WholeTrackOde<'_> {
             ) {
                 Ok(fw) => {
                     st.flange_contact |= fw.contacts.len() > 2;
+                    st.wheel_lift |= fw.lifted[0] || fw.lifted[1];
                     self.veh.add_wheelset(k, &fw, f);
                 }
                 // The caller decides: the whole-track run's force histories

@@ -376,6 +376,7 @@ impl LinearWheelRail {
             force_z_n: fz,
             moment_x_n_m: mx,
             contacts,
+            lifted: [false; 2],
         };
         for (x, what) in [(forces.force_y_n, "lateral force"), (forces.moment_z_n_m, "yaw moment")] {
             finite(x, what)?;

@@ -208,6 +208,11 @@ pub struct WheelsetForces {
     /// Every contact point, left side first; two-point contact (tread and
     /// flange on one wheel) is two entries, never averaged.
     pub contacts: Vec<ContactPoint>,
+    /// A wheel lifted off its rail `[left, right]`: the normal problem found
+    /// no equilibrium with both wheels loaded and the other wheel carries the
+    /// load alone (profile contact, `wheelrail::normal`; the linear element
+    /// never lifts).
+    pub lifted: [bool; 2],
 }
 
 impl WheelsetForces {

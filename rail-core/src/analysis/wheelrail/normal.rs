@@ -47,11 +47,17 @@
 //! Q_L`), each wheel's approach from its own vertical balance (monotone in
 //! `d`, safeguarded Newton), and the roll equation `M(Q_L) = 0` by
 //! bisection-secant on the bracket. A root inside is the equilibrium with
-//! both wheels loaded, however the Newton path got there; without one the
-//! wheel at the end with the smaller `|M|` (the root lies beyond it) has
-//! lifted: `d_s = 0`, the other carries `W` vertically alone, the roll
-//! moment stays unbalanced (the models have no roll DOF to take it: that is
-//! the wheel lift, reported by [`NormalSolution::lifted`]).
+//! both wheels loaded, however the Newton path got there. Without one the
+//! unbalanced moment would roll the wheelset, and the wheel it raises has
+//! lifted (`M > 0`, right side down: the left wheel): `d_s = 0`, the other
+//! carries `W` vertically alone, the roll moment stays unbalanced (the
+//! models have no roll DOF to take it: that is the wheel lift, reported by
+//! [`NormalSolution::lifted`]). Such states lie beyond the rigid-table
+//! model's validity: on a flank with the creep force saturated against the
+//! climb, `cos delta - mu sin delta` is small (0.06 at 70 deg, mu = 0.3), so
+//! the flank carries little vertical load per unit of normal force and the
+//! lateral force far exceeds Nadal's limit (a flange climbing, which a
+//! wheelset without its own roll and vertical DOFs cannot follow).
 
 /// One contact for the normal problem.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -314,8 +320,9 @@ fn solve_bracketed(contacts: &[NormalContact], trig: &[(f64, f64)], w: f64) -> N
         return finish(d0, [true, false]);
     }
     if m0.signum() == m1.signum() {
-        // No root in [0, W]: it lies beyond the end with the smaller |M|.
-        return if m0.abs() < m1.abs() { finish(d0, [true, false]) } else { finish(d1, [false, true]) };
+        // No root in [0, W]: the unbalanced moment rolls the wheelset, and
+        // the wheel it raises lifts (M > 0 puts the right side down).
+        return if m0 > 0.0 { finish(d0, [true, false]) } else { finish(d1, [false, true]) };
     }
     // Illinois regula falsi on M(q_l), bracket kept.
     let (mut a, mut fa, mut b, mut fb) = (0.0, m0, w, m1);

@@ -357,6 +357,7 @@ impl WheelRail for ProfileWheelRail {
         if !(f.force_y_n.is_finite() && f.moment_z_n_m.is_finite() && f.force_z_n.is_finite()) {
             return Err(WheelRailError::NotFinite("contact force"));
         }
+        f.lifted = sol.lifted;
         Ok(f)
     }
 }
