@@ -15,7 +15,8 @@
 //!   models/emu17_s1002.toml at 100 km/h (the issue's "100 s of the emu17
 //!   coach at 1 kHz output: at most 2 s CPU") with Polach's creep law and
 //!   with the model's own, FASTSIM (about 25 times Polach's cost per run),
-//!   best of 3, no peer (`--only-coach` leaves out the wheelset's runs).
+//!   best of 3 (`--best-of=N`), no peer (`--only-coach` leaves out the
+//!   wheelset's runs).
 //!
 //! It writes into DIR what benches/nonlinear_peer.py needs to pose the same
 //! equations in numpy: `table.json` (the contact table,
@@ -23,7 +24,7 @@
 //! contact law's constants, `ProfileWheelRail::forces` at a few states for
 //! the peer's force check, and per speed the CPU time, the integrator's
 //! statistics and the 1 kHz series). Run:
-//! `cargo run --release --example nonlinear_cpu_time -- DIR [--coach=SECONDS] [--coach-fastsim=SECONDS] [--coach-peer=SECONDS] [--only-coach]`
+//! `cargo run --release --example nonlinear_cpu_time -- DIR [--coach=SECONDS] [--coach-fastsim=SECONDS] [--coach-peer=SECONDS] [--only-coach] [--best-of=N]`
 //! (`--coach-peer`: the coach with Polach's law for `nonlinear_peer.py --coach`).
 
 #[path = "../benches/common/cpu_time.rs"]
@@ -127,7 +128,7 @@ fn run(veh: &Vehicle, v: f64, duration: f64, integ: &Rosenbrock23, x0: &[f64]) -
     if out.len() != samples {
         bail!("{} samples written, expected {samples}", out.len());
     }
-    let st = json!({"steps": stats.steps, "rejected": stats.rejected, "f_evals": stats.f_evals, "lu": stats.lu});
+    let st = json!({"steps": stats.steps, "rejected": stats.rejected, "f_evals": stats.f_evals, "lu": stats.lu, "jacobians": stats.jacobians});
     Ok((out, st))
 }
 
@@ -181,7 +182,15 @@ fn main() -> Result<()> {
             },
         }
     };
-    let known = ["--coach=", "--coach-fastsim=", "--coach-peer=", "--only-coach"];
+    let known = ["--coach=", "--coach-fastsim=", "--coach-peer=", "--only-coach", "--best-of="];
+    // `--best-of=N`: the coach's runs per row (3 by default).
+    let best_of = match args.iter().find_map(|a| a.strip_prefix("--best-of=")) {
+        None => 3,
+        Some(s) => match s.parse::<usize>() {
+            Ok(k) if k > 0 => k,
+            _ => bail!("--best-of={s}: expected a positive whole number"),
+        },
+    };
     if let Some(a) = args.iter().find(|a| a.starts_with("--") && !known.iter().any(|k| a.starts_with(k))) {
         bail!("unknown option {a}: expected --coach=SECONDS, --coach-fastsim=SECONDS, --coach-peer=SECONDS or --only-coach");
     }
@@ -191,7 +200,9 @@ fn main() -> Result<()> {
     ];
     let dir = match args.iter().find(|a| !a.starts_with("--")) {
         Some(d) => PathBuf::from(d),
-        None => bail!("usage: nonlinear_cpu_time DIR [--coach=SECONDS] [--coach-fastsim=SECONDS] [--only-coach]"),
+        None => bail!(
+            "usage: nonlinear_cpu_time DIR [--coach=SECONDS] [--coach-fastsim=SECONDS] [--only-coach] [--best-of=N]"
+        ),
     };
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
     let (asm, veh) = load("wheelset_s1002.toml")?;
@@ -290,7 +301,7 @@ fn main() -> Result<()> {
             let v = 100.0 / 3.6;
             let mut res = None;
             let (c0, mut best_cpu) = (cpu_seconds(), f64::INFINITY);
-            for _ in 0..3 {
+            for _ in 0..best_of {
                 let t = cpu_seconds();
                 res = Some(run(&cv, v, duration, &integ, &x0));
                 best_cpu = best_cpu.min(cpu_seconds() - t);
@@ -300,8 +311,8 @@ fn main() -> Result<()> {
             let (lo, hi) = y.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| (a.min(y), b.max(y)));
             let name = cw.law.name();
             println!(
-                "emu17_s1002 ({name}) {duration} s at 100 km/h, 1 kHz output: {best_cpu:.3} s CPU (best of 3, {:.1} s \
-                 in all), {stats}",
+                "emu17_s1002 ({name}) {duration} s at 100 km/h, 1 kHz output: {best_cpu:.3} s CPU (best of {best_of}, \
+                 {:.1} s in all), {stats}",
                 cpu_seconds() - c0
             );
             rows.push(json!({"model": cv.model, "law": name, "speed_m_s": v, "duration_s": duration,

@@ -57,7 +57,10 @@
 //! plus finite differences of the corrections over the states they depend
 //! on; the time derivative of the input enters through `T = df/dt` by a
 //! finite difference. Step control: `err = rms(e_i / (atol_i + rtol |x_i|))`,
-//! accept when `err <= 1`, `h_new = h min(5, max(0.2, 0.8 err^(-1/3)))`.
+//! accept when `err <= 1`, `h_new = h min(5, max(0.2, 0.8 err^(-1/3)))`,
+//! with no growth on the step after a rejection. The third stage's `f` is
+//! that of the new state, so an accepted step costs two evaluations of `f`
+//! (three with a time-dependent input: `T`) and one LU.
 //! The order is checked in the tests (fixed steps: error ratio 4 per
 //! halving).
 
@@ -445,7 +448,8 @@ pub trait OdeSystem {
     /// any approximation of `J` (it is a W-method: Steihaug & Wolfbrandt,
     /// Math. Comp. 33 (1979) 521-534; Shampine & Reichelt 1997 section 3),
     /// so a system whose Jacobian costs many function evaluations may
-    /// reuse it; a rejected step always takes a fresh one.
+    /// reuse it. A rejected step keeps it; a second rejection in a row with
+    /// an old Jacobian takes a fresh one.
     fn jacobian_reuse(&self) -> usize {
         1
     }
@@ -546,6 +550,34 @@ pub struct Stats {
 const D: f64 = 0.292_893_218_813_452_5; // 1 / (2 + sqrt 2)
 const E32: f64 = 7.414_213_562_373_095; // 6 + sqrt 2
 
+/// The work vectors of [`Rosenbrock23::step_with`], allocated once per
+/// integration.
+struct Work {
+    u: Vec<f64>,
+    du: Vec<f64>,
+    tvec: Vec<f64>,
+    f1: Vec<f64>,
+    x1: Vec<f64>,
+    k1: DVector<f64>,
+    k2: DVector<f64>,
+    k3: DVector<f64>,
+}
+
+impl Work {
+    fn new(ns: usize, ni: usize) -> Work {
+        Work {
+            u: vec![0.0; ni],
+            du: vec![0.0; ni],
+            tvec: vec![0.0; ns],
+            f1: vec![0.0; ns],
+            x1: vec![0.0; ns],
+            k1: DVector::zeros(ns),
+            k2: DVector::zeros(ns),
+            k3: DVector::zeros(ns),
+        }
+    }
+}
+
 impl Rosenbrock23 {
     /// One step of size `h` from `(t, x)`: the new state and the error
     /// estimate (module docs).
@@ -558,74 +590,99 @@ impl Rosenbrock23 {
         h: f64,
         stats: &mut Stats,
     ) -> Result<(Vec<f64>, Vec<f64>), SimulationError> {
+        let ns = sys.nstate();
+        let mut w = Work::new(ns, sys.ninput());
+        let mut f0 = vec![0.0; ns];
+        input.at(t, &mut w.u, &mut w.du);
+        sys.rhs(x, &w.u, &w.du, &mut f0);
+        stats.f_evals += 1;
+        let (mut xn, mut err, mut f2) = (vec![0.0; ns], vec![0.0; ns], vec![0.0; ns]);
         let mut jac = None;
-        self.step_with(sys, input, t, x, h, &mut jac, stats)
+        self.step_with(sys, input, (t, x, &f0), h, &mut jac, &mut w, (&mut xn, &mut err, &mut f2), stats)?;
+        Ok((xn, err))
     }
 
-    /// [`Self::step`] with the Jacobian given in `jac` (computed at `(t, x)`
-    /// into it when `None`; [`OdeSystem::jacobian_reuse`]).
+    /// [`Self::step`] from `(t, x, f(t, x))` with the Jacobian given in
+    /// `jac` (computed at `(t, x)` into it when `None`;
+    /// [`OdeSystem::jacobian_reuse`]): the new state, the error estimate and
+    /// `f` at the new state (the next step's `f(t, x)`: the third stage
+    /// evaluates it) into `out`, and the forces' state there.
     #[allow(clippy::too_many_arguments)]
     fn step_with(
         &self,
         sys: &dyn OdeSystem,
         input: &dyn InputSignal,
-        t: f64,
-        x: &[f64],
+        (t, x, f0): (f64, &[f64], &[f64]),
         h: f64,
         jac: &mut Option<DMatrix<f64>>,
+        w: &mut Work,
+        (xnew, err, f2): (&mut [f64], &mut [f64], &mut [f64]),
         stats: &mut Stats,
-    ) -> Result<(Vec<f64>, Vec<f64>), SimulationError> {
-        let ns = sys.nstate();
-        let ni = sys.ninput();
-        let (mut u, mut du) = (vec![0.0; ni], vec![0.0; ni]);
-        let f = |tt: f64, xx: &[f64], out: &mut [f64], u: &mut [f64], du: &mut [f64], stats: &mut Stats| {
-            input.at(tt, u, du);
-            stats.f_evals += 1;
-            sys.rhs(xx, u, du, out)
-        };
-        let mut f0 = vec![0.0; ns];
-        f(t, x, &mut f0, &mut u, &mut du, stats);
+    ) -> Result<ForceState, SimulationError> {
+        let ns = x.len();
         if jac.is_none() {
-            *jac = Some(sys.jacobian(x, &u, &du));
+            input.at(t, &mut w.u, &mut w.du);
+            *jac = Some(sys.jacobian(x, &w.u, &w.du));
             stats.jacobians += 1;
         }
-        let Some(jac) = jac.as_ref() else {
+        let Some(jm) = jac.as_ref() else {
             return Err(SimulationError::NonFinite("no Jacobian".into()));
         };
         // T = df/dt by a forward difference (the input's time dependence).
-        let tvec: Vec<f64> = if input.time_invariant() {
-            vec![0.0; ns]
+        if input.time_invariant() {
+            w.tvec.iter_mut().for_each(|v| *v = 0.0);
         } else {
             let dt = 1e-7 * h.max(1e-9);
-            let mut ft = vec![0.0; ns];
-            f(t + dt, x, &mut ft, &mut u, &mut du, stats);
-            ft.iter().zip(&f0).map(|(a, b)| (a - b) / dt).collect()
-        };
-        let mut w = -(jac * (h * D));
-        for i in 0..ns {
-            w[(i, i)] += 1.0;
+            input.at(t + dt, &mut w.u, &mut w.du);
+            sys.rhs(x, &w.u, &w.du, &mut w.f1);
+            stats.f_evals += 1;
+            for ((tv, a), b) in w.tvec.iter_mut().zip(&w.f1).zip(f0) {
+                *tv = (a - b) / dt;
+            }
         }
-        let lu = w.lu();
+        let mut wm = jm * (-h * D);
+        for i in 0..ns {
+            wm[(i, i)] += 1.0;
+        }
+        let lu = wm.lu();
         stats.lu += 1;
-        let solve = |rhs: Vec<f64>| -> Result<Vec<f64>, SimulationError> {
-            lu.solve(&DVector::from_vec(rhs))
-                .map(|v| v.as_slice().to_vec())
-                .ok_or_else(|| SimulationError::NonFinite("the Rosenbrock matrix W = I - h d J is singular".into()))
+        let solve = |b: &mut DVector<f64>| {
+            if lu.solve_mut(b) {
+                Ok(())
+            } else {
+                Err(SimulationError::NonFinite("the Rosenbrock matrix W = I - h d J is singular".into()))
+            }
         };
-        let k1 = solve(f0.iter().zip(&tvec).map(|(a, b)| a + h * D * b).collect())?;
-        let x1: Vec<f64> = x.iter().zip(&k1).map(|(a, b)| a + 0.5 * h * b).collect();
-        let mut f1 = vec![0.0; ns];
-        f(t + 0.5 * h, &x1, &mut f1, &mut u, &mut du, stats);
-        let k2: Vec<f64> =
-            solve(f1.iter().zip(&k1).map(|(a, b)| a - b).collect())?.iter().zip(&k1).map(|(a, b)| a + b).collect();
-        let xnew: Vec<f64> = x.iter().zip(&k2).map(|(a, b)| a + h * b).collect();
-        let mut f2 = vec![0.0; ns];
-        f(t + h, &xnew, &mut f2, &mut u, &mut du, stats);
-        let rhs3: Vec<f64> =
-            (0..ns).map(|i| f2[i] - E32 * (k2[i] - f1[i]) - 2.0 * (k1[i] - f0[i]) + h * D * tvec[i]).collect();
-        let k3 = solve(rhs3)?;
-        let err: Vec<f64> = (0..ns).map(|i| h / 6.0 * (k1[i] - 2.0 * k2[i] + k3[i])).collect();
-        Ok((xnew, err))
+        let hd = h * D;
+        for i in 0..ns {
+            w.k1[i] = f0[i] + hd * w.tvec[i];
+        }
+        solve(&mut w.k1)?;
+        for i in 0..ns {
+            w.x1[i] = x[i] + 0.5 * h * w.k1[i];
+        }
+        input.at(t + 0.5 * h, &mut w.u, &mut w.du);
+        sys.rhs(&w.x1, &w.u, &w.du, &mut w.f1);
+        stats.f_evals += 1;
+        for i in 0..ns {
+            w.k2[i] = w.f1[i] - w.k1[i];
+        }
+        solve(&mut w.k2)?;
+        w.k2 += &w.k1;
+        for i in 0..ns {
+            xnew[i] = x[i] + h * w.k2[i];
+        }
+        input.at(t + h, &mut w.u, &mut w.du);
+        let fs = sys.rhs(xnew, &w.u, &w.du, f2);
+        stats.f_evals += 1;
+        for i in 0..ns {
+            w.k3[i] = f2[i] - E32 * (w.k2[i] - w.f1[i]) - 2.0 * (w.k1[i] - f0[i]) + hd * w.tvec[i];
+        }
+        solve(&mut w.k3)?;
+        for i in 0..ns {
+            err[i] = h / 6.0 * (w.k1[i] - 2.0 * w.k2[i] + w.k3[i]);
+        }
+        Ok(fs)
     }
 
     /// Integrates from `(t0, x0)` to `t_end` with the first step `h0`,
@@ -651,12 +708,16 @@ impl Rosenbrock23 {
         let scale_rate = 2.0 * std::f64::consts::PI * 10.0;
         let mut stats = Stats::default();
         let (mut t, mut x, mut h) = (t0, x0.to_vec(), h0.min(self.h_max));
-        let ni = sys.ninput();
-        let (mut u, mut du, mut tmp) = (vec![0.0; ni], vec![0.0; ni], vec![0.0; ns]);
+        let mut work = Work::new(ns, sys.ninput());
+        let (mut f0, mut f2, mut xn, mut e) = (vec![0.0; ns], vec![0.0; ns], vec![0.0; ns], vec![0.0; ns]);
         let (mut jac, mut jac_age): (Option<DMatrix<f64>>, usize) = (None, 0);
-        input.at(t, &mut u, &mut du);
-        let fs = sys.rhs(&x, &u, &du, &mut tmp);
-        observe(t, &x, &tmp, fs);
+        // The last attempt was rejected; and it was rejected with a Jacobian
+        // from an earlier step.
+        let (mut after_rejection, mut rejected_stale) = (false, false);
+        input.at(t, &mut work.u, &mut work.du);
+        let fs = sys.rhs(&x, &work.u, &work.du, &mut f0);
+        stats.f_evals += 1;
+        observe(t, &x, &f0, fs);
         while t < t_end {
             let hs = h.min(t_end - t);
             if hs < 1e-14 * t_end.abs().max(1.0) {
@@ -667,8 +728,18 @@ impl Rosenbrock23 {
             }
             if jac.is_none() {
                 jac_age = 0;
+                rejected_stale = false;
             }
-            let (xn, e) = self.step_with(sys, input, t, &x, hs, &mut jac, &mut stats)?;
+            let fs = self.step_with(
+                sys,
+                input,
+                (t, &x, &f0),
+                hs,
+                &mut jac,
+                &mut work,
+                (&mut xn, &mut e, &mut f2),
+                &mut stats,
+            )?;
             let mut s = 0.0;
             for i in 0..ns {
                 // Displacements and internal states (deflections) take atol, rates atol x 2 pi 10 Hz.
@@ -682,7 +753,13 @@ impl Rosenbrock23 {
                     "the nonlinear state at t = {t} s (the integration diverged)"
                 )));
             }
-            let fac = if err > 0.0 { (0.8 * err.powf(-1.0 / 3.0)).clamp(0.2, 5.0) } else { 5.0 };
+            let mut fac = if err > 0.0 { (0.8 * err.powf(-1.0 / 3.0)).clamp(0.2, 5.0) } else { 5.0 };
+            // No growth right after a rejection (Hairer, Norsett & Wanner,
+            // Solving ODEs I, 2nd ed., section II.4): the step that just
+            // passed is near the largest the error allows.
+            if after_rejection {
+                fac = fac.min(1.0);
+            }
             // A suspension element's clearance crossed inside the step:
             // retake it to end just past the crossing (`simulate/elements.rs`).
             if let Some(theta) = sys.event_fraction(&x, &xn) {
@@ -694,18 +771,25 @@ impl Rosenbrock23 {
             }
             if err <= 1.0 {
                 t += hs;
-                x = xn;
+                std::mem::swap(&mut x, &mut xn);
+                std::mem::swap(&mut f0, &mut f2);
                 stats.steps += 1;
                 jac_age += 1;
-                input.at(t, &mut u, &mut du);
-                let fs = sys.rhs(&x, &u, &du, &mut tmp);
-                observe(t, &x, &tmp, fs);
+                after_rejection = false;
+                rejected_stale = false;
+                observe(t, &x, &f0, fs);
                 h = (hs * fac).min(self.h_max);
             } else {
                 stats.rejected += 1;
-                // A stale Jacobian may be why: the retry takes a fresh one.
+                after_rejection = true;
+                // A W-method keeps its order with an old Jacobian, so one
+                // rejection is the step size's; a second in a row with the
+                // same old Jacobian may be the Jacobian's: take a fresh one.
                 if jac_age > 0 {
-                    jac = None;
+                    if rejected_stale {
+                        jac = None;
+                    }
+                    rejected_stale = true;
                 }
                 h = hs * fac.min(0.9);
                 if h < 1e-12 {
