@@ -56,13 +56,18 @@
 //! and three function evaluations per step. The Jacobian is the linear `A`
 //! plus finite differences of the corrections over the states they depend
 //! on; the time derivative of the input enters through `T = df/dt` by a
-//! finite difference. Step control: `err = rms(e_i / (atol_i + rtol |x_i|))`,
+//! finite difference. Step control: the error estimate `e` filtered through
+//! `W^-1` (`filter_error`: bounded in the stiff components),
+//! `err = rms(e_i / (atol_i + rtol |x_i|))`,
 //! accept when `err <= 1`, `h_new = h min(5, max(0.2, 0.8 err^(-1/3)))`,
 //! with no growth on the step after a rejection. The third stage's `f` is
 //! that of the new state, so an accepted step costs two evaluations of `f`
 //! (three with a time-dependent input: `T`) and one LU.
 //! The order is checked in the tests (fixed steps: error ratio 4 per
-//! halving).
+//! halving). [`Ros34pw2`], a third-order W-method, shares the step
+//! control; on the profile-contact runs it takes nearly as many steps at
+//! twice the evaluations per step (docs/simulation.md, last section), so
+//! the callers use `Rosenbrock23`.
 
 use super::elements::ElementForces;
 use super::SimulationError;
@@ -550,17 +555,16 @@ pub struct Stats {
 const D: f64 = 0.292_893_218_813_452_5; // 1 / (2 + sqrt 2)
 const E32: f64 = 7.414_213_562_373_095; // 6 + sqrt 2
 
-/// The work vectors of [`Rosenbrock23::step_with`], allocated once per
-/// integration.
+/// The work vectors of a step, allocated once per integration.
 struct Work {
     u: Vec<f64>,
     du: Vec<f64>,
     tvec: Vec<f64>,
     f1: Vec<f64>,
     x1: Vec<f64>,
-    k1: DVector<f64>,
-    k2: DVector<f64>,
-    k3: DVector<f64>,
+    k: [DVector<f64>; 4],
+    jv: DVector<f64>,
+    v: DVector<f64>,
 }
 
 impl Work {
@@ -571,10 +575,256 @@ impl Work {
             tvec: vec![0.0; ns],
             f1: vec![0.0; ns],
             x1: vec![0.0; ns],
-            k1: DVector::zeros(ns),
-            k2: DVector::zeros(ns),
-            k3: DVector::zeros(ns),
+            k: std::array::from_fn(|_| DVector::zeros(ns)),
+            jv: DVector::zeros(ns),
+            v: DVector::zeros(ns),
         }
+    }
+
+    /// `T = df/dt` at `(t, x)` by a forward difference (the input's time
+    /// dependence; zero for time-invariant inputs) into `tvec`.
+    fn time_derivative(
+        &mut self,
+        sys: &dyn OdeSystem,
+        input: &dyn InputSignal,
+        (t, x, f0): (f64, &[f64], &[f64]),
+        h: f64,
+        stats: &mut Stats,
+    ) {
+        if input.time_invariant() {
+            self.tvec.iter_mut().for_each(|v| *v = 0.0);
+        } else {
+            let dt = 1e-7 * h.max(1e-9);
+            input.at(t + dt, &mut self.u, &mut self.du);
+            sys.rhs(x, &self.u, &self.du, &mut self.f1);
+            stats.f_evals += 1;
+            for ((tv, a), b) in self.tvec.iter_mut().zip(&self.f1).zip(f0) {
+                *tv = (a - b) / dt;
+            }
+        }
+    }
+}
+
+/// The LU of `W = I - h g J`.
+fn w_lu(jac: &DMatrix<f64>, hg: f64, stats: &mut Stats) -> nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn> {
+    let mut wm = jac * (-hg);
+    for i in 0..wm.nrows() {
+        wm[(i, i)] += 1.0;
+    }
+    stats.lu += 1;
+    wm.lu()
+}
+
+fn solve_w(lu: &nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>, b: &mut DVector<f64>) -> Result<(), SimulationError> {
+    if lu.solve_mut(b) {
+        Ok(())
+    } else {
+        Err(SimulationError::NonFinite("the Rosenbrock matrix W = I - h g J is singular".into()))
+    }
+}
+
+/// The error estimate `e` filtered through `W^-1` into `err` (Shampine,
+/// "Implementation of implicit formulas for the solution of ODEs", SIAM J.
+/// Sci. Stat. Comput. 1 (1980) 103-118; Hairer & Wanner, Solving ODEs II,
+/// section IV.8, eq. (8.20)): unchanged to leading order where `h J` is
+/// small, damped in the stiff components, whose raw estimate stays O(1) as
+/// `h -> 0` (a stiff contact rejects step after step at the same error
+/// otherwise; the L-stable formula damps those components itself).
+fn filter_error(
+    lu: &nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>,
+    err: &mut [f64],
+    v: &mut DVector<f64>,
+) -> Result<(), SimulationError> {
+    v.as_mut_slice().copy_from_slice(err);
+    solve_w(lu, v)?;
+    err.copy_from_slice(v.as_slice());
+    Ok(())
+}
+
+/// One Rosenbrock method's step; the step control, shared, is [`integrate_with`].
+trait Scheme {
+    /// `(rtol, atol, h_max)`.
+    fn tolerances(&self) -> (f64, f64, f64);
+    /// One step of size `h` from `(t, x, f(t, x))` with the Jacobian
+    /// (or its approximation) `jac`: the new state and the error estimate
+    /// into `xnew`, `err`; when the step's last stage evaluates `f` at the
+    /// new state, that `f` into `fnew` and its forces' state.
+    #[allow(clippy::too_many_arguments)]
+    fn attempt(
+        &self,
+        sys: &dyn OdeSystem,
+        input: &dyn InputSignal,
+        start: (f64, &[f64], &[f64]),
+        h: f64,
+        jac: &DMatrix<f64>,
+        w: &mut Work,
+        out: (&mut [f64], &mut [f64], &mut [f64]),
+        stats: &mut Stats,
+    ) -> Result<Option<ForceState>, SimulationError>;
+}
+
+impl Scheme for Rosenbrock23 {
+    fn tolerances(&self) -> (f64, f64, f64) {
+        (self.rtol, self.atol, self.h_max)
+    }
+
+    fn attempt(
+        &self,
+        sys: &dyn OdeSystem,
+        input: &dyn InputSignal,
+        (t, x, f0): (f64, &[f64], &[f64]),
+        h: f64,
+        jac: &DMatrix<f64>,
+        w: &mut Work,
+        (xnew, err, f2): (&mut [f64], &mut [f64], &mut [f64]),
+        stats: &mut Stats,
+    ) -> Result<Option<ForceState>, SimulationError> {
+        let ns = x.len();
+        w.time_derivative(sys, input, (t, x, f0), h, stats);
+        let lu = w_lu(jac, h * D, stats);
+        let hd = h * D;
+        let [k1, k2, k3, _] = &mut w.k;
+        for i in 0..ns {
+            k1[i] = f0[i] + hd * w.tvec[i];
+        }
+        solve_w(&lu, k1)?;
+        for i in 0..ns {
+            w.x1[i] = x[i] + 0.5 * h * k1[i];
+        }
+        input.at(t + 0.5 * h, &mut w.u, &mut w.du);
+        sys.rhs(&w.x1, &w.u, &w.du, &mut w.f1);
+        stats.f_evals += 1;
+        for i in 0..ns {
+            k2[i] = w.f1[i] - k1[i];
+        }
+        solve_w(&lu, k2)?;
+        *k2 += &*k1;
+        for i in 0..ns {
+            xnew[i] = x[i] + h * k2[i];
+        }
+        input.at(t + h, &mut w.u, &mut w.du);
+        let fs = sys.rhs(xnew, &w.u, &w.du, f2);
+        stats.f_evals += 1;
+        for i in 0..ns {
+            k3[i] = f2[i] - E32 * (k2[i] - w.f1[i]) - 2.0 * (k1[i] - f0[i]) + hd * w.tvec[i];
+        }
+        solve_w(&lu, k3)?;
+        for i in 0..ns {
+            err[i] = h / 6.0 * (k1[i] - 2.0 * k2[i] + k3[i]);
+        }
+        filter_error(&lu, err, &mut w.v)?;
+        Ok(Some(fs))
+    }
+}
+
+/// ROS34PW2 (Rang & Angermann, "New Rosenbrock W-methods of order 3 for
+/// partial differential algebraic equations of index 1", BIT Numer. Math.
+/// 45 (2005) 761-787, the method's table there): a Rosenbrock W-method of
+/// order 3 with an embedded order-2 solution, four stages and one LU of
+/// `W = I - h gamma J` per step, L-stable and stiffly accurate. As a
+/// W-method it keeps order 3 with any approximation of the Jacobian
+/// ([`OdeSystem::jacobian_reuse`]). Stages (`k_i` scaled by `1/h`):
+///
+/// ```text
+/// W k_i = f(t + c_i h, x + h sum_{j<i} a_ij k_j) + J h sum_{j<i} g_ij k_j + h g_i T,
+/// x_new = x + h sum b_i k_i,  err = h sum (b_i - bhat_i) k_i,
+/// ```
+///
+/// `c_i = sum_j a_ij`, `g_i = gamma + sum_j g_ij`, `T = df/dt`. The
+/// coefficients satisfy the order conditions of a W-method of order 3
+/// (checked to 1e-15 when they were entered) and the test
+/// `ros34pw2_is_third_order_with_any_jacobian` checks the order.
+/// Step control as [`Rosenbrock23`]'s (the embedded solution is of order
+/// 2, so the error exponent is again 1/3); an accepted step costs four
+/// evaluations of `f` (three stages and `f` at the new state, the next
+/// step's first stage).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Ros34pw2 {
+    /// Relative tolerance.
+    pub rtol: f64,
+    /// As [`Rosenbrock23::atol`].
+    pub atol: f64,
+    /// Largest step [s].
+    pub h_max: f64,
+}
+
+mod ros34pw2 {
+    pub const GAMMA: f64 = 4.358_665_215_084_590e-1;
+    /// `a_ij`, rows 2-4 (a_41 = a_42 = 0, a_43 = 1).
+    pub const A: [[f64; 3]; 3] = [
+        [8.717_330_430_169_180e-1, 0.0, 0.0],
+        [8.445_706_001_536_942e-1, -1.129_906_423_648_419e-1, 0.0],
+        [0.0, 0.0, 1.0],
+    ];
+    /// `g_ij`, rows 2-4.
+    pub const G: [[f64; 3]; 3] = [
+        [-8.717_330_430_169_180e-1, 0.0, 0.0],
+        [-9.033_805_701_304_408e-1, 5.418_067_238_809_533e-2, 0.0],
+        [2.421_238_070_609_535e-1, -1.223_250_583_904_515, 5.452_602_553_351_021e-1],
+    ];
+    pub const B: [f64; 4] =
+        [2.421_238_070_609_535e-1, -1.223_250_583_904_515, 1.545_260_255_335_102, 4.358_665_215_084_590e-1];
+    pub const BHAT: [f64; 4] = [3.781_090_314_581_937e-1, -9.604_229_221_242_318e-2, 5.0e-1, 2.179_332_607_542_295e-1];
+}
+
+impl Scheme for Ros34pw2 {
+    fn tolerances(&self) -> (f64, f64, f64) {
+        (self.rtol, self.atol, self.h_max)
+    }
+
+    fn attempt(
+        &self,
+        sys: &dyn OdeSystem,
+        input: &dyn InputSignal,
+        (t, x, f0): (f64, &[f64], &[f64]),
+        h: f64,
+        jac: &DMatrix<f64>,
+        w: &mut Work,
+        (xnew, err, _): (&mut [f64], &mut [f64], &mut [f64]),
+        stats: &mut Stats,
+    ) -> Result<Option<ForceState>, SimulationError> {
+        use ros34pw2::{A, B, BHAT, G, GAMMA};
+        let ns = x.len();
+        w.time_derivative(sys, input, (t, x, f0), h, stats);
+        let lu = w_lu(jac, h * GAMMA, stats);
+        for i in 0..ns {
+            w.k[0][i] = f0[i] + h * GAMMA * w.tvec[i];
+        }
+        solve_w(&lu, &mut w.k[0])?;
+        for s in 1..4 {
+            let (a, g) = (&A[s - 1], &G[s - 1]);
+            let c: f64 = a.iter().sum();
+            let gs = GAMMA + g.iter().sum::<f64>();
+            for i in 0..ns {
+                let (mut xa, mut v) = (0.0, 0.0);
+                for j in 0..s {
+                    xa += a[j] * w.k[j][i];
+                    v += g[j] * w.k[j][i];
+                }
+                w.x1[i] = x[i] + h * xa;
+                w.v[i] = h * v;
+            }
+            input.at(t + c * h, &mut w.u, &mut w.du);
+            sys.rhs(&w.x1, &w.u, &w.du, &mut w.f1);
+            stats.f_evals += 1;
+            w.jv.gemv(1.0, jac, &w.v, 0.0);
+            let ks = &mut w.k[s];
+            for i in 0..ns {
+                ks[i] = w.f1[i] + w.jv[i] + h * gs * w.tvec[i];
+            }
+            solve_w(&lu, ks)?;
+        }
+        for i in 0..ns {
+            let (mut xb, mut e) = (0.0, 0.0);
+            for j in 0..4 {
+                xb += B[j] * w.k[j][i];
+                e += (B[j] - BHAT[j]) * w.k[j][i];
+            }
+            xnew[i] = x[i] + h * xb;
+            err[i] = h * e;
+        }
+        filter_error(&lu, err, &mut w.v)?;
+        Ok(None)
     }
 }
 
@@ -590,99 +840,7 @@ impl Rosenbrock23 {
         h: f64,
         stats: &mut Stats,
     ) -> Result<(Vec<f64>, Vec<f64>), SimulationError> {
-        let ns = sys.nstate();
-        let mut w = Work::new(ns, sys.ninput());
-        let mut f0 = vec![0.0; ns];
-        input.at(t, &mut w.u, &mut w.du);
-        sys.rhs(x, &w.u, &w.du, &mut f0);
-        stats.f_evals += 1;
-        let (mut xn, mut err, mut f2) = (vec![0.0; ns], vec![0.0; ns], vec![0.0; ns]);
-        let mut jac = None;
-        self.step_with(sys, input, (t, x, &f0), h, &mut jac, &mut w, (&mut xn, &mut err, &mut f2), stats)?;
-        Ok((xn, err))
-    }
-
-    /// [`Self::step`] from `(t, x, f(t, x))` with the Jacobian given in
-    /// `jac` (computed at `(t, x)` into it when `None`;
-    /// [`OdeSystem::jacobian_reuse`]): the new state, the error estimate and
-    /// `f` at the new state (the next step's `f(t, x)`: the third stage
-    /// evaluates it) into `out`, and the forces' state there.
-    #[allow(clippy::too_many_arguments)]
-    fn step_with(
-        &self,
-        sys: &dyn OdeSystem,
-        input: &dyn InputSignal,
-        (t, x, f0): (f64, &[f64], &[f64]),
-        h: f64,
-        jac: &mut Option<DMatrix<f64>>,
-        w: &mut Work,
-        (xnew, err, f2): (&mut [f64], &mut [f64], &mut [f64]),
-        stats: &mut Stats,
-    ) -> Result<ForceState, SimulationError> {
-        let ns = x.len();
-        if jac.is_none() {
-            input.at(t, &mut w.u, &mut w.du);
-            *jac = Some(sys.jacobian(x, &w.u, &w.du));
-            stats.jacobians += 1;
-        }
-        let Some(jm) = jac.as_ref() else {
-            return Err(SimulationError::NonFinite("no Jacobian".into()));
-        };
-        // T = df/dt by a forward difference (the input's time dependence).
-        if input.time_invariant() {
-            w.tvec.iter_mut().for_each(|v| *v = 0.0);
-        } else {
-            let dt = 1e-7 * h.max(1e-9);
-            input.at(t + dt, &mut w.u, &mut w.du);
-            sys.rhs(x, &w.u, &w.du, &mut w.f1);
-            stats.f_evals += 1;
-            for ((tv, a), b) in w.tvec.iter_mut().zip(&w.f1).zip(f0) {
-                *tv = (a - b) / dt;
-            }
-        }
-        let mut wm = jm * (-h * D);
-        for i in 0..ns {
-            wm[(i, i)] += 1.0;
-        }
-        let lu = wm.lu();
-        stats.lu += 1;
-        let solve = |b: &mut DVector<f64>| {
-            if lu.solve_mut(b) {
-                Ok(())
-            } else {
-                Err(SimulationError::NonFinite("the Rosenbrock matrix W = I - h d J is singular".into()))
-            }
-        };
-        let hd = h * D;
-        for i in 0..ns {
-            w.k1[i] = f0[i] + hd * w.tvec[i];
-        }
-        solve(&mut w.k1)?;
-        for i in 0..ns {
-            w.x1[i] = x[i] + 0.5 * h * w.k1[i];
-        }
-        input.at(t + 0.5 * h, &mut w.u, &mut w.du);
-        sys.rhs(&w.x1, &w.u, &w.du, &mut w.f1);
-        stats.f_evals += 1;
-        for i in 0..ns {
-            w.k2[i] = w.f1[i] - w.k1[i];
-        }
-        solve(&mut w.k2)?;
-        w.k2 += &w.k1;
-        for i in 0..ns {
-            xnew[i] = x[i] + h * w.k2[i];
-        }
-        input.at(t + h, &mut w.u, &mut w.du);
-        let fs = sys.rhs(xnew, &w.u, &w.du, f2);
-        stats.f_evals += 1;
-        for i in 0..ns {
-            w.k3[i] = f2[i] - E32 * (w.k2[i] - w.f1[i]) - 2.0 * (w.k1[i] - f0[i]) + hd * w.tvec[i];
-        }
-        solve(&mut w.k3)?;
-        for i in 0..ns {
-            err[i] = h / 6.0 * (w.k1[i] - 2.0 * w.k2[i] + w.k3[i]);
-        }
-        Ok(fs)
+        step_once(self, sys, input, (t, x), h, None, stats)
     }
 
     /// Integrates from `(t0, x0)` to `t_end` with the first step `h0`,
@@ -692,113 +850,196 @@ impl Rosenbrock23 {
         &self,
         sys: &dyn OdeSystem,
         input: &dyn InputSignal,
-        (t0, x0): (f64, &[f64]),
+        start: (f64, &[f64]),
         t_end: f64,
         h0: f64,
         observe: &mut Observer,
     ) -> Result<(Vec<f64>, Stats, f64), SimulationError> {
-        if !(self.rtol > 0.0 && self.atol > 0.0 && self.h_max > 0.0 && h0 > 0.0 && t_end >= t0) {
-            return Err(SimulationError::Spec(format!(
-                "integrator: rtol {}, atol {}, h_max {}, h0 {h0}, interval [{t0}, {t_end}]: expected positive tolerances and steps and t_end >= t0",
-                self.rtol, self.atol, self.h_max
-            )));
+        integrate_with(self, sys, input, start, t_end, h0, observe)
+    }
+}
+
+impl Ros34pw2 {
+    /// One step of size `h` from `(t, x)` with the Jacobian `jac` (`None`:
+    /// the system's at `(t, x)`): the new state and the error estimate.
+    pub fn step(
+        &self,
+        sys: &dyn OdeSystem,
+        input: &dyn InputSignal,
+        (t, x): (f64, &[f64]),
+        h: f64,
+        jac: Option<&DMatrix<f64>>,
+        stats: &mut Stats,
+    ) -> Result<(Vec<f64>, Vec<f64>), SimulationError> {
+        step_once(self, sys, input, (t, x), h, jac, stats)
+    }
+
+    /// As [`Rosenbrock23::integrate`].
+    pub fn integrate(
+        &self,
+        sys: &dyn OdeSystem,
+        input: &dyn InputSignal,
+        start: (f64, &[f64]),
+        t_end: f64,
+        h0: f64,
+        observe: &mut Observer,
+    ) -> Result<(Vec<f64>, Stats, f64), SimulationError> {
+        integrate_with(self, sys, input, start, t_end, h0, observe)
+    }
+}
+
+/// One step of `scheme` from `(t, x)` (the Jacobian `jac`, or the system's).
+fn step_once(
+    scheme: &dyn Scheme,
+    sys: &dyn OdeSystem,
+    input: &dyn InputSignal,
+    (t, x): (f64, &[f64]),
+    h: f64,
+    jac: Option<&DMatrix<f64>>,
+    stats: &mut Stats,
+) -> Result<(Vec<f64>, Vec<f64>), SimulationError> {
+    let ns = sys.nstate();
+    let mut w = Work::new(ns, sys.ninput());
+    let mut f0 = vec![0.0; ns];
+    input.at(t, &mut w.u, &mut w.du);
+    sys.rhs(x, &w.u, &w.du, &mut f0);
+    stats.f_evals += 1;
+    let own;
+    let jac = match jac {
+        Some(j) => j,
+        None => {
+            own = sys.jacobian(x, &w.u, &w.du);
+            stats.jacobians += 1;
+            &own
         }
-        let ns = sys.nstate();
-        let n = sys.ndof();
-        let scale_rate = 2.0 * std::f64::consts::PI * 10.0;
-        let mut stats = Stats::default();
-        let (mut t, mut x, mut h) = (t0, x0.to_vec(), h0.min(self.h_max));
-        let mut work = Work::new(ns, sys.ninput());
-        let (mut f0, mut f2, mut xn, mut e) = (vec![0.0; ns], vec![0.0; ns], vec![0.0; ns], vec![0.0; ns]);
-        let (mut jac, mut jac_age): (Option<DMatrix<f64>>, usize) = (None, 0);
-        // The last attempt was rejected; and it was rejected with a Jacobian
-        // from an earlier step.
-        let (mut after_rejection, mut rejected_stale) = (false, false);
-        input.at(t, &mut work.u, &mut work.du);
-        let fs = sys.rhs(&x, &work.u, &work.du, &mut f0);
-        stats.f_evals += 1;
-        observe(t, &x, &f0, fs);
-        while t < t_end {
-            let hs = h.min(t_end - t);
-            if hs < 1e-14 * t_end.abs().max(1.0) {
-                break;
-            }
-            if jac_age >= sys.jacobian_reuse() {
-                jac = None;
-            }
-            if jac.is_none() {
+    };
+    let (mut xn, mut err, mut f2) = (vec![0.0; ns], vec![0.0; ns], vec![0.0; ns]);
+    scheme.attempt(sys, input, (t, x, &f0), h, jac, &mut w, (&mut xn, &mut err, &mut f2), stats)?;
+    Ok((xn, err))
+}
+
+/// The step control shared by the methods (module docs): from `(t0, x0)`
+/// to `t_end` with the first step `h0`, `observe` after every accepted
+/// step and at `t0`; the final state, the statistics and the next step.
+fn integrate_with(
+    scheme: &dyn Scheme,
+    sys: &dyn OdeSystem,
+    input: &dyn InputSignal,
+    (t0, x0): (f64, &[f64]),
+    t_end: f64,
+    h0: f64,
+    observe: &mut Observer,
+) -> Result<(Vec<f64>, Stats, f64), SimulationError> {
+    let (rtol, atol, h_max) = scheme.tolerances();
+    if !(rtol > 0.0 && atol > 0.0 && h_max > 0.0 && h0 > 0.0 && t_end >= t0) {
+        return Err(SimulationError::Spec(format!(
+            "integrator: rtol {rtol}, atol {atol}, h_max {h_max}, h0 {h0}, interval [{t0}, {t_end}]: expected positive tolerances and steps and t_end >= t0"
+        )));
+    }
+    let ns = sys.nstate();
+    let n = sys.ndof();
+    let scale_rate = 2.0 * std::f64::consts::PI * 10.0;
+    let mut stats = Stats::default();
+    let (mut t, mut x, mut h) = (t0, x0.to_vec(), h0.min(h_max));
+    let mut work = Work::new(ns, sys.ninput());
+    let (mut f0, mut f2, mut xn, mut e) = (vec![0.0; ns], vec![0.0; ns], vec![0.0; ns], vec![0.0; ns]);
+    let (mut jac, mut jac_age): (Option<DMatrix<f64>>, usize) = (None, 0);
+    // The last attempt was rejected; and it was rejected with a Jacobian
+    // from an earlier step.
+    let (mut after_rejection, mut rejected_stale) = (false, false);
+    input.at(t, &mut work.u, &mut work.du);
+    let fs = sys.rhs(&x, &work.u, &work.du, &mut f0);
+    stats.f_evals += 1;
+    observe(t, &x, &f0, fs);
+    while t < t_end {
+        let hs = h.min(t_end - t);
+        if hs < 1e-14 * t_end.abs().max(1.0) {
+            break;
+        }
+        if jac_age >= sys.jacobian_reuse() {
+            jac = None;
+        }
+        let jm = match jac.take() {
+            Some(j) => j,
+            None => {
                 jac_age = 0;
                 rejected_stale = false;
+                input.at(t, &mut work.u, &mut work.du);
+                stats.jacobians += 1;
+                sys.jacobian(&x, &work.u, &work.du)
             }
-            let fs = self.step_with(
-                sys,
-                input,
-                (t, &x, &f0),
-                hs,
-                &mut jac,
-                &mut work,
-                (&mut xn, &mut e, &mut f2),
-                &mut stats,
-            )?;
-            let mut s = 0.0;
-            for i in 0..ns {
-                // Displacements and internal states (deflections) take atol, rates atol x 2 pi 10 Hz.
-                let at = if i < n || i >= 2 * n { self.atol } else { self.atol * scale_rate };
-                let sc = at + self.rtol * x[i].abs().max(xn[i].abs());
-                s += (e[i] / sc).powi(2);
-            }
-            let err = (s / ns as f64).sqrt();
-            if !err.is_finite() {
-                return Err(SimulationError::NonFinite(format!(
-                    "the nonlinear state at t = {t} s (the integration diverged)"
-                )));
-            }
-            let mut fac = if err > 0.0 { (0.8 * err.powf(-1.0 / 3.0)).clamp(0.2, 5.0) } else { 5.0 };
-            // No growth right after a rejection (Hairer, Norsett & Wanner,
-            // Solving ODEs I, 2nd ed., section II.4): the step that just
-            // passed is near the largest the error allows.
-            if after_rejection {
-                fac = fac.min(1.0);
-            }
-            // A suspension element's clearance crossed inside the step:
-            // retake it to end just past the crossing (`simulate/elements.rs`).
-            if let Some(theta) = sys.event_fraction(&x, &xn) {
-                if err <= 1.0 && theta < 0.99 && theta * hs > 1e-9 * t_end.abs().max(1.0) {
-                    h = hs * (theta + 0.005 * (1.0 - theta));
-                    stats.rejected += 1;
-                    continue;
-                }
-            }
-            if err <= 1.0 {
-                t += hs;
-                std::mem::swap(&mut x, &mut xn);
-                std::mem::swap(&mut f0, &mut f2);
-                stats.steps += 1;
-                jac_age += 1;
-                after_rejection = false;
-                rejected_stale = false;
-                observe(t, &x, &f0, fs);
-                h = (hs * fac).min(self.h_max);
-            } else {
+        };
+        let res = scheme.attempt(sys, input, (t, &x, &f0), hs, &jm, &mut work, (&mut xn, &mut e, &mut f2), &mut stats);
+        jac = Some(jm);
+        let fs = res?;
+        let mut s = 0.0;
+        for i in 0..ns {
+            // Displacements and internal states (deflections) take atol, rates atol x 2 pi 10 Hz.
+            let at = if i < n || i >= 2 * n { atol } else { atol * scale_rate };
+            let sc = at + rtol * x[i].abs().max(xn[i].abs());
+            s += (e[i] / sc).powi(2);
+        }
+        let err = (s / ns as f64).sqrt();
+        if !err.is_finite() {
+            return Err(SimulationError::NonFinite(format!(
+                "the nonlinear state at t = {t} s (the integration diverged)"
+            )));
+        }
+        let mut fac = if err > 0.0 { (0.8 * err.powf(-1.0 / 3.0)).clamp(0.2, 5.0) } else { 5.0 };
+        // No growth right after a rejection (Hairer, Norsett & Wanner,
+        // Solving ODEs I, 2nd ed., section II.4): the step that just
+        // passed is near the largest the error allows.
+        if after_rejection {
+            fac = fac.min(1.0);
+        }
+        // A suspension element's clearance crossed inside the step:
+        // retake it to end just past the crossing (`simulate/elements.rs`).
+        if let Some(theta) = sys.event_fraction(&x, &xn) {
+            if err <= 1.0 && theta < 0.99 && theta * hs > 1e-9 * t_end.abs().max(1.0) {
+                h = hs * (theta + 0.005 * (1.0 - theta));
                 stats.rejected += 1;
-                after_rejection = true;
-                // A W-method keeps its order with an old Jacobian, so one
-                // rejection is the step size's; a second in a row with the
-                // same old Jacobian may be the Jacobian's: take a fresh one.
-                if jac_age > 0 {
-                    if rejected_stale {
-                        jac = None;
-                    }
-                    rejected_stale = true;
-                }
-                h = hs * fac.min(0.9);
-                if h < 1e-12 {
-                    return Err(SimulationError::NonFinite(format!("step size underflow at t = {t} s")));
-                }
+                continue;
             }
         }
-        Ok((x, stats, h))
+        if err <= 1.0 {
+            t += hs;
+            std::mem::swap(&mut x, &mut xn);
+            let fs = match fs {
+                Some(fs) => {
+                    std::mem::swap(&mut f0, &mut f2);
+                    fs
+                }
+                None => {
+                    input.at(t, &mut work.u, &mut work.du);
+                    stats.f_evals += 1;
+                    sys.rhs(&x, &work.u, &work.du, &mut f0)
+                }
+            };
+            stats.steps += 1;
+            jac_age += 1;
+            after_rejection = false;
+            rejected_stale = false;
+            observe(t, &x, &f0, fs);
+            h = (hs * fac).min(h_max);
+        } else {
+            stats.rejected += 1;
+            after_rejection = true;
+            // A W-method keeps its order with an old Jacobian, so one
+            // rejection is the step size's; a second in a row with the
+            // same old Jacobian may be the Jacobian's: take a fresh one.
+            if jac_age > 0 {
+                if rejected_stale {
+                    jac = None;
+                }
+                rejected_stale = true;
+            }
+            h = hs * fac.min(0.9);
+            if h < 1e-12 {
+                return Err(SimulationError::NonFinite(format!("step size underflow at t = {t} s")));
+            }
+        }
     }
+    Ok((x, stats, h))
 }
 
 /// The ramp method (module docs of `simulate`): start above the linear
@@ -1052,6 +1293,76 @@ mod tests {
             assert!((3.4..4.6).contains(&r), "global error ratio {r} ({res:?})");
             let r3 = w[0].1 / w[1].1;
             assert!((6.0..10.0).contains(&r3), "error-estimate ratio {r3} ({res:?})");
+        }
+    }
+
+    /// Van der Pol's oscillator `q'' = m (1 - q^2) q' - q` (m = 5, smooth,
+    /// mildly stiff), a test system for the schemes' order.
+    struct VanDerPol;
+
+    impl OdeSystem for VanDerPol {
+        fn nstate(&self) -> usize {
+            2
+        }
+        fn ndof(&self) -> usize {
+            1
+        }
+        fn ninput(&self) -> usize {
+            0
+        }
+        fn rhs(&self, x: &[f64], _u: &[f64], _du: &[f64], out: &mut [f64]) -> ForceState {
+            out[0] = x[1];
+            out[1] = 5.0 * (1.0 - x[0] * x[0]) * x[1] - x[0];
+            ForceState::default()
+        }
+        fn jacobian(&self, x: &[f64], _u: &[f64], _du: &[f64]) -> DMatrix<f64> {
+            DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -10.0 * x[0] * x[1] - 1.0, 5.0 * (1.0 - x[0] * x[0])])
+        }
+    }
+
+    /// ROS34PW2's order with fixed steps on Van der Pol's oscillator from
+    /// (2, 0) to t = 1: the global error against a 1/32-step reference falls
+    /// by 8 per halving (order 3: measured ratios within 6.5-9.5 accepted)
+    /// with the Jacobian of every step's start, and also with the start's
+    /// Jacobian held for the whole run (wrong by a factor of 2 and more
+    /// later on: a W-method keeps its order with any approximation of J);
+    /// the first step's error estimate (the embedded order-2 solution's
+    /// local error) falls by 8 per halving (6-10).
+    #[test]
+    fn ros34pw2_is_third_order_with_any_jacobian() {
+        let integ = Ros34pw2 { rtol: 1e-6, atol: 1e-9, h_max: 1.0 };
+        let x0 = [2.0, 0.0];
+        let frozen = VanDerPol.jacobian(&x0, &[], &[]);
+        let run = |h: f64, stale: bool| {
+            let mut x = x0.to_vec();
+            let mut st = Stats::default();
+            let steps = (1.0 / h).round() as usize;
+            let mut first_err = 0.0;
+            for k in 0..steps {
+                let jac = stale.then_some(&frozen);
+                let (xn, e) = integ.step(&VanDerPol, &NoInput, (k as f64 * h, &x), h, jac, &mut st).expect("step");
+                if k == 0 {
+                    first_err = e.iter().map(|v| v * v).sum::<f64>().sqrt();
+                }
+                x = xn;
+            }
+            (x, first_err)
+        };
+        for stale in [false, true] {
+            let (reference, _) = run(0.0025 / 32.0, stale);
+            let res: Vec<(f64, f64)> = [0.01, 0.005, 0.0025]
+                .iter()
+                .map(|&h| {
+                    let (x, e1) = run(h, stale);
+                    ((0..2).map(|i| (x[i] - reference[i]).powi(2)).sum::<f64>().sqrt(), e1)
+                })
+                .collect();
+            for w in res.windows(2) {
+                let r = w[0].0 / w[1].0;
+                assert!((6.5..9.5).contains(&r), "stale J {stale}: global error ratio {r} ({res:?})");
+                let r3 = w[0].1 / w[1].1;
+                assert!((6.0..10.0).contains(&r3), "stale J {stale}: error-estimate ratio {r3} ({res:?})");
+            }
         }
     }
 
