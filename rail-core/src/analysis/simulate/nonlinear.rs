@@ -605,18 +605,57 @@ impl Work {
     }
 }
 
-/// The LU of `W = I - h g J`.
-fn w_lu(jac: &DMatrix<f64>, hg: f64, stats: &mut Stats) -> nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn> {
-    let mut wm = jac * (-hg);
-    for i in 0..wm.nrows() {
-        wm[(i, i)] += 1.0;
-    }
-    stats.lu += 1;
-    wm.lu()
+type Lu = nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>;
+
+/// The factors of `W = I - c J` (`c = h gamma`).
+enum WFactor<'a> {
+    /// The LU of `W`.
+    Full(Lu),
+    /// A second-order system's Jacobian `J = [[0, I], [A, B]]` (states
+    /// `[q; q']`, `A = d q''/d q`, `B = d q''/d q'`): `W [p; q] = [r; s]` is
+    /// `p = r + c q` with `S q = s + c A r`, `S = I - c B - c^2 A`, so the LU
+    /// is of the n x n `S`, an eighth of the work of `W`'s.
+    Reduced { lu: Lu, jac: &'a DMatrix<f64>, c: f64, n: usize },
 }
 
-fn solve_w(lu: &nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>, b: &mut DVector<f64>) -> Result<(), SimulationError> {
-    if lu.solve_mut(b) {
+/// The factors of `W = I - c J` (the reduced form when `J` has the
+/// second-order structure exactly).
+fn w_factor<'a>(jac: &'a DMatrix<f64>, c: f64, stats: &mut Stats) -> WFactor<'a> {
+    stats.lu += 1;
+    let ns = jac.nrows();
+    let n = ns / 2;
+    let second_order =
+        ns > 0 && ns % 2 == 0 && (0..n).all(|i| (0..ns).all(|j| jac[(i, j)] == if j == n + i { 1.0 } else { 0.0 }));
+    if second_order {
+        let s = DMatrix::from_fn(n, n, |i, j| {
+            f64::from(u8::from(i == j)) - c * jac[(n + i, n + j)] - c * c * jac[(n + i, j)]
+        });
+        WFactor::Reduced { lu: s.lu(), jac, c, n }
+    } else {
+        let mut wm = jac * (-c);
+        for i in 0..ns {
+            wm[(i, i)] += 1.0;
+        }
+        WFactor::Full(wm.lu())
+    }
+}
+
+/// `b <- W^-1 b`.
+fn solve_w(w: &WFactor, b: &mut DVector<f64>) -> Result<(), SimulationError> {
+    let ok = match w {
+        WFactor::Full(lu) => lu.solve_mut(b),
+        WFactor::Reduced { lu, jac, c, n } => {
+            let n = *n;
+            let mut q = DVector::from_fn(n, |i, _| b[n + i] + c * (0..n).map(|j| jac[(n + i, j)] * b[j]).sum::<f64>());
+            let ok = lu.solve_mut(&mut q);
+            for i in 0..n {
+                b[i] += c * q[i];
+                b[n + i] = q[i];
+            }
+            ok
+        }
+    };
+    if ok {
         Ok(())
     } else {
         Err(SimulationError::NonFinite("the Rosenbrock matrix W = I - h g J is singular".into()))
@@ -630,11 +669,7 @@ fn solve_w(lu: &nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>, b: &mut DVector
 /// small, damped in the stiff components, whose raw estimate stays O(1) as
 /// `h -> 0` (a stiff contact rejects step after step at the same error
 /// otherwise; the L-stable formula damps those components itself).
-fn filter_error(
-    lu: &nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>,
-    err: &mut [f64],
-    v: &mut DVector<f64>,
-) -> Result<(), SimulationError> {
+fn filter_error(lu: &WFactor, err: &mut [f64], v: &mut DVector<f64>) -> Result<(), SimulationError> {
     v.as_mut_slice().copy_from_slice(err);
     solve_w(lu, v)?;
     err.copy_from_slice(v.as_slice());
@@ -681,7 +716,7 @@ impl Scheme for Rosenbrock23 {
     ) -> Result<Option<ForceState>, SimulationError> {
         let ns = x.len();
         w.time_derivative(sys, input, (t, x, f0), h, stats);
-        let lu = w_lu(jac, h * D, stats);
+        let lu = w_factor(jac, h * D, stats);
         let hd = h * D;
         let [k1, k2, k3, _] = &mut w.k;
         for i in 0..ns {
@@ -786,7 +821,7 @@ impl Scheme for Ros34pw2 {
         use ros34pw2::{A, B, BHAT, G, GAMMA};
         let ns = x.len();
         w.time_derivative(sys, input, (t, x, f0), h, stats);
-        let lu = w_lu(jac, h * GAMMA, stats);
+        let lu = w_factor(jac, h * GAMMA, stats);
         for i in 0..ns {
             w.k[0][i] = f0[i] + h * GAMMA * w.tvec[i];
         }
@@ -1294,6 +1329,37 @@ mod tests {
             let r3 = w[0].1 / w[1].1;
             assert!((6.0..10.0).contains(&r3), "error-estimate ratio {r3} ({res:?})");
         }
+    }
+
+    /// The reduced solve of `W` (second-order structure) against the LU of
+    /// the full `W`, on a 3-DOF Jacobian `[[0, I], [A, B]]` of arbitrary
+    /// entries: the same solution to 1e-12.
+    #[test]
+    fn reduced_w_solve_is_the_full_one() {
+        let n = 3;
+        let mut j = DMatrix::zeros(2 * n, 2 * n);
+        for i in 0..n {
+            j[(i, n + i)] = 1.0;
+            for c in 0..2 * n {
+                j[(n + i, c)] = ((i * 7 + c * 3) % 11) as f64 - 5.0 + 0.1 * c as f64;
+            }
+        }
+        let c = 0.37;
+        let mut st = Stats::default();
+        let reduced = w_factor(&j, c, &mut st);
+        assert!(matches!(reduced, WFactor::Reduced { .. }));
+        let mut full = -(&j * c);
+        for i in 0..2 * n {
+            full[(i, i)] += 1.0;
+        }
+        let b = DVector::from_fn(2 * n, |i, _| 1.0 + i as f64 * 0.5 - (i % 2) as f64);
+        let want = full.lu().solve(&b).expect("regular");
+        let mut got = b.clone();
+        solve_w(&reduced, &mut got).expect("regular");
+        assert!((&got - &want).norm() < 1e-12 * want.norm(), "{got} vs {want}");
+        // Any other structure takes the full LU.
+        j[(0, 0)] = 1e-3;
+        assert!(matches!(w_factor(&j, c, &mut st), WFactor::Full(_)));
     }
 
     /// Van der Pol's oscillator `q'' = m (1 - q^2) q' - q` (m = 5, smooth,
