@@ -429,7 +429,7 @@ impl OdeSystem for WholeTrackOde<'_> {
         st
     }
     fn jacobian(&self, x: &[f64], u: &[f64], _du: &[f64]) -> DMatrix<f64> {
-        // The linear part exactly, the wheel-rail laws by central
+        // The linear part exactly, the wheel-rail laws by finite
         // differences over each wheelset's own states.
         let n = self.veh.n;
         let mut j = DMatrix::zeros(2 * n, 2 * n);
@@ -446,21 +446,25 @@ impl OdeSystem for WholeTrackOde<'_> {
         // W-method, `OdeSystem::jacobian_reuse`).
         let (q, qd) = x.split_at(n);
         let (_, full) = suspension_and_inertia(self.veh, &Unpacked { u, nb: self.veh.bodies.len() }, self.v, q, qd);
+        // Forward differences (one evaluation per column and one at x per
+        // wheelset, 5-9 in all, not central differences' 8-16): the
+        // formula needs no exact J, and a relative step of 1e-7 leaves an
+        // error of that order, far below that of a J reused over steps.
         let mut xp = x.to_vec();
-        let (mut fp, mut fm) = (vec![0.0; n], vec![0.0; n]);
+        let (mut fp, mut f0) = (vec![0.0; n], vec![0.0; n]);
         for (k, w) in self.veh.wheelsets.iter().enumerate() {
+            f0.iter_mut().for_each(|v| *v = 0.0);
+            self.add_wheel_rail(x, u, &full, Some(k), &mut f0);
             let dofs: Vec<usize> = [Some(w.y), Some(w.yaw), w.z, w.roll].into_iter().flatten().collect();
             for &d in &dofs {
                 for col in [d, n + d] {
                     let h = 1e-7 * x[col].abs().max(1e-5);
-                    fp.iter_mut().chain(fm.iter_mut()).for_each(|v| *v = 0.0);
+                    fp.iter_mut().for_each(|v| *v = 0.0);
                     xp[col] = x[col] + h;
                     self.add_wheel_rail(&xp, u, &full, Some(k), &mut fp);
-                    xp[col] = x[col] - h;
-                    self.add_wheel_rail(&xp, u, &full, Some(k), &mut fm);
                     xp[col] = x[col];
                     for r in 0..n {
-                        j[(n + r, col)] += (fp[r] - fm[r]) / (2.0 * h * self.veh.mass[r]);
+                        j[(n + r, col)] += (fp[r] - f0[r]) / (h * self.veh.mass[r]);
                     }
                 }
             }
@@ -468,8 +472,8 @@ impl OdeSystem for WholeTrackOde<'_> {
         j
     }
     fn jacobian_reuse(&self) -> usize {
-        // The wheel-rail part of J costs 8-16 wheelset evaluations per
-        // wheelset, four times a step's function evaluations.
+        // The wheel-rail part of J costs 5-9 wheelset evaluations per
+        // wheelset, two to four times a step's function evaluations.
         JACOBIAN_REUSE
     }
 }
