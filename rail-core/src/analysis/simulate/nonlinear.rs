@@ -624,8 +624,9 @@ fn w_factor<'a>(jac: &'a DMatrix<f64>, c: f64, stats: &mut Stats) -> WFactor<'a>
     stats.lu += 1;
     let ns = jac.nrows();
     let n = ns / 2;
-    let second_order =
-        ns > 0 && ns % 2 == 0 && (0..n).all(|i| (0..ns).all(|j| jac[(i, j)] == if j == n + i { 1.0 } else { 0.0 }));
+    let second_order = ns > 0
+        && ns.is_multiple_of(2)
+        && (0..n).all(|i| (0..ns).all(|j| jac[(i, j)] == if j == n + i { 1.0 } else { 0.0 }));
     if second_order {
         let s = DMatrix::from_fn(n, n, |i, j| {
             f64::from(u8::from(i == j)) - c * jac[(n + i, n + j)] - c * c * jac[(n + i, j)]
@@ -783,6 +784,8 @@ pub struct Ros34pw2 {
     pub h_max: f64,
 }
 
+// The coefficients as the paper prints them (16 significant digits).
+#[allow(clippy::excessive_precision)]
 mod ros34pw2 {
     pub const GAMMA: f64 = 4.358_665_215_084_590e-1;
     /// `a_ij`, rows 2-4 (a_41 = a_42 = 0, a_43 = 1).
@@ -822,21 +825,21 @@ impl Scheme for Ros34pw2 {
         let ns = x.len();
         w.time_derivative(sys, input, (t, x, f0), h, stats);
         let lu = w_factor(jac, h * GAMMA, stats);
-        for i in 0..ns {
-            w.k[0][i] = f0[i] + h * GAMMA * w.tvec[i];
+        for (i, (f, tv)) in f0.iter().zip(&w.tvec).enumerate() {
+            w.k[0][i] = f + h * GAMMA * tv;
         }
         solve_w(&lu, &mut w.k[0])?;
         for s in 1..4 {
             let (a, g) = (&A[s - 1], &G[s - 1]);
             let c: f64 = a.iter().sum();
             let gs = GAMMA + g.iter().sum::<f64>();
-            for i in 0..ns {
+            for (i, xi) in x.iter().enumerate() {
                 let (mut xa, mut v) = (0.0, 0.0);
                 for j in 0..s {
                     xa += a[j] * w.k[j][i];
                     v += g[j] * w.k[j][i];
                 }
-                w.x1[i] = x[i] + h * xa;
+                w.x1[i] = xi + h * xa;
                 w.v[i] = h * v;
             }
             input.at(t + c * h, &mut w.u, &mut w.du);
