@@ -53,7 +53,7 @@
 //! triple of Shampine & Reichelt ("The MATLAB ODE Suite", SIAM J. Sci.
 //! Comput. 18 (1997) 1-22; MATLAB's `ode23s`): second order, with a third-
 //! order error estimate, one LU of `W = I - h d J` (`d = 1/(2 + sqrt 2)`)
-//! and three function evaluations per step. The Jacobian is the linear `A`
+//! and three stages per step. The Jacobian is the linear `A`
 //! plus finite differences of the corrections over the states they depend
 //! on; the time derivative of the input enters through `T = df/dt` by a
 //! finite difference. Step control: the error estimate `e` filtered through
@@ -666,7 +666,7 @@ fn solve_w(w: &WFactor, b: &mut DVector<f64>) -> Result<(), SimulationError> {
 /// The error estimate `e` filtered through `W^-1` into `err` (Shampine,
 /// "Implementation of implicit formulas for the solution of ODEs", SIAM J.
 /// Sci. Stat. Comput. 1 (1980) 103-118; Hairer & Wanner, Solving ODEs II,
-/// section IV.8, eq. (8.20)): unchanged to leading order where `h J` is
+/// section IV.8): unchanged to leading order where `h J` is
 /// small, damped in the stiff components, whose raw estimate stays O(1) as
 /// `h -> 0` (a stiff contact rejects step after step at the same error
 /// otherwise; the L-stable formula damps those components itself).
