@@ -252,7 +252,7 @@ fn approach_for(contacts: &[NormalContact], trig: &[(f64, f64)], s: usize, q: f6
         return Some(0.0);
     }
     let (mut lo, mut hi) = (0.0f64, 0.0f64);
-    // The upper end: the first contact's approach for the whole load, doubled until it carries q.
+    // The upper end: the largest approach of one contact carrying q alone, doubled until the wheel carries q.
     let first = contacts.iter().zip(trig).filter(|(c, _)| c.side == s && c.approach1 > 0.0 && c.share > 0.0);
     for (c, &(_, cs)) in first {
         hi = hi.max(c.gap_m + c.approach1 * (q / (c.share * cs.max(1e-3))).powf(2.0 / 3.0) / cs.max(1e-3));
