@@ -190,14 +190,17 @@ def _side_vertical(cs, s, ds):
 
 
 def _roll_moment(cs, d):
+    """normal.rs `roll_moment`: the roll moment at the approaches d and its slopes."""
     m = 0.0
+    dm = [0.0, 0.0]
     for c in cs:
         side, _, sn, cn, _, ly, lz, ratio, _ = c
         sg = -1.0 if side == 0 else 1.0
-        n, _ = _normal(c, d[side])
+        n, dn = _normal(c, d[side])
         t = ratio * n
         m += ly * (-n * cn - sg * t * sn) - lz * (-sg * n * sn + t * cn)
-    return m
+        dm[side] += dn * (ly * (-cn - sg * ratio * sn) - lz * (-sg * sn + ratio * cn))
+    return m, dm
 
 
 def _approach_for(cs, s, q, w):
@@ -240,7 +243,7 @@ def _solve_bracketed(cs, w):
         a, b = _approach_for(cs, 0, q_l, w), _approach_for(cs, 1, w - q_l, w)
         if a is None or b is None:
             return None
-        return [a, b], _roll_moment(cs, [a, b])
+        return [a, b], _roll_moment(cs, [a, b])[0]
 
     def finish(d):
         return [_normal(c, d[c[0]])[0] for c in cs]
@@ -299,20 +302,9 @@ def normal_solve(cs, w):
     for _ in range(30):
         if d[0] < 0.0 or d[1] < 0.0:
             return _solve_bracketed(cs, w)
-        v = [0.0, 0.0]
-        dv = [0.0, 0.0]
-        m = 0.0
-        dm = [0.0, 0.0]
-        for c in cs:
-            side, _, sn, cn, _, ly, lz, ratio, _ = c
-            sg = -1.0 if side == 0 else 1.0
-            n, dn = _normal(c, d[side])
-            t = ratio * n
-            v[side] += n * cn + sg * t * sn
-            dv[side] += dn * (cn + sg * ratio * sn)
-            fy, fz = -sg * n * sn + t * cn, -n * cn - sg * t * sn
-            m += ly * fz - lz * fy
-            dm[side] += dn * (ly * (-cn - sg * ratio * sn) - lz * (-sg * sn + ratio * cn))
+        (vl, dvl), (vr, dvr) = _side_vertical(cs, 0, d[0]), _side_vertical(cs, 1, d[1])
+        v, dv = [vl, vr], [dvl, dvr]
+        m, dm = _roll_moment(cs, d)
         r0, r1 = v[0] + v[1] - w, m
         if abs(r0) <= 1e-10 * w and abs(r1) <= 1e-10 * w:
             break

@@ -491,6 +491,24 @@ fn a_contact_table_survives_its_json_export() {
     assert!(WheelsetTable::from_export(e).is_err());
 }
 
+/// The forces of the profile contact on `t` (Polach, mu = 0.3, axle load
+/// `w` [N], default options) at lateral shift `y` [m], no yaw or rates, at
+/// 30 m/s on ideal straight track.
+fn polach_forces_at_shift(
+    t: std::sync::Arc<WheelsetTable>,
+    w: f64,
+) -> impl Fn(f64) -> rail_core::wheelrail::WheelsetForces {
+    use rail_core::wheelrail::creep::CreepLaw;
+    use rail_core::wheelrail::profile::{ContactModelOptions, ProfileWheelRail};
+    use rail_core::wheelrail::{RailPositions, TrackLocal, WheelRail, WheelsetMotion};
+    let wr =
+        ProfileWheelRail::new(t, CreepLaw::parse("polach").unwrap(), 0.3, w, ContactModelOptions::default()).unwrap();
+    move |y| {
+        let m = WheelsetMotion { y, ..WheelsetMotion::default() };
+        wr.forces(&m, &RailPositions::default(), &TrackLocal::default(), 30.0).unwrap()
+    }
+}
+
 #[test]
 fn a_vanishing_second_contact_fades_and_the_forces_stay_continuous() {
     // S1002/UIC60: the left wheel's second tread minimum (u about -7 mm,
@@ -498,9 +516,6 @@ fn a_vanishing_second_contact_fades_and_the_forces_stay_continuous() {
     // merges with its neighbouring maximum near y = 0.4 mm and vanishes.
     // The table fades its share across that cell (table.rs, Interpolation)
     // so the wheelset's forces have no step there.
-    use rail_core::wheelrail::creep::CreepLaw;
-    use rail_core::wheelrail::profile::{ContactModelOptions, ProfileWheelRail};
-    use rail_core::wheelrail::{RailPositions, TrackLocal, WheelRail, WheelsetMotion};
     let t = std::sync::Arc::new(
         WheelsetTable::build(&manchester(), &TableOptions { reach_mm: 2.0, ..TableOptions::default() }, "m").unwrap(),
     );
@@ -526,18 +541,7 @@ fn a_vanishing_second_contact_fades_and_the_forces_stay_continuous() {
     // 2089 N m and the lateral force by 137 N at the cell's middle (Polach,
     // 30 m/s, centred yaw); with it the largest change per step is 10 N m
     // of fade plus the smooth slope (28 N m and 3 N measured).
-    let wr = ProfileWheelRail::new(
-        t.clone(),
-        CreepLaw::parse("polach").unwrap(),
-        0.3,
-        120e3,
-        ContactModelOptions::default(),
-    )
-    .unwrap();
-    let at = |y: f64| {
-        let m = WheelsetMotion { y, ..WheelsetMotion::default() };
-        wr.forces(&m, &RailPositions::default(), &TrackLocal::default(), 30.0).unwrap()
-    };
+    let at = polach_forces_at_shift(t.clone(), 120e3);
     let ys: Vec<f64> = (0..300).map(|k| last.y_m - 5e-6 + 1e-7 * k as f64).collect();
     let f: Vec<_> = ys.iter().map(|&y| at(y)).collect();
     let steps = |g: &dyn Fn(&rail_core::wheelrail::WheelsetForces) -> f64| {
@@ -556,17 +560,9 @@ fn a_wheel_lifts_on_the_flank_and_the_forces_say_so() {
     // wheel the load (the normal problem balances W with the first pass's
     // creep forces; the final ones move Q by 2.4 %), and Y/Q on the flank
     // is beyond Nadal's limit (1.34 at 70 deg and mu = 0.3).
-    use rail_core::wheelrail::creep::CreepLaw;
-    use rail_core::wheelrail::profile::{ContactModelOptions, ProfileWheelRail};
-    use rail_core::wheelrail::{RailPositions, TrackLocal, WheelRail, WheelsetMotion};
     let t = std::sync::Arc::new(WheelsetTable::build(&manchester(), &TableOptions::default(), "m").unwrap());
     let w = 120e3;
-    let wr =
-        ProfileWheelRail::new(t, CreepLaw::parse("polach").unwrap(), 0.3, w, ContactModelOptions::default()).unwrap();
-    let at = |y: f64| {
-        let m = WheelsetMotion { y, ..WheelsetMotion::default() };
-        wr.forces(&m, &RailPositions::default(), &TrackLocal::default(), 30.0).unwrap()
-    };
+    let at = polach_forces_at_shift(t, w);
     let f = at(6.5e-3);
     assert_eq!(f.lifted, [true, false]);
     let (ql, qr) = (f.wheel_load_n(Side::Left), f.wheel_load_n(Side::Right));

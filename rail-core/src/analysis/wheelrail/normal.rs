@@ -169,18 +169,7 @@ pub fn solve(contacts: &[NormalContact], w: f64, opts: NormalOptions) -> NormalS
         }
     }
     let side_vertical = |s: usize, d: f64| side_vertical(contacts, &trig, s, d);
-    let roll_moment = |d: [f64; 2]| -> (f64, [f64; 2]) {
-        let mut m = 0.0;
-        let mut dm = [0.0; 2];
-        for (c, &(sn, cs)) in contacts.iter().zip(&trig) {
-            let (n, dn) = c.normal_with(d[c.side], cs);
-            let (fy, fz) = c.force_with(n, (sn, cs));
-            m += c.lever_y_m * fz - c.lever_z_m * fy;
-            let (dfy, dfz) = c.force_slope((sn, cs));
-            dm[c.side] += dn * (c.lever_y_m * dfz - c.lever_z_m * dfy);
-        }
-        (m, dm)
-    };
+    let roll_moment = |d: [f64; 2]| roll_moment(contacts, &trig, d);
     let mut lifted = [false; 2];
     for _ in 0..30 {
         if opts.load_transfer && d.iter().any(|x| *x < 0.0) {
@@ -229,8 +218,28 @@ pub fn solve(contacts: &[NormalContact], w: f64, opts: NormalOptions) -> NormalS
     if opts.load_transfer && d.iter().any(|x| *x < 0.0) {
         return solve_bracketed(contacts, &trig, w);
     }
-    let normal_n = contacts.iter().zip(&trig).map(|(c, &(_, cs))| c.normal_with(d[c.side], cs).0).collect();
+    solution(contacts, &trig, d, lifted)
+}
+
+/// The solution at the approaches `d`.
+fn solution(contacts: &[NormalContact], trig: &[(f64, f64)], d: [f64; 2], lifted: [bool; 2]) -> NormalSolution {
+    let normal_n = contacts.iter().zip(trig).map(|(c, &(_, cs))| c.normal_with(d[c.side], cs).0).collect();
     NormalSolution { normal_n, approach_m: d, lifted }
+}
+
+/// The roll moment about the axle centre at the approaches `d` and its
+/// slopes in `d` (module docs).
+fn roll_moment(contacts: &[NormalContact], trig: &[(f64, f64)], d: [f64; 2]) -> (f64, [f64; 2]) {
+    let mut m = 0.0;
+    let mut dm = [0.0; 2];
+    for (c, &(sn, cs)) in contacts.iter().zip(trig) {
+        let (n, dn) = c.normal_with(d[c.side], cs);
+        let (fy, fz) = c.force_with(n, (sn, cs));
+        m += c.lever_y_m * fz - c.lever_z_m * fy;
+        let (dfy, dfz) = c.force_slope((sn, cs));
+        dm[c.side] += dn * (c.lever_y_m * dfz - c.lever_z_m * dfy);
+    }
+    (m, dm)
 }
 
 /// The upward force of wheel `s` at approach `d` and its slope (module docs).
@@ -295,18 +304,9 @@ fn solve_bracketed(contacts: &[NormalContact], trig: &[(f64, f64)], w: f64) -> N
     // The roll moment with the left wheel carrying q_l vertically.
     let at = |q_l: f64| -> Option<([f64; 2], f64)> {
         let d = [approach_for(contacts, trig, 0, q_l, w)?, approach_for(contacts, trig, 1, w - q_l, w)?];
-        let mut m = 0.0;
-        for (c, &(sn, cs)) in contacts.iter().zip(trig) {
-            let (n, _) = c.normal_with(d[c.side], cs);
-            let (fy, fz) = c.force_with(n, (sn, cs));
-            m += c.lever_y_m * fz - c.lever_z_m * fy;
-        }
-        Some((d, m))
+        Some((d, roll_moment(contacts, trig, d).0))
     };
-    let finish = |d: [f64; 2], lifted: [bool; 2]| {
-        let normal_n = contacts.iter().zip(trig).map(|(c, &(_, cs))| c.normal_with(d[c.side], cs).0).collect();
-        NormalSolution { normal_n, approach_m: d, lifted }
-    };
+    let finish = |d: [f64; 2], lifted: [bool; 2]| solution(contacts, trig, d, lifted);
     // A wheel without a contact that can carry load leaves it to the other.
     let (ends_l, ends_r) = (at(0.0), at(w));
     let (Some((d0, m0)), Some((d1, m1))) = (ends_l, ends_r) else {
