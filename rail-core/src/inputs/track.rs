@@ -955,7 +955,9 @@ fn gauss_legendre(m: usize) -> (Vec<f64>, Vec<f64>) {
 /// each estimated by 12-point Gauss–Legendre on the panel and on its two
 /// halves.
 fn integrate_log(f: &dyn Fn(f64) -> f64, n1: f64, n2: f64, rel_tol: f64) -> Result<f64, TrackError> {
-    let (gx, gw) = gauss_legendre(12);
+    // The rule once per process: a synthesis integrates thousands of cells.
+    static RULE: std::sync::OnceLock<(Vec<f64>, Vec<f64>)> = std::sync::OnceLock::new();
+    let (gx, gw) = RULE.get_or_init(|| gauss_legendre(12));
     let g = |u: f64| -> f64 {
         let n = u.exp();
         f(n) * n
@@ -966,9 +968,12 @@ fn integrate_log(f: &dyn Fn(f64) -> f64, n1: f64, n2: f64, rel_tol: f64) -> Resu
         gx.iter().zip(gw.iter()).map(|(&x, &w)| w * g(mid + h * x)).sum::<f64>() * h
     };
     let (ua, ub) = (n1.ln(), n2.ln());
-    // Initial panels: about 4 per decade, at least 4.
+    // Initial panels: about 4 per decade, at least one. A synthesis asks for
+    // thousands of cells a small fraction of a decade wide, where one
+    // 12-point panel and its halving already agree to round-off (at least 4
+    // panels there made the cells' integrals a tenth of `rail simulate`).
     let decades = (n2 / n1).log10();
-    let panels = ((decades * 4.0).ceil() as usize).clamp(4, 400);
+    let panels = ((decades * 4.0).ceil() as usize).clamp(1, 400);
     let du = (ub - ua) / panels as f64;
     let mut stack: Vec<(f64, f64, f64, u32)> = Vec::with_capacity(64);
     let mut estimate = 0.0;

@@ -76,8 +76,22 @@ pub fn fft_in_place(x: &mut [Complex64], inverse: bool) -> Result<(), FftError> 
     if n == 0 {
         return Err(FftError::Length(n));
     }
-    let mut planner = rustfft::FftPlanner::<f64>::new();
-    let plan = if inverse { planner.plan_fft_inverse(n) } else { planner.plan_fft_forward(n) };
+    // One planner per thread: it keeps the plan of each length, whose
+    // twiddle factors cost more than the transform (a track record is
+    // sampled once per input at the same length; planning each time was a
+    // tenth of `rail simulate`).
+    thread_local! {
+        static PLANNER: std::cell::RefCell<rustfft::FftPlanner<f64>> =
+            std::cell::RefCell::new(rustfft::FftPlanner::new());
+    }
+    let plan = PLANNER.with(|p| {
+        let mut planner = p.borrow_mut();
+        if inverse {
+            planner.plan_fft_inverse(n)
+        } else {
+            planner.plan_fft_forward(n)
+        }
+    });
     plan.process(x);
     Ok(())
 }

@@ -27,13 +27,46 @@ impl Anchor {
 
 /// A coordinate or length rounded to 0.01 px, without trailing zeros.
 pub fn num(x: f64) -> String {
+    let mut s = String::with_capacity(12);
+    push_num(&mut s, x);
+    s
+}
+
+/// Appends [`num`]`(x)` to `out`. The rounding is `round(100 x)` in
+/// floating point, which can differ from the exact decimal rounding of
+/// `format!("{x:.2}")` by 0.01 px where `100 x` lies within an ulp of a
+/// half; `std`'s float formatting was a fifth of drawing a long history.
+pub fn push_num(out: &mut String, x: f64) {
     let x = if x.is_finite() { x.clamp(-1e6, 1e6) } else { 0.0 };
-    let s = format!("{x:.2}");
-    let s = s.trim_end_matches('0').trim_end_matches('.');
-    if s == "-0" {
-        "0".into()
-    } else {
-        s.to_string()
+    // |100 x| <= 1e8: exact in i64.
+    let c = (x * 100.0).round() as i64;
+    if c == 0 {
+        out.push('0');
+        return;
+    }
+    if c < 0 {
+        out.push('-');
+    }
+    let a = c.unsigned_abs();
+    let (int, frac) = (a / 100, a % 100);
+    let mut digits = [0u8; 20];
+    let mut k = digits.len();
+    let mut v = int;
+    loop {
+        k -= 1;
+        digits[k] = b'0' + (v % 10) as u8;
+        v /= 10;
+        if v == 0 {
+            break;
+        }
+    }
+    digits[k..].iter().for_each(|&d| out.push(d as char));
+    if frac != 0 {
+        out.push('.');
+        out.push((b'0' + (frac / 10) as u8) as char);
+        if frac % 10 != 0 {
+            out.push((b'0' + (frac % 10) as u8) as char);
+        }
     }
 }
 
@@ -186,7 +219,10 @@ impl Svg {
 pub fn path_data(pts: &[(f64, f64)], closed: bool) -> String {
     let mut d = String::with_capacity(pts.len() * 14);
     for (i, p) in pts.iter().enumerate() {
-        let _ = write!(d, "{}{} {}", if i == 0 { "M" } else { " L" }, num(p.0), num(p.1));
+        d.push_str(if i == 0 { "M" } else { " L" });
+        push_num(&mut d, p.0);
+        d.push(' ');
+        push_num(&mut d, p.1);
     }
     if closed {
         d.push_str(" Z");
@@ -204,6 +240,22 @@ mod tests {
         assert_eq!(num(12.345), "12.35");
         assert_eq!(num(-0.001), "0");
         assert_eq!(num(f64::NAN), "0");
+        assert_eq!(num(-1234.5), "-1234.5");
+        assert_eq!(num(0.1), "0.1");
+        assert_eq!(num(-0.07), "-0.07");
+        assert_eq!(num(2e7), "1000000");
+        assert_eq!(num(-3.0), "-3");
+        // Against std's formatting away from the half-way cases.
+        for i in -20_000..20_000 {
+            let x = i as f64 * 0.0137 + 0.0001;
+            if ((100.0 * x).abs().fract() - 0.5).abs() < 1e-6 {
+                continue;
+            }
+            let s = format!("{x:.2}");
+            let s = s.trim_end_matches('0').trim_end_matches('.');
+            let want = if s == "-0" { "0" } else { s };
+            assert_eq!(num(x), want, "x = {x}");
+        }
         assert_eq!(escape("a<b & \"c\""), "a&lt;b &amp; &quot;c&quot;");
         let mut s = Svg::new(10.0, 5.0);
         s.polyline(&[(0.0, 0.0), (1.25, 2.5)], r#"stroke="black""#);

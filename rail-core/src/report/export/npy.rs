@@ -19,6 +19,13 @@ use super::{Array, Arrays, Data, ExportError};
 
 /// The bytes of one `.npy` file holding `a`.
 pub fn npy_bytes(a: &Array) -> Vec<u8> {
+    let mut out = Vec::new();
+    write_npy(a, &mut out);
+    out
+}
+
+/// Appends the `.npy` file of `a` to `out`.
+fn write_npy(a: &Array, out: &mut Vec<u8>) {
     let shape = match a.shape.len() {
         0 => "()".to_string(),
         1 => format!("({},)", a.shape[0]),
@@ -38,13 +45,21 @@ pub fn npy_bytes(a: &Array) -> Vec<u8> {
     let unpadded = 10 + header.len() + 1;
     header.push_str(&" ".repeat(unpadded.next_multiple_of(64) - unpadded));
     header.push('\n');
-    let mut out = Vec::with_capacity(10 + header.len() + a.data.len() * 16);
+    out.reserve(10 + header.len() + a.data.len() * 16);
     out.extend_from_slice(b"\x93NUMPY\x01\x00");
     // The header of a 1.0 file is < 64 KiB: the shape of a few integers.
     out.extend_from_slice(&(header.len() as u16).to_le_bytes());
     out.extend_from_slice(header.as_bytes());
     match &a.data {
-        Data::Real(v) => v.iter().for_each(|x| out.extend_from_slice(&x.to_le_bytes())),
+        Data::Real(v) => {
+            // One pass of 8-byte stores into reserved space (the per-value
+            // `extend_from_slice` did not vectorize).
+            let start = out.len();
+            out.resize(start + 8 * v.len(), 0);
+            for (dst, x) in out[start..].chunks_exact_mut(8).zip(v) {
+                dst.copy_from_slice(&x.to_le_bytes());
+            }
+        }
         Data::Complex(v) => v.iter().for_each(|z| {
             out.extend_from_slice(&z.re.to_le_bytes());
             out.extend_from_slice(&z.im.to_le_bytes());
@@ -57,12 +72,14 @@ pub fn npy_bytes(a: &Array) -> Vec<u8> {
             }
         }
     }
-    out
 }
 
-/// CRC-32 table of the reflected IEEE polynomial 0xEDB88320.
-const CRC_TABLE: [u32; 256] = {
-    let mut t = [0u32; 256];
+/// CRC-32 tables of the reflected IEEE polynomial 0xEDB88320 for
+/// slicing-by-8 (Kounavis & Berry, "A systematic approach to building high
+/// performance software-based CRC generators", ISCC 2005): `T[0]` is the
+/// byte-wise table, `T[k][i]` the CRC of byte `i` followed by `k` zero bytes.
+const CRC_TABLES: [[u32; 256]; 8] = {
+    let mut t = [[0u32; 256]; 8];
     let mut i = 0;
     while i < 256 {
         let mut c = i as u32;
@@ -71,15 +88,44 @@ const CRC_TABLE: [u32; 256] = {
             c = if c & 1 != 0 { 0xEDB8_8320 ^ (c >> 1) } else { c >> 1 };
             k += 1;
         }
-        t[i] = c;
+        t[0][i] = c;
         i += 1;
+    }
+    let mut k = 1;
+    while k < 8 {
+        let mut i = 0;
+        while i < 256 {
+            let c = t[k - 1][i];
+            t[k][i] = (c >> 8) ^ t[0][(c & 0xFF) as usize];
+            i += 1;
+        }
+        k += 1;
     }
     t
 };
 
 /// CRC-32 (ZIP, PNG, IEEE 802.3) of `data`; `crc32(b"123456789") == 0xCBF43926`.
+/// Eight bytes per step (slicing-by-8): a byte-wise loop's carried
+/// dependency made it a tenth of writing a large `.npz`.
 pub fn crc32(data: &[u8]) -> u32 {
-    !data.iter().fold(!0u32, |c, &b| CRC_TABLE[((c ^ b as u32) & 0xFF) as usize] ^ (c >> 8))
+    let t = &CRC_TABLES;
+    let mut c = !0u32;
+    let mut chunks = data.chunks_exact(8);
+    for b in &mut chunks {
+        let lo = c ^ u32::from_le_bytes([b[0], b[1], b[2], b[3]]);
+        c = t[7][(lo & 0xFF) as usize]
+            ^ t[6][((lo >> 8) & 0xFF) as usize]
+            ^ t[5][((lo >> 16) & 0xFF) as usize]
+            ^ t[4][(lo >> 24) as usize]
+            ^ t[3][b[4] as usize]
+            ^ t[2][b[5] as usize]
+            ^ t[1][b[6] as usize]
+            ^ t[0][b[7] as usize];
+    }
+    for &b in chunks.remainder() {
+        c = t[0][((c ^ b as u32) & 0xFF) as usize] ^ (c >> 8);
+    }
+    !c
 }
 
 /// MS-DOS date of 1980-01-01 (year 0 = 1980, month 1, day 1), time 00:00.
@@ -90,11 +136,16 @@ pub fn npz_bytes(set: &Arrays) -> Result<Vec<u8>, ExportError> {
     set.validate()?;
     let too_large = || ExportError::TooLarge("the .npz archive would exceed 4 GiB (ZIP64 is not written)".into());
     let u32_of = |x: usize| u32::try_from(x).map_err(|_| too_large());
-    let mut out = Vec::new();
+    // The archive's size, within the headers' few hundred bytes per array:
+    // one allocation, no regrowth of a many-megabyte buffer.
+    let estimate: usize = set.arrays.iter().map(|a| 256 + 2 * a.name.len() + 16 * a.data.len()).sum();
+    let mut out = Vec::with_capacity(estimate);
     let mut central = Vec::new();
+    let mut data = Vec::new();
     for a in &set.arrays {
         let name = format!("{}.npy", a.name);
-        let data = npy_bytes(a);
+        data.clear();
+        write_npy(a, &mut data);
         let (crc, size, offset) = (crc32(&data), u32_of(data.len())?, u32_of(out.len())?);
         // Fields shared by the local header (from "version needed") and the
         // central directory entry (from its "version needed").
@@ -145,6 +196,21 @@ mod tests {
     fn crc32_check_value() {
         assert_eq!(crc32(b"123456789"), 0xCBF4_3926);
         assert_eq!(crc32(b""), 0);
+    }
+
+    /// Slicing-by-8 equals the byte-wise definition at every length and
+    /// alignment (the tail of 0-7 bytes included).
+    #[test]
+    fn crc32_by_eight_equals_the_bytewise_definition() {
+        let bytewise =
+            |d: &[u8]| !d.iter().fold(!0u32, |c, &b| CRC_TABLES[0][((c ^ b as u32) & 0xFF) as usize] ^ (c >> 8));
+        let data: Vec<u8> = (0u32..1000).map(|i| (i.wrapping_mul(2_654_435_761) >> 13) as u8).collect();
+        for start in 0..9 {
+            for len in [0, 1, 7, 8, 9, 15, 16, 17, 100, 991 - start] {
+                let d = &data[start..start + len];
+                assert_eq!(crc32(d), bytewise(d), "start {start} len {len}");
+            }
+        }
     }
 
     /// The header of `numpy.save(f, numpy.zeros((2, 3)))` (numpy 1.26/2.x):

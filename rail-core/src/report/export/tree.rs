@@ -73,6 +73,10 @@ pub enum Node {
     Text(String),
     /// A sequence, tuple or array.
     Seq(Vec<Node>),
+    /// A sequence whose elements are all numbers: the same meaning as a
+    /// `Seq` of `Num`s, stored flat (a 45,000-sample history is one
+    /// allocation, not 45,000 nodes, and becomes its array without a copy).
+    Reals(Vec<f64>),
     /// A struct or map, fields in order.
     Map(Vec<(String, Node)>),
 }
@@ -119,6 +123,10 @@ pub fn first_non_finite<T: Serialize + ?Sized>(value: &T) -> Result<Option<(Stri
             Node::Num(x) if !x.is_finite() => Some(*x),
             Node::Cx(z) if !z.re.is_finite() => Some(z.re),
             Node::Cx(z) if !z.im.is_finite() => Some(z.im),
+            Node::Reals(xs) => xs.iter().position(|x| !x.is_finite()).map(|i| {
+                path.push(Seg::Index(i));
+                xs[i]
+            }),
             Node::Seq(items) => items.iter().enumerate().find_map(|(i, x)| {
                 path.push(Seg::Index(i));
                 let r = walk(x, path);
@@ -395,6 +403,10 @@ fn flatten(name: String, n: Node, out: &mut Arrays) -> Result<(), ExportError> {
             }
             Ok(())
         }
+        Node::Reals(xs) => {
+            out.arrays.push(Array { name, shape: vec![xs.len()], data: Data::Real(xs) });
+            Ok(())
+        }
         Node::Seq(items) => {
             let seq = Node::Seq(items);
             let mut shape = Vec::new();
@@ -421,11 +433,7 @@ fn flatten(name: String, n: Node, out: &mut Arrays) -> Result<(), ExportError> {
                 }
                 Kind::Real | Kind::Empty => {
                     let mut v = vec![f64::NAN; total];
-                    fill(&seq, &shape, 0, 0, &mut |i, x| {
-                        if let Node::Num(r) = x {
-                            v[i] = *r;
-                        }
-                    });
+                    fill_real(&seq, &shape, 0, 0, &mut v);
                     Data::Real(v)
                 }
             };
@@ -479,7 +487,7 @@ fn survey(n: &Node, depth: usize, shape: &mut Vec<usize>) -> Result<Kind, String
             let mut nested = false;
             for x in items {
                 match x {
-                    Node::Seq(_) => nested = true,
+                    Node::Seq(_) | Node::Reals(_) => nested = true,
                     Node::Null => {}
                     _ => leaf = true,
                 }
@@ -489,6 +497,16 @@ fn survey(n: &Node, depth: usize, shape: &mut Vec<usize>) -> Result<Kind, String
                 return Err("a sequence mixes numbers with sequences".into());
             }
             Ok(kind)
+        }
+        Node::Reals(xs) => {
+            if shape.len() == depth {
+                shape.push(0);
+            }
+            shape[depth] = shape[depth].max(xs.len());
+            if shape.len() > depth + 1 && !xs.is_empty() {
+                return Err("a sequence mixes numbers with sequences".into());
+            }
+            Ok(if xs.is_empty() { Kind::Empty } else { Kind::Real })
         }
         Node::Null => Ok(Kind::Empty),
         Node::Num(_) => Ok(Kind::Real),
@@ -507,7 +525,27 @@ fn fill(n: &Node, shape: &[usize], depth: usize, offset: usize, put: &mut dyn Fn
                 fill(x, shape, depth + 1, offset + i * stride, put);
             }
         }
+        Node::Reals(xs) if depth + 1 == shape.len() => {
+            for (i, &x) in xs.iter().enumerate() {
+                put(offset + i, &Node::Num(x));
+            }
+        }
         leaf if depth == shape.len() => put(offset, leaf),
+        _ => {}
+    }
+}
+
+/// [`fill`] for a real array: a row held flat ([`Node::Reals`]) is one copy.
+fn fill_real(n: &Node, shape: &[usize], depth: usize, offset: usize, out: &mut [f64]) {
+    match n {
+        Node::Reals(xs) if depth + 1 == shape.len() => out[offset..offset + xs.len()].copy_from_slice(xs),
+        Node::Seq(items) => {
+            let stride: usize = shape[depth + 1..].iter().product();
+            for (i, x) in items.iter().enumerate() {
+                fill_real(x, shape, depth + 1, offset + i * stride, out);
+            }
+        }
+        Node::Num(r) if depth == shape.len() => out[offset] = *r,
         _ => {}
     }
 }
@@ -515,8 +553,34 @@ fn fill(n: &Node, shape: &[usize], depth: usize, offset: usize, put: &mut dyn Fn
 /// The serializer into a [`Node`].
 struct NodeSer;
 
-/// A sequence or tuple being collected.
-struct SeqSer(Vec<Node>);
+/// A sequence or tuple being collected: flat while every element so far
+/// is a number ([`Node::Reals`]), as nodes from the first that is not.
+enum SeqSer {
+    Reals(Vec<f64>),
+    Nodes(Vec<Node>),
+}
+
+impl SeqSer {
+    fn push(&mut self, n: Node) {
+        match (&mut *self, n) {
+            (SeqSer::Reals(xs), Node::Num(x)) => xs.push(x),
+            (SeqSer::Reals(xs), n) => {
+                let mut nodes: Vec<Node> = xs.drain(..).map(Node::Num).collect();
+                nodes.push(n);
+                *self = SeqSer::Nodes(nodes);
+            }
+            (SeqSer::Nodes(v), n) => v.push(n),
+        }
+    }
+    fn node(self) -> Node {
+        match self {
+            // An empty sequence stays a `Seq` (its kind is "empty", not "real").
+            SeqSer::Reals(xs) if xs.is_empty() => Node::Seq(Vec::new()),
+            SeqSer::Reals(xs) => Node::Reals(xs),
+            SeqSer::Nodes(v) => Node::Seq(v),
+        }
+    }
+}
 /// A map or struct being collected; `key` waits for its value.
 struct MapSer {
     fields: Vec<(String, Node)>,
@@ -607,8 +671,8 @@ impl ser::Serializer for NodeSer {
     ) -> Result<Node, ExportError> {
         let n = value.serialize(NodeSer)?;
         if name == COMPLEX {
-            if let Node::Seq(v) = &n {
-                if let [Node::Num(re), Node::Num(im)] = v.as_slice() {
+            if let Node::Reals(v) = &n {
+                if let [re, im] = v.as_slice() {
                     return Ok(Node::Cx(Complex64::new(*re, *im)));
                 }
             }
@@ -625,7 +689,7 @@ impl ser::Serializer for NodeSer {
         Ok(Node::Map(vec![(variant.to_string(), value.serialize(NodeSer)?)]))
     }
     fn serialize_seq(self, len: Option<usize>) -> Result<SeqSer, ExportError> {
-        Ok(SeqSer(Vec::with_capacity(len.unwrap_or(0))))
+        Ok(SeqSer::Reals(Vec::with_capacity(len.unwrap_or(0))))
     }
     fn serialize_tuple(self, len: usize) -> Result<SeqSer, ExportError> {
         self.serialize_seq(Some(len))
@@ -663,11 +727,12 @@ impl ser::SerializeSeq for SeqSer {
     type Ok = Node;
     type Error = ExportError;
     fn serialize_element<T: Serialize + ?Sized>(&mut self, value: &T) -> Result<(), ExportError> {
-        self.0.push(value.serialize(NodeSer)?);
+        let n = value.serialize(NodeSer)?;
+        self.push(n);
         Ok(())
     }
     fn end(self) -> Result<Node, ExportError> {
-        Ok(Node::Seq(self.0))
+        Ok(self.node())
     }
 }
 
@@ -678,7 +743,7 @@ impl ser::SerializeTuple for SeqSer {
         ser::SerializeSeq::serialize_element(self, value)
     }
     fn end(self) -> Result<Node, ExportError> {
-        Ok(Node::Seq(self.0))
+        Ok(self.node())
     }
 }
 
@@ -689,7 +754,7 @@ impl ser::SerializeTupleStruct for SeqSer {
         ser::SerializeSeq::serialize_element(self, value)
     }
     fn end(self) -> Result<Node, ExportError> {
-        Ok(Node::Seq(self.0))
+        Ok(self.node())
     }
 }
 
