@@ -70,7 +70,7 @@
 
 use crate::assemble::{Assembler, Matrices};
 use crate::damped::{self, DampedError, Decomposition};
-use crate::linalg::eigen::{newton_eigenpair, EigenOptions, Eigenpair, NEWTON_STEPS};
+use crate::linalg::eigen::{cabs, newton_eigenpair, EigenOptions, Eigenpair, NEWTON_STEPS};
 use crate::modal;
 use crate::model::ModelError;
 use nalgebra::{DMatrix, DVector};
@@ -907,10 +907,14 @@ pub fn assign_branches(
     shapes: &[Vec<Complex64>],
 ) -> Vec<usize> {
     let nb = pred.len();
+    // |lambda| once per eigenvalue and the fast modulus: libm's hypot in
+    // the all-pairs closeness was 4 % of a fine grid on a 272-state train.
+    let pred_abs: Vec<f64> = pred.iter().map(|&z| cabs(z)).collect();
+    let value_abs: Vec<f64> = values.iter().map(|&z| cabs(z)).collect();
     let closeness = |b: usize, j: usize| {
-        let den = pred[b].norm() + values[j].norm();
+        let den = pred_abs[b] + value_abs[j];
         if den > 0.0 {
-            1.0 - (pred[b] - values[j]).norm() / den
+            1.0 - cabs(pred[b] - values[j]) / den
         } else {
             1.0
         }
