@@ -170,11 +170,18 @@ impl ContactReport {
              wheel_u_left_mm,rail_v_left_mm,r_left_mm,contact_angle_left_rad,clearance_left_mm,\
              wheel_u_right_mm,rail_v_right_mm,r_right_mm,contact_angle_right_rad,clearance_right_mm\n",
         );
+        // The CSV tables' shortest round-trip formatter (std's Display was a
+        // tenth of the command); a missing clearance is an empty cell.
+        let mut num = crate::report::csv::Num::default();
         for s in self.sweep.ordered_states() {
-            let _ = write!(o, "{},{},{},{}", s.y, s.delta_r(), s.roll, s.axle_z);
-            for c in [&s.left, &s.right] {
-                let cl = c.clearance.map(|x| x.to_string()).unwrap_or_default();
-                let _ = write!(o, ",{},{},{},{},{}", c.wheel_u, c.rail_v, c.rolling_radius, c.contact_angle, cl);
+            let first = [s.y, s.delta_r(), s.roll, s.axle_z];
+            let sides = [&s.left, &s.right]
+                .map(|c| [c.wheel_u, c.rail_v, c.rolling_radius, c.contact_angle, c.clearance.unwrap_or(f64::NAN)]);
+            for (i, x) in first.into_iter().chain(sides.into_iter().flatten()).enumerate() {
+                if i > 0 {
+                    o.push(',');
+                }
+                o.push_str(num.text(x));
             }
             o.push('\n');
         }
