@@ -212,7 +212,7 @@ pub struct RideIndices {
 /// band with [`integrate`]).
 pub fn ride_indices(axis: RideAxis, f: &[f64], s_a: &[f64]) -> RideIndices {
     let w = axis.weighting();
-    let w2: Vec<f64> = f.iter().zip(s_a).map(|(fi, s)| w.response(*fi).norm_sqr() * s).collect();
+    let w2: Vec<f64> = w.responses(f).iter().zip(s_a).map(|(r, s)| r.norm_sqr() * s).collect();
     // (m/s^2)^2 -> (cm/s^2)^2: factor 1e4.
     let wz = axis.sperling_factor().ok().map(|k| {
         let b2: Vec<f64> = f.iter().zip(s_a).map(|(fi, s)| sperling_weight(k, *fi).powi(2) * s * 1e4).collect();

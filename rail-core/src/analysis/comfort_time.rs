@@ -224,8 +224,20 @@ impl Weighting {
 
     /// The analog weighting `W(i 2 pi f)` (module docs), `f` in Hz.
     pub fn response(&self, f_hz: f64) -> Complex64 {
-        let s = Complex64::new(0.0, 2.0 * PI * f_hz);
-        self.sections().iter().fold(Complex64::new(self.k, 0.0), |acc, sec| acc * sec.eval(s))
+        self.responses(&[f_hz])[0]
+    }
+
+    /// [`Weighting::response`] at every frequency of `f_hz` [Hz], the
+    /// sections built once (per frequency they were most of a sweep's ride
+    /// indices).
+    pub fn responses(&self, f_hz: &[f64]) -> Vec<Complex64> {
+        let sections = self.sections();
+        f_hz.iter()
+            .map(|&f| {
+                let s = Complex64::new(0.0, 2.0 * PI * f);
+                sections.iter().fold(Complex64::new(self.k, 0.0), |acc, sec| acc * sec.eval(s))
+            })
+            .collect()
     }
 
     /// The digital filter at sampling rate `fs` [Hz] (module docs). Errors
