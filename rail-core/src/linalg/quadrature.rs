@@ -23,7 +23,10 @@ pub fn integrate(f: &[f64], y: &[f64]) -> f64 {
             continue;
         }
         let e = p + 1.0;
-        let part = if e.abs() < 1e-9 { ya * a * r.ln() } else { ya * a * (r.powf(e) - 1.0) / e };
+        // `ya a (r^e - 1) / e` with `r^e = r (yb / ya)` by the definition of
+        // p: no `powf` (a tenth of a response sweep), the same cancellation
+        // as `r^e - 1` near e = 0.
+        let part = if e.abs() < 1e-9 { ya * a * r.ln() } else { (b * yb - a * ya) / e };
         total += if part.is_finite() { part } else { lin };
     }
     total
