@@ -960,6 +960,27 @@ mod tests {
         assert!(x.is_nan());
     }
 
+    /// The flat form of a numeric sequence (`Node::Reals`) against the node
+    /// form it replaced: a NaN found at its index, and a sequence that turns
+    /// non-numeric midway (`None` after numbers) still a real array.
+    #[test]
+    fn flat_numeric_sequences_keep_their_meaning() {
+        #[derive(Serialize)]
+        struct Flat {
+            k: Vec<Vec<f64>>,
+            gaps: Vec<Option<f64>>,
+        }
+        let mut r = Flat { k: vec![vec![1.0, 2.0], vec![3.0, 4.0]], gaps: vec![Some(1.0), Some(2.0), None, Some(4.0)] };
+        let a = to_arrays(&r).expect("arrays");
+        assert_eq!(get(&a, "k").data, Data::Real(vec![1.0, 2.0, 3.0, 4.0]));
+        let g = get(&a, "gaps");
+        assert_eq!(g.shape, vec![4]);
+        assert!(matches!(&g.data, Data::Real(v) if v[..2] == [1.0, 2.0] && v[2].is_nan() && v[3] == 4.0));
+        r.k[1][0] = f64::INFINITY;
+        let (path, x) = first_non_finite(&r).expect("walk").expect("found");
+        assert_eq!((path.as_str(), x), ("k[1][0]", f64::INFINITY));
+    }
+
     #[test]
     fn mixed_sequences_are_refused() {
         #[derive(Serialize)]
