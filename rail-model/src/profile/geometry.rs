@@ -1292,4 +1292,93 @@ mod tests {
         let e = g.solve(10.0).unwrap_err().to_string();
         assert!(e.contains("end of the wheel profile") && e.contains("extend them"), "{e}");
     }
+
+    /// Sums over the 2,001-shift sweep of the shipped pair, for
+    /// `sweep_of_the_shipped_pair_is_pinned`: `[sum uL, sum uR, sum t uL,
+    /// sum t uR, sum vL + vR, sum t 1000 roll, sum t Delta r, sum u of the
+    /// second contacts]` (mm and mrad; `t = k/2000` weights the k-th shift so
+    /// that two changes cannot cancel and the odd roll and Delta r do not sum
+    /// to zero) and the number of second contacts.
+    fn sweep_sums(sw: &ContactSweep) -> ([f64; 8], usize) {
+        let mut s = [0.0; 8];
+        let mut n2 = 0;
+        for (k, st) in sw.states.iter().enumerate() {
+            let t = k as f64 / 2000.0;
+            s[0] += st.left.wheel_u;
+            s[1] += st.right.wheel_u;
+            s[2] += t * st.left.wheel_u;
+            s[3] += t * st.right.wheel_u;
+            s[4] += st.left.rail_v + st.right.rail_v;
+            s[5] += t * 1000.0 * st.roll;
+            s[6] += t * st.delta_r();
+            for c in st.second.iter().flatten() {
+                s[7] += c.wheel_u;
+                n2 += 1;
+            }
+        }
+        (s, n2)
+    }
+
+    #[test]
+    fn sweep_of_the_shipped_pair_is_pinned() {
+        // Values computed by this search before the issue-21 speed-ups of the
+        // scan and the spline evaluation (commit e7bcf20), which must find the
+        // same minima: every state enters the sums (a contact point moving by
+        // more than about 1e-8 mm at any shift changes them by more than their
+        // tolerance, 1e-8 mm, which is 2,001 states' round-off with margin);
+        // the six jumps to 2e-9 mm in y (the bisection's 1e-9 mm interval) and
+        // their contact points to 1e-9 mm, a few states to 1e-9 mm / 1e-12 rad.
+        let o = ProfileOptions::default();
+        let w = builtin("s1002", &o).unwrap().unwrap();
+        let r = builtin("uic60", &o).unwrap().unwrap();
+        let g = ContactGeometry::symmetric(&w, &r, &TrackGeometry::default(), &WheelsetGeometry::default()).unwrap();
+        let ys: Vec<f64> = (0..=2000).map(|k| -12.0 + 24.0 * k as f64 / 2000.0).collect();
+        let sw = g.sweep(&ys).unwrap();
+        let (sums, n2) = sweep_sums(&sw);
+        let want = [
+            -13554.817686238364,
+            -13554.817686238546,
+            7320.403225773351,
+            -20875.220912011850,
+            -69118.324756885471,
+            -3764.320127643112,
+            8427.329286133803,
+            -5880.298043216828,
+        ];
+        assert_eq!(n2, 348);
+        for (i, (got, want)) in sums.iter().zip(want).enumerate() {
+            assert!((got - want).abs() < 1e-8, "sum {i}: {got:.12} against {want:.12}");
+        }
+        let jumps = [
+            (Side::Left, -6.250411737800, -38.397845728345, -35.223967917233),
+            (Side::Left, -4.847049218774, -28.339723700912, -17.862265633001),
+            (Side::Left, -0.207973411202, -8.039442486657, 2.177191570374),
+            (Side::Right, 0.207973411202, 2.177191570374, -8.039442486657),
+            (Side::Right, 4.847049218774, -17.862265633001, -28.339723700912),
+            (Side::Right, 6.250411732793, -35.223967492272, -38.397845626212),
+        ];
+        assert_eq!(sw.jumps.len(), jumps.len());
+        for (j, (side, y, u0, u1)) in sw.jumps.iter().zip(jumps) {
+            let (b, a) = (j.before.side(side).wheel_u, j.after.side(side).wheel_u);
+            assert!(j.side == side && (j.y - y).abs() < 2e-9, "jump at {} ({:?}), pinned {y}", j.y, j.side);
+            assert!((b - u0).abs() < 1e-9 && (a - u1).abs() < 1e-9, "jump at {y}: u {b:.12} -> {a:.12}");
+        }
+        // (index, roll rad, uL, uR, Delta r mm)
+        let states = [
+            (0, 1.314667434070140e-2, -46.121991633526, 24.095441521888, -24.896803475956),
+            (500, 6.513768172496695e-4, -31.246477782731, 14.410865612429, -4.680275729869),
+            (990, 3.936479178434110e-6, 2.667056271931, 3.760803385292, -0.026689144943),
+            (1000, 0.0, 3.248389546775, 3.248389546775, 0.0),
+            (1017, -6.712972705612575e-6, 4.089237952613, 2.200841335421, 0.046449422051),
+            (1400, -3.295082118085919e-4, 12.903578473461, -17.694918778509, 1.516028708758),
+            (1530, -2.552129871439045e-3, 16.025409518727, -39.393166943963, 14.920091248730),
+            (2000, -1.314667434070164e-2, 24.095441521888, -46.121991633526, 24.896803475956),
+        ];
+        for (k, roll, ul, ur, dr) in states {
+            let st = &sw.states[k];
+            assert!((st.roll - roll).abs() < 1e-12, "state {k}: roll {:e}", st.roll);
+            assert!((st.left.wheel_u - ul).abs() < 1e-9 && (st.right.wheel_u - ur).abs() < 1e-9, "state {k}");
+            assert!((st.delta_r() - dr).abs() < 1e-9, "state {k}: Delta r {}", st.delta_r());
+        }
+    }
 }
