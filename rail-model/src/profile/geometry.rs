@@ -600,15 +600,39 @@ impl ContactGeometry {
     /// Gap, slope, curvature and `d/dphi` of the gap at wheel point `u`.
     #[inline]
     fn gap(&self, s: Side, y: f64, cs: (f64, f64), u: f64) -> Option<[f64; 4]> {
+        self.gap_over(s, y, cs, u, self.wheels[s.index()].shape.eval(u)?)
+    }
+
+    /// [`ContactGeometry::gap`] at each of `us`, into `out`: all the wheel
+    /// points first, then all the rail points, so that the independent
+    /// spline look-ups overlap in the processor instead of each waiting on
+    /// the one before (the same arithmetic as `gap`, point by point).
+    fn gaps(
+        &self,
+        s: Side,
+        y: f64,
+        cs: (f64, f64),
+        us: &[f64],
+        wheel: &mut Vec<Option<[f64; 3]>>,
+        out: &mut Vec<Option<[f64; 4]>>,
+    ) {
+        let shape = &self.wheels[s.index()].shape;
+        wheel.clear();
+        wheel.extend(us.iter().map(|&u| shape.eval(u)));
+        out.clear();
+        out.extend(us.iter().zip(wheel.iter()).map(|(&u, w)| self.gap_over(s, y, cs, u, (*w)?)));
+    }
+
+    /// The gap at wheel point `u` whose wheel profile `[z_w, z_w', z_w'']` is
+    /// `wz` (see [`ContactGeometry::gap`]).
+    #[inline]
+    fn gap_over(&self, s: Side, y: f64, cs: (f64, f64), u: f64, wz: [f64; 3]) -> Option<[f64; 4]> {
         let i = s.index();
         let sg = s.sign();
         let (c, sn) = cs;
-        let [w, w1, w2] = self.wheels[i].shape.eval(u)?;
-        let p = sg * (self.placement.wheel_origin[i] + u);
-        let q = self.nominal_radius[i] + w;
-        let yy = y + p * c - q * sn;
+        let [w, w1, w2] = wz;
+        let (p, q, v) = self.rail_point(s, y, cs, u, w);
         let zz = p * sn + q * c;
-        let v = sg * yy - self.placement.rail_origin[i];
         let [zr, zr1, zr2] = self.rails[i].shape.eval(v)?;
         let y1 = sg * c - w1 * sn;
         let z1 = sg * sn + w1 * c;
@@ -620,6 +644,29 @@ impl ContactGeometry {
         let dy = -p * sn - q * c;
         let dz = p * c - q * sn;
         Some([g, g1, g2, zr1 * sg * dy - dz])
+    }
+
+    /// The wheel point `u` (profile height `w`) in the wheelset frame, `(p,
+    /// q)`, and the rail point `v` below it (see the module documentation).
+    #[inline]
+    fn rail_point(&self, s: Side, y: f64, cs: (f64, f64), u: f64, w: f64) -> (f64, f64, f64) {
+        let i = s.index();
+        let sg = s.sign();
+        let (c, sn) = cs;
+        let p = sg * (self.placement.wheel_origin[i] + u);
+        let q = self.nominal_radius[i] + w;
+        let yy = y + p * c - q * sn;
+        (p, q, sg * yy - self.placement.rail_origin[i])
+    }
+
+    /// Whether [`ContactGeometry::gap`] at `u` is defined (the wheel point
+    /// is on the wheel profile and above the rail profile), from the wheel
+    /// profile's height alone.
+    fn over_rail(&self, s: Side, y: f64, cs: (f64, f64), u: f64) -> bool {
+        let Some([w, _, _]) = self.wheels[s.index()].shape.eval(u) else {
+            return false;
+        };
+        self.rails[s.index()].shape.covers(self.rail_point(s, y, cs, u, w).2)
     }
 
     /// Scans one side at `(y, phi)` for the local minima of the gap.
@@ -644,26 +691,34 @@ impl ContactGeometry {
         // The edge of the valid run (where the wheel point leaves the rail or
         // the wheel profile) between an invalid and a valid scan point, by
         // bisection to 1/512 of the step, so that a minimum next to an edge
-        // is bracketed whatever the step.
+        // is bracketed whatever the step. The bisection asks only whether
+        // the gap is defined (`over_rail`: the wheel profile, not the rail's)
+        // and evaluates the gap once, at the edge found.
         let edge = |bad: f64, good: (f64, [f64; 4])| -> (f64, [f64; 4]) {
-            let (mut bad, mut good) = (bad, good);
+            let (mut bad, mut good_u) = (bad, good.0);
             for _ in 0..9 {
-                let m = 0.5 * (bad + good.0);
-                match self.gap(s, y, cs, m) {
-                    Some(e) => good = (m, e),
-                    None => bad = m,
+                let m = 0.5 * (bad + good_u);
+                if self.over_rail(s, y, cs, m) {
+                    good_u = m;
+                } else {
+                    bad = m;
                 }
             }
-            good
+            match self.gap(s, y, cs, good_u) {
+                Some(e) if good_u != good.0 => (good_u, e),
+                _ => good,
+            }
         };
         // Pass 1: the coarse samples, split into runs of valid points with
         // their exact edges.
         let mut runs: Vec<Vec<(f64, [f64; 4])>> = Vec::new();
         let mut run: Vec<(f64, [f64; 4])> = Vec::new();
         let mut last_u = f64::NAN;
-        for k in 0..=n {
-            let u = if k == n { hi } else { lo + k as f64 * step };
-            match self.gap(s, y, cs, u) {
+        let us: Vec<f64> = (0..=n).map(|k| if k == n { hi } else { lo + k as f64 * step }).collect();
+        let (mut wz, mut gs) = (Vec::with_capacity(us.len()), Vec::with_capacity(us.len()));
+        self.gaps(s, y, cs, &us, &mut wz, &mut gs);
+        for (&u, &e) in us.iter().zip(&gs) {
+            match e {
                 Some(e) => {
                     if run.is_empty() && last_u.is_finite() {
                         let start = edge(last_u, (u, e));
@@ -701,7 +756,11 @@ impl ContactGeometry {
             for w in run.windows(2) {
                 let (a, b) = (w[0], w[1]);
                 let h = b.0 - a.0;
-                if hermite_min(a, b) - 0.125 * h * h * (b.1[2] - a.1[2]).abs() > best + band {
+                let slack = 0.125 * h * h * (b.1[2] - a.1[2]).abs();
+                // `hermite_floor` bounds `hermite_min` from below (1e-9 mm
+                // covers their round-off): where it decides, the 9-point
+                // sampling would decide the same and is skipped.
+                if hermite_floor(a, b) - slack - 1e-9 > best + band || hermite_min(a, b) - slack > best + band {
                     self.classify(s, y, cs, a, b, u32::MAX, &mut out);
                     continue;
                 }
@@ -773,14 +832,21 @@ impl ContactGeometry {
         let g1 = |u: f64| self.gap(s, y, cs, u).map(|e| e[1]);
         m.minima.retain_mut(|mn| {
             let (mut a, mut b) = (mn.lo, mn.hi);
+            let (mut ga, mut gb) = (g1(a), g1(b));
             for _ in 0..4 {
-                match (g1(a), g1(b)) {
-                    (Some(ga), Some(gb)) if ga < 0.0 && gb >= 0.0 => break,
-                    (Some(ga), _) if ga >= 0.0 => a -= step,
-                    _ => b += step,
+                match (ga, gb) {
+                    (Some(x), Some(z)) if x < 0.0 && z >= 0.0 => break,
+                    (Some(x), _) if x >= 0.0 => {
+                        a -= step;
+                        ga = g1(a);
+                    }
+                    _ => {
+                        b += step;
+                        gb = g1(b);
+                    }
                 }
             }
-            let (Some(ga), Some(gb)) = (g1(a), g1(b)) else {
+            let (Some(ga), Some(gb)) = (ga, gb) else {
                 return false;
             };
             if !(ga < 0.0 && gb >= 0.0) {
@@ -1140,6 +1206,17 @@ fn hermite_min(a: (f64, [f64; 4]), b: (f64, [f64; 4])) -> f64 {
             (2.0 * t3 - 3.0 * t2 + 1.0) * ga + (t3 - 2.0 * t2 + t) * ma + (-2.0 * t3 + 3.0 * t2) * gb + (t3 - t2) * mb
         })
         .fold(ga.min(gb), f64::min)
+}
+
+/// A lower bound of the cubic Hermite interpolant of [`hermite_min`] on all
+/// of `[a, b]`, in a few operations: with `t` in `[0, 1]` the value weights
+/// `(2t^3 - 3t^2 + 1, 3t^2 - 2t^3)` are non-negative and sum to 1, and the
+/// slope weights are `t (1 - t)^2` in `[0, 4/27]` and `t^2 (t - 1)` in
+/// `[-4/27, 0]`, so the interpolant is at least
+/// `min(g_a, g_b) - 4/27 (max(0, -h g'_a) + max(0, h g'_b))`.
+fn hermite_floor(a: (f64, [f64; 4]), b: (f64, [f64; 4])) -> f64 {
+    let h = b.0 - a.0;
+    a.1[0].min(b.1[0]) - 4.0 / 27.0 * ((-h * a.1[1]).max(0.0) + (h * b.1[1]).max(0.0))
 }
 
 fn check_kinds(wheels: [&Profile; 2], rails: [&Profile; 2]) -> Result<(), GeometryError> {

@@ -81,24 +81,44 @@ pub(crate) enum Shape {
 }
 
 impl Shape {
+    /// `[z, z', z'']` at `u`. The spline arm is inlined into the contact
+    /// search's gap evaluation (its hot path); the circle is a test shape.
     #[inline]
     pub(crate) fn eval(&self, u: f64) -> Option<[f64; 3]> {
         match self {
             Shape::Spline(s) => s.eval(u),
-            Shape::Circle { uc, zc, radius, lower, domain } => {
-                if !(u >= domain.0 && u <= domain.1) {
-                    return None;
-                }
-                let d = u - uc;
-                let s2 = radius * radius - d * d;
-                if s2 <= 0.0 {
-                    return None;
-                }
-                let s = s2.sqrt();
-                let sg = if *lower { 1.0 } else { -1.0 };
-                Some([zc + sg * s, -sg * d / s, -sg * radius * radius / (s2 * s)])
-            }
+            Shape::Circle { .. } => self.eval_circle(u),
         }
+    }
+
+    /// Whether `eval(u)` is defined, without evaluating a spline.
+    #[inline]
+    pub(crate) fn covers(&self, u: f64) -> bool {
+        match self {
+            Shape::Spline(s) => {
+                let (lo, hi) = s.domain();
+                u >= lo && u <= hi
+            }
+            Shape::Circle { .. } => self.eval_circle(u).is_some(),
+        }
+    }
+
+    #[inline(never)]
+    fn eval_circle(&self, u: f64) -> Option<[f64; 3]> {
+        let Shape::Circle { uc, zc, radius, lower, domain } = self else {
+            return None;
+        };
+        if !(u >= domain.0 && u <= domain.1) {
+            return None;
+        }
+        let d = u - uc;
+        let s2 = radius * radius - d * d;
+        if s2 <= 0.0 {
+            return None;
+        }
+        let s = s2.sqrt();
+        let sg = if *lower { 1.0 } else { -1.0 };
+        Some([zc + sg * s, -sg * d / s, -sg * radius * radius / (s2 * s)])
     }
 
     pub(crate) fn domain(&self) -> (f64, f64) {

@@ -77,11 +77,17 @@ pub enum SplineError {
 #[derive(Clone, Debug)]
 pub struct CubicSpline {
     knots: Vec<f64>,
-    /// Per interval `k`: `z = c0 + c1 d + c2 d^2 + c3 d^3`, `d = u - u_k`.
-    coef: Vec<[f64; 4]>,
+    /// Per interval `k`: `[u_k, c0, c1, c2, c3, u_{k+1}]` with
+    /// `z = c0 + c1 d + c2 d^2 + c3 d^3`, `d = u - u_k`: the interval's ends
+    /// beside its coefficients, so that finding and evaluating an interval
+    /// reads one 48-byte record.
+    seg: Vec<[f64; 6]>,
     /// `bucket[b]` = index of the interval holding the left edge of bucket `b`.
     bucket: Vec<u32>,
     bucket_scale: f64,
+    /// The domain `[u_0, u_{n-1}]`.
+    lo: f64,
+    hi: f64,
 }
 
 impl CubicSpline {
@@ -165,19 +171,21 @@ impl CubicSpline {
                 }
             }
         }
-        let coef: Vec<[f64; 4]> = (0..n - 1)
+        let seg: Vec<[f64; 6]> = (0..n - 1)
             .map(|k| {
                 let hk = h[k];
                 [
+                    u[k],
                     g[k],
                     (g[k + 1] - g[k]) / hk - hk * (2.0 * gamma[k] + gamma[k + 1]) / 6.0,
                     gamma[k] / 2.0,
                     (gamma[k + 1] - gamma[k]) / (6.0 * hk),
+                    u[k + 1],
                 ]
             })
             .collect();
         let knots = u[..n].to_vec();
-        let nb = 4 * n;
+        let nb = 8 * n;
         let span = knots[n - 1] - knots[0];
         let bucket_scale = nb as f64 / span;
         let mut bucket = Vec::with_capacity(nb + 1);
@@ -189,12 +197,12 @@ impl CubicSpline {
             }
             bucket.push(k as u32);
         }
-        Ok(CubicSpline { knots, coef, bucket, bucket_scale })
+        Ok(CubicSpline { lo: knots[0], hi: knots[n - 1], knots, seg, bucket, bucket_scale })
     }
 
     /// The interval `[first, last]` knot on which the spline is defined.
     pub fn domain(&self) -> (f64, f64) {
-        (self.knots[0], self.knots[self.knots.len() - 1])
+        (self.lo, self.hi)
     }
 
     /// The knots (the abscissae of the fitted points).
@@ -202,26 +210,29 @@ impl CubicSpline {
         &self.knots
     }
 
-    fn interval(&self, u: f64) -> usize {
-        let b = ((u - self.knots[0]) * self.bucket_scale) as usize;
-        let mut k = self.bucket[b.min(self.bucket.len() - 1)] as usize;
-        while k + 2 < self.knots.len() && self.knots[k + 1] <= u {
-            k += 1;
-        }
-        k
-    }
-
     /// `[g(u), g'(u), g''(u)]`, or `None` outside the domain (no extrapolation:
     /// a profile has no surface beyond its last point).
     #[inline]
     pub fn eval(&self, u: f64) -> Option<[f64; 3]> {
-        let (lo, hi) = self.domain();
-        if !(u >= lo && u <= hi) {
+        if !(u >= self.lo && u <= self.hi) {
             return None;
         }
-        let k = self.interval(u);
-        let [c0, c1, c2, c3] = self.coef[k];
-        let d = u - self.knots[k];
+        // The bucket's interval, then forward to the one holding u. Buckets
+        // are narrower than most intervals, so the step is 0 or 1, taken
+        // without a branch (whose outcome the search's scan order makes
+        // unpredictable); the loop after it is for the rare bucket with two
+        // knots. The last interval is closed at the domain's end.
+        // u >= lo, so the bucket is >= 0: the conversion through i32 (one
+        // instruction and a clamp) gives the same index as `as usize`.
+        let b = ((u - self.lo) * self.bucket_scale) as i32 as usize;
+        let mut k = self.bucket[b.min(self.bucket.len() - 1)] as usize;
+        let last = self.seg.len() - 1;
+        k = (k + usize::from(self.seg[k][5] <= u)).min(last);
+        while k < last && self.seg[k][5] <= u {
+            k += 1;
+        }
+        let [u0, c0, c1, c2, c3, _] = self.seg[k];
+        let d = u - u0;
         Some([c0 + d * (c1 + d * (c2 + d * c3)), c1 + d * (2.0 * c2 + 3.0 * d * c3), 2.0 * c2 + 6.0 * d * c3])
     }
 }
