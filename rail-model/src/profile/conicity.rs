@@ -138,6 +138,12 @@ pub struct DeltaR {
     dr: Vec<f64>,
     /// `S` at the samples, integrated from the first sample.
     s: Vec<f64>,
+    /// `bucket[b]`: the segment holding the left edge of bucket `b` of a
+    /// uniform division of the range (2 buckets per segment), where the
+    /// segment search starts (the conicity integrals look up some 10^5
+    /// points).
+    bucket: Vec<u32>,
+    bucket_scale: f64,
 }
 
 /// The equivalent conicity at one amplitude, by the three methods.
@@ -184,7 +190,19 @@ impl DeltaR {
         for k in 1..y.len() {
             s[k] = s[k - 1] + 0.5 * (dr[k] + dr[k - 1]) * (y[k] - y[k - 1]);
         }
-        Ok(DeltaR { y, dr, s })
+        let n = y.len();
+        let nb = 2 * n;
+        let bucket_scale = nb as f64 / (y[n - 1] - y[0]);
+        let mut bucket = Vec::with_capacity(nb + 1);
+        let mut k = 0usize;
+        for b in 0..=nb {
+            let yb = y[0] + b as f64 / bucket_scale;
+            while k + 2 < n && y[k + 1] <= yb {
+                k += 1;
+            }
+            bucket.push(k as u32);
+        }
+        Ok(DeltaR { y, dr, s, bucket, bucket_scale })
     }
 
     /// The sampled range of `y`, mm.
@@ -192,8 +210,22 @@ impl DeltaR {
         (self.y[0], self.y[self.y.len() - 1])
     }
 
+    /// The segment `k` (`y_k <= y < y_{k+1}`, the last one closed; the first
+    /// or last for `y` outside the range): the last `k <= n - 2` with
+    /// `y_k <= y`, found from the bucket of `y` forwards.
     fn segment(&self, y: f64) -> usize {
-        self.y.partition_point(|&t| t <= y).clamp(1, self.y.len() - 1) - 1
+        let last = self.y.len() - 2;
+        // The float-to-int conversion saturates (negative and NaN give 0).
+        let b = ((y - self.y[0]) * self.bucket_scale) as i32;
+        let mut k = self.bucket[(b.max(0) as usize).min(self.bucket.len() - 1)] as usize;
+        // A bucket edge rounded past `y` can start one segment late.
+        while k > 0 && self.y[k] > y {
+            k -= 1;
+        }
+        while k < last && self.y[k + 1] <= y {
+            k += 1;
+        }
+        k
     }
 
     /// `Delta r(y)` (linear between samples), `None` outside the range.
@@ -525,6 +557,26 @@ mod tests {
             })
             .collect();
         DeltaR::new(&s).unwrap()
+    }
+
+    #[test]
+    fn the_bucketed_segment_search_is_the_binary_search() {
+        // Uneven samples (clustered like the states inserted at a jump, and
+        // a gap) and query points at, between and beyond the samples, and
+        // NaN: the bucket search must give the segment of the binary search
+        // it replaced.
+        let mut ys: Vec<f64> = (0..200).map(|i| -12.0 + 0.12 * i as f64).collect();
+        ys.extend([12.0, 12.0 + 1e-9, 12.0 + 2e-9, 15.0, 15.5, 40.0]);
+        let d = DeltaR::new(&ys.iter().map(|&y| (y, 0.01 * y)).collect::<Vec<_>>()).unwrap();
+        let binary = |y: f64| ys.partition_point(|&t| t <= y).clamp(1, ys.len() - 1) - 1;
+        let mut queries: Vec<f64> = ys.clone();
+        queries.extend(ys.iter().map(|y| y + 5e-10));
+        queries.extend(ys.iter().map(|y| y - 5e-10));
+        queries.extend((0..5000).map(|k| -20.0 + 0.0123 * k as f64));
+        queries.extend([f64::NAN, f64::NEG_INFINITY, f64::INFINITY, -1e300, 1e300]);
+        for y in queries {
+            assert_eq!(d.segment(y), binary(y), "y = {y}");
+        }
     }
 
     #[test]

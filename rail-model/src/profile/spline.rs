@@ -231,6 +231,10 @@ impl CubicSpline {
         while k < last && self.seg[k][5] <= u {
             k += 1;
         }
+        // A bucket edge rounded past `u` can start one interval late.
+        while k > 0 && self.seg[k][0] > u {
+            k -= 1;
+        }
         let [u0, c0, c1, c2, c3, _] = self.seg[k];
         let d = u - u0;
         Some([c0 + d * (c1 + d * (c2 + d * c3)), c1 + d * (2.0 * c2 + 3.0 * d * c3), 2.0 * c2 + 6.0 * d * c3])
@@ -370,6 +374,30 @@ mod tests {
         let icpt = mz - slope * mu;
         for x in [0.0, 2.5, 7.0, 10.0] {
             assert!((s_inf.eval(x).unwrap()[0] - (icpt + slope * x)).abs() < 1e-6, "{x}");
+        }
+    }
+
+    #[test]
+    fn the_bucket_lookup_finds_the_interval_of_a_linear_search() {
+        // Knots as uneven as a rail file's (0.1 mm, then two 1e-6 mm apart,
+        // then 0.45 mm): every query, at, next to and between the knots, is
+        // evaluated on the interval a linear search finds (the last one
+        // closed at the end), bit for bit.
+        let mut u: Vec<f64> = (0..40).map(|i| 0.1 * i as f64).collect();
+        u.extend([3.9 + 1e-6, 3.9 + 2e-6]);
+        u.extend((1..30).map(|i| 3.9 + 2e-6 + 0.45 * i as f64));
+        let z: Vec<f64> = u.iter().map(|x| (0.7 * x).sin()).collect();
+        let s = CubicSpline::interpolate(&u, &z).unwrap();
+        let (lo, hi) = s.domain();
+        let mut queries: Vec<f64> = u.clone();
+        queries.extend(u.iter().flat_map(|x| [x + 1e-12, x - 1e-12, x + 3e-7]));
+        queries.extend((0..=4000).map(|k| lo + (hi - lo) * k as f64 / 4000.0));
+        for x in queries.into_iter().filter(|x| *x >= lo && *x <= hi) {
+            let k = (0..s.seg.len()).rfind(|&k| s.seg[k][0] <= x).unwrap();
+            let [u0, c0, c1, c2, c3, _] = s.seg[k];
+            let d = x - u0;
+            let want = [c0 + d * (c1 + d * (c2 + d * c3)), c1 + d * (2.0 * c2 + 3.0 * d * c3), 2.0 * c2 + 6.0 * d * c3];
+            assert_eq!(s.eval(x), Some(want), "u = {x}");
         }
     }
 
