@@ -412,6 +412,9 @@ pub struct ContactGeometry {
     pub options: SearchOptions,
     /// Remarks made while placing the profiles (assumed values).
     pub notes: Vec<String>,
+    /// Bounds of each spline wheel profile's height `z_w` (for
+    /// [`ContactGeometry::over_rail_by_bounds`]).
+    wheel_height: [Option<(f64, f64)>; 2],
 }
 
 /// A local minimum of one side's gap function (internal).
@@ -561,7 +564,12 @@ impl ContactGeometry {
         if all.clone().any(|v| !v.is_finite()) {
             return Err(GeometryError::Setup("the profile placement is not finite".into()));
         }
+        let height = |p: &Profile| match &p.shape {
+            Shape::Spline(s) => Some(s.value_bounds()),
+            Shape::Circle { .. } => None,
+        };
         Ok(ContactGeometry {
+            wheel_height: [height(wheels[0]), height(wheels[1])],
             wheels: [wheels[0].clone(), wheels[1].clone()],
             rails,
             nominal_radius,
@@ -617,8 +625,13 @@ impl ContactGeometry {
         out: &mut Vec<Option<[f64; 4]>>,
     ) {
         let shape = &self.wheels[s.index()].shape;
+        // The points at either end that are certainly beyond the rail (the
+        // scan's padding) need no wheel evaluation.
+        let beyond = |u: &&f64| self.over_rail_by_bounds(s, y, cs, **u) == Some(false);
+        let head = us.iter().take_while(beyond).count();
+        let tail = us.len() - head - us[head..].iter().rev().take_while(beyond).count();
         wheel.clear();
-        wheel.extend(us.iter().map(|&u| shape.eval(u)));
+        wheel.extend(us.iter().enumerate().map(|(k, &u)| if k < head || k >= tail { None } else { shape.eval(u) }));
         out.clear();
         out.extend(us.iter().zip(wheel.iter()).map(|(&u, w)| self.gap_over(s, y, cs, u, (*w)?)));
     }
@@ -663,15 +676,46 @@ impl ContactGeometry {
     /// is on the wheel profile and above the rail profile), from the wheel
     /// profile's height alone.
     fn over_rail(&self, s: Side, y: f64, cs: (f64, f64), u: f64) -> bool {
+        if let Some(over) = self.over_rail_by_bounds(s, y, cs, u) {
+            return over;
+        }
         let Some([w, _, _]) = self.wheels[s.index()].shape.eval(u) else {
             return false;
         };
         self.rails[s.index()].shape.covers(self.rail_point(s, y, cs, u, w).2)
     }
 
+    /// [`ContactGeometry::over_rail`] without evaluating the wheel profile,
+    /// where the bounds of its height settle it (`None` where they do not,
+    /// or for circles). The rail point `v` is monotone in the wheel height
+    /// `w`, in floating point too (each operation from `w` to `v` is a
+    /// correctly rounded add or multiply by a fixed value, so monotone): if
+    /// the points of the lowest and the highest height are both on the rail
+    /// spline's domain, or both beyond the same end, so is the point of the
+    /// actual height.
+    #[inline]
+    fn over_rail_by_bounds(&self, s: Side, y: f64, cs: (f64, f64), u: f64) -> Option<bool> {
+        let i = s.index();
+        let (hlo, hhi) = self.wheel_height[i]?;
+        let (rlo, rhi) = self.rails[i].shape.spline_domain()?;
+        let (wlo, whi) = self.wheels[i].shape.domain();
+        if !(u >= wlo && u <= whi) {
+            return Some(false);
+        }
+        let (a, b) = (self.rail_point(s, y, cs, u, hlo).2, self.rail_point(s, y, cs, u, hhi).2);
+        let (a, b) = (a.min(b), a.max(b));
+        if b < rlo || a > rhi {
+            Some(false)
+        } else if a >= rlo && b <= rhi {
+            Some(true)
+        } else {
+            None
+        }
+    }
+
     /// Scans one side at `(y, phi)` for the local minima of the gap.
-    fn scan(&self, s: Side, y: f64, phi: f64) -> Result<SideMinima, GeometryError> {
-        let cs = (phi.cos(), phi.sin());
+    /// `cs` is `(cos phi, sin phi)`.
+    fn scan(&self, s: Side, y: f64, phi: f64, cs: (f64, f64)) -> Result<SideMinima, GeometryError> {
         let i = s.index();
         let (wlo, whi) = self.wheels[i].shape.domain();
         // Only the part of the wheel above the rail can touch it: the rail's
@@ -711,8 +755,8 @@ impl ContactGeometry {
         };
         // Pass 1: the coarse samples, split into runs of valid points with
         // their exact edges.
-        let mut runs: Vec<Vec<(f64, [f64; 4])>> = Vec::new();
-        let mut run: Vec<(f64, [f64; 4])> = Vec::new();
+        let mut runs: Vec<Vec<(f64, [f64; 4])>> = Vec::with_capacity(1);
+        let mut run: Vec<(f64, [f64; 4])> = Vec::with_capacity(n + 3);
         let mut last_u = f64::NAN;
         let us: Vec<f64> = (0..=n).map(|k| if k == n { hi } else { lo + k as f64 * step }).collect();
         let (mut wz, mut gs) = (Vec::with_capacity(us.len()), Vec::with_capacity(us.len()));
@@ -826,8 +870,7 @@ impl ContactGeometry {
 
     /// Refines every minimum of `m` at `(y, phi)` (Newton on `g' = 0` in a
     /// bracket that is widened if the minimum moved out of it).
-    fn refine(&self, s: Side, y: f64, phi: f64, m: &mut SideMinima) {
-        let cs = (phi.cos(), phi.sin());
+    fn refine(&self, s: Side, y: f64, cs: (f64, f64), m: &mut SideMinima) {
         let step = self.options.scan_step.max(1e-3);
         let g1 = |u: f64| self.gap(s, y, cs, u).map(|e| e[1]);
         m.minima.retain_mut(|mn| {
@@ -887,12 +930,13 @@ impl ContactGeometry {
     /// both sides at the solution.
     fn solve_inner(&self, y: f64, phi0: f64) -> Result<(f64, [SideMinima; 2]), GeometryError> {
         let scan_both = |phi: f64| -> Result<[SideMinima; 2], GeometryError> {
-            Ok([self.scan(Side::Left, y, phi)?, self.scan(Side::Right, y, phi)?])
+            let cs = (phi.cos(), phi.sin());
+            Ok([self.scan(Side::Left, y, phi, cs)?, self.scan(Side::Right, y, phi, cs)?])
         };
         if self.options.roll == RollMode::Zero {
             let mut sides = scan_both(0.0)?;
             for s in Side::BOTH {
-                self.refine(s, y, 0.0, &mut sides[s.index()]);
+                self.refine(s, y, (1.0, 0.0), &mut sides[s.index()]);
             }
             return Ok((0.0, sides));
         }
@@ -902,8 +946,9 @@ impl ContactGeometry {
         let mut phi = phi0;
         let mut residual = f64::NAN;
         for _ in 0..200 {
+            let cs = (phi.cos(), phi.sin());
             for s in Side::BOTH {
-                self.refine(s, y, phi, &mut sides[s.index()]);
+                self.refine(s, y, cs, &mut sides[s.index()]);
             }
             let (Some(il), Some(ir)) = (sides[0].lowest(), sides[1].lowest()) else {
                 if phi_scan == phi {

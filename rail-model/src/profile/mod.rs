@@ -103,6 +103,16 @@ impl Shape {
         }
     }
 
+    /// The spline's domain, on which `eval` is defined exactly (`None` for
+    /// a circle, defined only where its square root is).
+    #[inline]
+    pub(crate) fn spline_domain(&self) -> Option<(f64, f64)> {
+        match self {
+            Shape::Spline(s) => Some(s.domain()),
+            Shape::Circle { .. } => None,
+        }
+    }
+
     #[inline(never)]
     fn eval_circle(&self, u: f64) -> Option<[f64; 3]> {
         let Shape::Circle { uc, zc, radius, lower, domain } = self else {

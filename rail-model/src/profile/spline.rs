@@ -210,6 +210,36 @@ impl CubicSpline {
         &self.knots
     }
 
+    /// Bounds `(min, max)` of `g` over the domain: each interval's cubic at
+    /// its ends and where its slope vanishes inside, widened by 1e-9 of the
+    /// largest value (plus 1e-9) to cover the round-off of those values and
+    /// of `eval`.
+    pub fn value_bounds(&self) -> (f64, f64) {
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for &[u0, c0, c1, c2, c3, u1] in &self.seg {
+            let h = u1 - u0;
+            let at = |d: f64| c0 + d * (c1 + d * (c2 + d * c3));
+            let mut ds = vec![0.0, h];
+            // Roots of c1 + 2 c2 d + 3 c3 d^2 in (0, h).
+            if c3 != 0.0 {
+                let disc = c2 * c2 - 3.0 * c3 * c1;
+                if disc >= 0.0 {
+                    let r = disc.sqrt();
+                    ds.extend([(-c2 - r) / (3.0 * c3), (-c2 + r) / (3.0 * c3)]);
+                }
+            } else if c2 != 0.0 {
+                ds.push(-c1 / (2.0 * c2));
+            }
+            for d in ds.into_iter().filter(|d| *d >= 0.0 && *d <= h) {
+                let g = at(d);
+                lo = lo.min(g);
+                hi = hi.max(g);
+            }
+        }
+        let margin = 1e-9 * (1.0 + lo.abs().max(hi.abs()));
+        (lo - margin, hi + margin)
+    }
+
     /// `[g(u), g'(u), g''(u)]`, or `None` outside the domain (no extrapolation:
     /// a profile has no surface beyond its last point).
     #[inline]
@@ -399,6 +429,21 @@ mod tests {
             let want = [c0 + d * (c1 + d * (c2 + d * c3)), c1 + d * (2.0 * c2 + 3.0 * d * c3), 2.0 * c2 + 6.0 * d * c3];
             assert_eq!(s.eval(x), Some(want), "u = {x}");
         }
+    }
+
+    #[test]
+    fn value_bounds_hold_the_spline_and_are_tight() {
+        // Extremes inside intervals (a sine over a few knots) and at the
+        // ends: every value on a fine grid lies within the bounds, which are
+        // within 1e-6 of the sampled extremes.
+        let u = grid(0.0, 10.0, 9);
+        let z: Vec<f64> = u.iter().map(|x| (1.3 * x).sin() + 0.1 * x).collect();
+        let s = CubicSpline::interpolate(&u, &z).unwrap();
+        let (lo, hi) = s.value_bounds();
+        let vals: Vec<f64> = grid(0.0, 10.0, 100_001).iter().map(|&x| s.eval(x).unwrap()[0]).collect();
+        let (vmin, vmax) = vals.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+        assert!(lo <= vmin && hi >= vmax, "{lo} {hi} against {vmin} {vmax}");
+        assert!(vmin - lo < 1e-6 && hi - vmax < 1e-6, "{lo} {hi} against {vmin} {vmax}");
     }
 
     #[test]
