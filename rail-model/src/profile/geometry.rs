@@ -1142,19 +1142,18 @@ impl ContactGeometry {
     ) -> Result<(ContactSweep, Option<GeometryError>), GeometryError> {
         let mut states: Vec<ContactState> = Vec::with_capacity(ys.len());
         let mut jumps = Vec::new();
-        let mut prev: Option<(ContactState, [SideMinima; 2])> = None;
         let mut guess = 0.0;
         let mut stopped = None;
         for &y in ys {
             let (st, sides) = match self.state(y, guess) {
                 Ok(r) => r,
-                Err(e) if tolerant && prev.is_some() => {
+                Err(e) if tolerant && !states.is_empty() => {
                     stopped = Some(e);
                     break;
                 }
                 Err(e) => return Err(e),
             };
-            if let Some((pst, _)) = &prev {
+            if let Some(pst) = states.last() {
                 for s in Side::BOTH {
                     let (b0, b1) = sides[s.index()].basin_of(st.side(s).wheel_u);
                     let up = pst.side(s).wheel_u;
@@ -1179,8 +1178,7 @@ impl ContactGeometry {
             } else {
                 guess = st.roll;
             }
-            states.push(st.clone());
-            prev = Some((st, sides));
+            states.push(st);
         }
         jumps.sort_by(|a, b| a.y.total_cmp(&b.y));
         Ok((ContactSweep { states, jumps }, stopped))
