@@ -72,6 +72,7 @@
 //!
 //! Units: mm for `y`, `Delta r`, `r0`, `e0`; the wavelength in mm.
 
+use super::spline::Buckets;
 use std::f64::consts::PI;
 
 /// Why an equivalent conicity could not be computed.
@@ -138,12 +139,9 @@ pub struct DeltaR {
     dr: Vec<f64>,
     /// `S` at the samples, integrated from the first sample.
     s: Vec<f64>,
-    /// `bucket[b]`: the segment holding the left edge of bucket `b` of a
-    /// uniform division of the range (2 buckets per segment), where the
-    /// segment search starts (the conicity integrals look up some 10^5
-    /// points).
-    bucket: Vec<u32>,
-    bucket_scale: f64,
+    /// Where the segment search starts (2 buckets per segment; the
+    /// conicity integrals look up some 10^5 points).
+    buckets: Buckets,
 }
 
 /// The equivalent conicity at one amplitude, by the three methods.
@@ -190,19 +188,8 @@ impl DeltaR {
         for k in 1..y.len() {
             s[k] = s[k - 1] + 0.5 * (dr[k] + dr[k - 1]) * (y[k] - y[k - 1]);
         }
-        let n = y.len();
-        let nb = 2 * n;
-        let bucket_scale = nb as f64 / (y[n - 1] - y[0]);
-        let mut bucket = Vec::with_capacity(nb + 1);
-        let mut k = 0usize;
-        for b in 0..=nb {
-            let yb = y[0] + b as f64 / bucket_scale;
-            while k + 2 < n && y[k + 1] <= yb {
-                k += 1;
-            }
-            bucket.push(k as u32);
-        }
-        Ok(DeltaR { y, dr, s, bucket, bucket_scale })
+        let buckets = Buckets::new(&y, 2);
+        Ok(DeltaR { y, dr, s, buckets })
     }
 
     /// The sampled range of `y`, mm.
@@ -215,10 +202,7 @@ impl DeltaR {
     /// `y_k <= y`, found from the bucket of `y` forwards.
     fn segment(&self, y: f64) -> usize {
         let last = self.y.len() - 2;
-        // The float-to-int conversion saturates (negative and NaN give 0).
-        let b = ((y - self.y[0]) * self.bucket_scale) as i32;
-        let mut k = self.bucket[(b.max(0) as usize).min(self.bucket.len() - 1)] as usize;
-        // A bucket edge rounded past `y` can start one segment late.
+        let mut k = self.buckets.start(y);
         while k > 0 && self.y[k] > y {
             k -= 1;
         }

@@ -82,9 +82,8 @@ pub struct CubicSpline {
     /// beside its coefficients, so that finding and evaluating an interval
     /// reads one 48-byte record.
     seg: Vec<[f64; 6]>,
-    /// `bucket[b]` = index of the interval holding the left edge of bucket `b`.
-    bucket: Vec<u32>,
-    bucket_scale: f64,
+    /// Where the interval search starts.
+    buckets: Buckets,
     /// The domain `[u_0, u_{n-1}]`.
     lo: f64,
     hi: f64,
@@ -185,19 +184,8 @@ impl CubicSpline {
             })
             .collect();
         let knots = u[..n].to_vec();
-        let nb = 8 * n;
-        let span = knots[n - 1] - knots[0];
-        let bucket_scale = nb as f64 / span;
-        let mut bucket = Vec::with_capacity(nb + 1);
-        let mut k = 0usize;
-        for b in 0..=nb {
-            let ub = knots[0] + b as f64 / bucket_scale;
-            while k + 2 < n && knots[k + 1] <= ub {
-                k += 1;
-            }
-            bucket.push(k as u32);
-        }
-        Ok(CubicSpline { lo: knots[0], hi: knots[n - 1], knots, seg, bucket, bucket_scale })
+        let buckets = Buckets::new(&knots, 8);
+        Ok(CubicSpline { lo: knots[0], hi: knots[n - 1], knots, seg, buckets })
     }
 
     /// The interval `[first, last]` knot on which the spline is defined.
@@ -252,10 +240,7 @@ impl CubicSpline {
         // without a branch (whose outcome the search's scan order makes
         // unpredictable); the loop after it is for the rare bucket with two
         // knots. The last interval is closed at the domain's end.
-        // u >= lo, so the bucket is >= 0: the conversion through i32 (one
-        // instruction and a clamp) gives the same index as `as usize`.
-        let b = ((u - self.lo) * self.bucket_scale) as i32 as usize;
-        let mut k = self.bucket[b.min(self.bucket.len() - 1)] as usize;
+        let mut k = self.buckets.start(u);
         let last = self.seg.len() - 1;
         k = (k + usize::from(self.seg[k][5] <= u)).min(last);
         while k < last && self.seg[k][5] <= u {
@@ -268,6 +253,49 @@ impl CubicSpline {
         let [u0, c0, c1, c2, c3, _] = self.seg[k];
         let d = u - u0;
         Some([c0 + d * (c1 + d * (c2 + d * c3)), c1 + d * (2.0 * c2 + 3.0 * d * c3), 2.0 * c2 + 6.0 * d * c3])
+    }
+}
+
+/// A uniform division of `[x_0, x_{n-1}]` into buckets, each knowing the
+/// interval `k` (`x_k <= x < x_{k+1}`, `k <= n - 2`) that holds its left
+/// edge: where the search for the interval of a point starts, O(1) on
+/// average for the profile and `Delta r` samples. A bucket edge rounded past
+/// the point can start the search one interval late, so callers check both
+/// ways.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct Buckets {
+    first: Vec<u32>,
+    x0: f64,
+    scale: f64,
+}
+
+impl Buckets {
+    /// `per_interval` buckets per interval on average over the increasing
+    /// `x` (at least 2 points).
+    pub(crate) fn new(x: &[f64], per_interval: usize) -> Buckets {
+        let n = x.len();
+        let nb = per_interval * n;
+        let scale = nb as f64 / (x[n - 1] - x[0]);
+        let mut first = Vec::with_capacity(nb + 1);
+        let mut k = 0usize;
+        for b in 0..=nb {
+            let xb = x[0] + b as f64 / scale;
+            while k + 2 < n && x[k + 1] <= xb {
+                k += 1;
+            }
+            first.push(k as u32);
+        }
+        Buckets { first, x0: x[0], scale }
+    }
+
+    /// The interval to start the search for `x` from (the first or last
+    /// bucket's for `x` outside the range or NaN).
+    #[inline]
+    pub(crate) fn start(&self, x: f64) -> usize {
+        // The conversion through i32 saturates (negative and NaN give 0)
+        // and is one instruction, against several for `as usize`.
+        let b = ((x - self.x0) * self.scale) as i32;
+        self.first[(b.max(0) as usize).min(self.first.len() - 1)] as usize
     }
 }
 
