@@ -758,32 +758,34 @@ impl ContactGeometry {
         let mut runs: Vec<Vec<(f64, [f64; 4])>> = Vec::with_capacity(1);
         let mut run: Vec<(f64, [f64; 4])> = Vec::with_capacity(n + 3);
         let mut last_u = f64::NAN;
-        let us: Vec<f64> = (0..=n).map(|k| if k == n { hi } else { lo + k as f64 * step }).collect();
-        let (mut wz, mut gs) = (Vec::with_capacity(us.len()), Vec::with_capacity(us.len()));
-        self.gaps(s, y, cs, &us, &mut wz, &mut gs);
-        for (&u, &e) in us.iter().zip(&gs) {
-            match e {
-                Some(e) => {
-                    if run.is_empty() && last_u.is_finite() {
-                        let start = edge(last_u, (u, e));
-                        if start.0 < u {
-                            run.push(start);
+        SCAN_BUFFERS.with_borrow_mut(|(us, wz, gs)| {
+            us.clear();
+            us.extend((0..=n).map(|k| if k == n { hi } else { lo + k as f64 * step }));
+            self.gaps(s, y, cs, us, wz, gs);
+            for (&u, &e) in us.iter().zip(gs.iter()) {
+                match e {
+                    Some(e) => {
+                        if run.is_empty() && last_u.is_finite() {
+                            let start = edge(last_u, (u, e));
+                            if start.0 < u {
+                                run.push(start);
+                            }
+                        }
+                        run.push((u, e));
+                    }
+                    None => {
+                        if let Some(&p) = run.last() {
+                            let end = edge(u, p);
+                            if end.0 > p.0 {
+                                run.push(end);
+                            }
+                            runs.push(std::mem::take(&mut run));
                         }
                     }
-                    run.push((u, e));
                 }
-                None => {
-                    if let Some(&p) = run.last() {
-                        let end = edge(u, p);
-                        if end.0 > p.0 {
-                            run.push(end);
-                        }
-                        runs.push(std::mem::take(&mut run));
-                    }
-                }
+                last_u = u;
             }
-            last_u = u;
-        }
+        });
         if !run.is_empty() {
             runs.push(run);
         }
@@ -1227,6 +1229,15 @@ impl ContactGeometry {
         }
         Ok(Some(ContactJump { side: s, y: 0.5 * (a.y + b.y), before: a, after: b }))
     }
+}
+
+/// The buffers of a scan's coarse pass (points, wheel profile, gaps), kept
+/// between scans: a sweep makes thousands, and nothing in a scan starts
+/// another.
+type ScanBuffers = (Vec<f64>, Vec<Option<[f64; 3]>>, Vec<Option<[f64; 4]>>);
+thread_local! {
+    static SCAN_BUFFERS: std::cell::RefCell<ScanBuffers> =
+        const { std::cell::RefCell::new((Vec::new(), Vec::new(), Vec::new())) };
 }
 
 /// A contact point moving more than this (mm on the wheel) between two
