@@ -72,6 +72,7 @@
 //!
 //! Units: mm for `y`, `Delta r`, `r0`, `e0`; the wavelength in mm.
 
+use super::spline::Buckets;
 use std::f64::consts::PI;
 
 /// Why an equivalent conicity could not be computed.
@@ -138,6 +139,9 @@ pub struct DeltaR {
     dr: Vec<f64>,
     /// `S` at the samples, integrated from the first sample.
     s: Vec<f64>,
+    /// Where the segment search starts (2 buckets per segment; the
+    /// conicity integrals look up some 10^5 points).
+    buckets: Buckets,
 }
 
 /// The equivalent conicity at one amplitude, by the three methods.
@@ -184,7 +188,8 @@ impl DeltaR {
         for k in 1..y.len() {
             s[k] = s[k - 1] + 0.5 * (dr[k] + dr[k - 1]) * (y[k] - y[k - 1]);
         }
-        Ok(DeltaR { y, dr, s })
+        let buckets = Buckets::new(&y, 2);
+        Ok(DeltaR { y, dr, s, buckets })
     }
 
     /// The sampled range of `y`, mm.
@@ -192,8 +197,19 @@ impl DeltaR {
         (self.y[0], self.y[self.y.len() - 1])
     }
 
+    /// The segment `k` (`y_k <= y < y_{k+1}`, the last one closed; the first
+    /// or last for `y` outside the range): the last `k <= n - 2` with
+    /// `y_k <= y`, found from the bucket of `y` forwards.
     fn segment(&self, y: f64) -> usize {
-        self.y.partition_point(|&t| t <= y).clamp(1, self.y.len() - 1) - 1
+        let last = self.y.len() - 2;
+        let mut k = self.buckets.start(y);
+        while k > 0 && self.y[k] > y {
+            k -= 1;
+        }
+        while k < last && self.y[k + 1] <= y {
+            k += 1;
+        }
+        k
     }
 
     /// `Delta r(y)` (linear between samples), `None` outside the range.
@@ -525,6 +541,26 @@ mod tests {
             })
             .collect();
         DeltaR::new(&s).unwrap()
+    }
+
+    #[test]
+    fn the_bucketed_segment_search_is_the_binary_search() {
+        // Uneven samples (clustered like the states inserted at a jump, and
+        // a gap) and query points at, between and beyond the samples, and
+        // NaN: the bucket search must give the segment of the binary search
+        // it replaced.
+        let mut ys: Vec<f64> = (0..200).map(|i| -12.0 + 0.12 * i as f64).collect();
+        ys.extend([12.0, 12.0 + 1e-9, 12.0 + 2e-9, 15.0, 15.5, 40.0]);
+        let d = DeltaR::new(&ys.iter().map(|&y| (y, 0.01 * y)).collect::<Vec<_>>()).unwrap();
+        let binary = |y: f64| ys.partition_point(|&t| t <= y).clamp(1, ys.len() - 1) - 1;
+        let mut queries: Vec<f64> = ys.clone();
+        queries.extend(ys.iter().map(|y| y + 5e-10));
+        queries.extend(ys.iter().map(|y| y - 5e-10));
+        queries.extend((0..5000).map(|k| -20.0 + 0.0123 * k as f64));
+        queries.extend([f64::NAN, f64::NEG_INFINITY, f64::INFINITY, -1e300, 1e300]);
+        for y in queries {
+            assert_eq!(d.segment(y), binary(y), "y = {y}");
+        }
     }
 
     #[test]

@@ -412,6 +412,9 @@ pub struct ContactGeometry {
     pub options: SearchOptions,
     /// Remarks made while placing the profiles (assumed values).
     pub notes: Vec<String>,
+    /// Bounds of each spline wheel profile's height `z_w` (for
+    /// [`ContactGeometry::over_rail_by_bounds`]).
+    wheel_height: [Option<(f64, f64)>; 2],
 }
 
 /// A local minimum of one side's gap function (internal).
@@ -561,7 +564,12 @@ impl ContactGeometry {
         if all.clone().any(|v| !v.is_finite()) {
             return Err(GeometryError::Setup("the profile placement is not finite".into()));
         }
+        let height = |p: &Profile| match &p.shape {
+            Shape::Spline(s) => Some(s.value_bounds()),
+            Shape::Circle { .. } => None,
+        };
         Ok(ContactGeometry {
+            wheel_height: [height(wheels[0]), height(wheels[1])],
             wheels: [wheels[0].clone(), wheels[1].clone()],
             rails,
             nominal_radius,
@@ -600,15 +608,44 @@ impl ContactGeometry {
     /// Gap, slope, curvature and `d/dphi` of the gap at wheel point `u`.
     #[inline]
     fn gap(&self, s: Side, y: f64, cs: (f64, f64), u: f64) -> Option<[f64; 4]> {
+        self.gap_over(s, y, cs, u, self.wheels[s.index()].shape.eval(u)?)
+    }
+
+    /// [`ContactGeometry::gap`] at each of `us`, into `out`: all the wheel
+    /// points first, then all the rail points, so that the independent
+    /// spline look-ups overlap in the processor instead of each waiting on
+    /// the one before (the same arithmetic as `gap`, point by point).
+    fn gaps(
+        &self,
+        s: Side,
+        y: f64,
+        cs: (f64, f64),
+        us: &[f64],
+        wheel: &mut Vec<Option<[f64; 3]>>,
+        out: &mut Vec<Option<[f64; 4]>>,
+    ) {
+        let shape = &self.wheels[s.index()].shape;
+        // The points at either end that are certainly beyond the rail (the
+        // scan's padding) need no wheel evaluation.
+        let beyond = |u: &&f64| self.over_rail_by_bounds(s, y, cs, **u) == Some(false);
+        let head = us.iter().take_while(beyond).count();
+        let tail = us.len() - head - us[head..].iter().rev().take_while(beyond).count();
+        wheel.clear();
+        wheel.extend(us.iter().enumerate().map(|(k, &u)| if k < head || k >= tail { None } else { shape.eval(u) }));
+        out.clear();
+        out.extend(us.iter().zip(wheel.iter()).map(|(&u, w)| self.gap_over(s, y, cs, u, (*w)?)));
+    }
+
+    /// The gap at wheel point `u` whose wheel profile `[z_w, z_w', z_w'']` is
+    /// `wz` (see [`ContactGeometry::gap`]).
+    #[inline]
+    fn gap_over(&self, s: Side, y: f64, cs: (f64, f64), u: f64, wz: [f64; 3]) -> Option<[f64; 4]> {
         let i = s.index();
         let sg = s.sign();
         let (c, sn) = cs;
-        let [w, w1, w2] = self.wheels[i].shape.eval(u)?;
-        let p = sg * (self.placement.wheel_origin[i] + u);
-        let q = self.nominal_radius[i] + w;
-        let yy = y + p * c - q * sn;
+        let [w, w1, w2] = wz;
+        let (p, q, v) = self.rail_point(s, y, cs, u, w);
         let zz = p * sn + q * c;
-        let v = sg * yy - self.placement.rail_origin[i];
         let [zr, zr1, zr2] = self.rails[i].shape.eval(v)?;
         let y1 = sg * c - w1 * sn;
         let z1 = sg * sn + w1 * c;
@@ -622,9 +659,63 @@ impl ContactGeometry {
         Some([g, g1, g2, zr1 * sg * dy - dz])
     }
 
+    /// The wheel point `u` (profile height `w`) in the wheelset frame, `(p,
+    /// q)`, and the rail point `v` below it (see the module documentation).
+    #[inline]
+    fn rail_point(&self, s: Side, y: f64, cs: (f64, f64), u: f64, w: f64) -> (f64, f64, f64) {
+        let i = s.index();
+        let sg = s.sign();
+        let (c, sn) = cs;
+        let p = sg * (self.placement.wheel_origin[i] + u);
+        let q = self.nominal_radius[i] + w;
+        let yy = y + p * c - q * sn;
+        (p, q, sg * yy - self.placement.rail_origin[i])
+    }
+
+    /// Whether [`ContactGeometry::gap`] at `u` is defined (the wheel point
+    /// is on the wheel profile and above the rail profile), from the wheel
+    /// profile's height alone.
+    fn over_rail(&self, s: Side, y: f64, cs: (f64, f64), u: f64) -> bool {
+        if let Some(over) = self.over_rail_by_bounds(s, y, cs, u) {
+            return over;
+        }
+        let Some([w, _, _]) = self.wheels[s.index()].shape.eval(u) else {
+            return false;
+        };
+        self.rails[s.index()].shape.covers(self.rail_point(s, y, cs, u, w).2)
+    }
+
+    /// [`ContactGeometry::over_rail`] without evaluating the wheel profile,
+    /// where the bounds of its height settle it (`None` where they do not,
+    /// or for circles). The rail point `v` is monotone in the wheel height
+    /// `w`, in floating point too (each operation from `w` to `v` is a
+    /// correctly rounded add or multiply by a fixed value, so monotone): if
+    /// the points of the lowest and the highest height are both on the rail
+    /// spline's domain, or both beyond the same end, so is the point of the
+    /// actual height.
+    #[inline]
+    fn over_rail_by_bounds(&self, s: Side, y: f64, cs: (f64, f64), u: f64) -> Option<bool> {
+        let i = s.index();
+        let (hlo, hhi) = self.wheel_height[i]?;
+        let (rlo, rhi) = self.rails[i].shape.spline_domain()?;
+        let (wlo, whi) = self.wheels[i].shape.domain();
+        if !(u >= wlo && u <= whi) {
+            return Some(false);
+        }
+        let (a, b) = (self.rail_point(s, y, cs, u, hlo).2, self.rail_point(s, y, cs, u, hhi).2);
+        let (a, b) = (a.min(b), a.max(b));
+        if b < rlo || a > rhi {
+            Some(false)
+        } else if a >= rlo && b <= rhi {
+            Some(true)
+        } else {
+            None
+        }
+    }
+
     /// Scans one side at `(y, phi)` for the local minima of the gap.
-    fn scan(&self, s: Side, y: f64, phi: f64) -> Result<SideMinima, GeometryError> {
-        let cs = (phi.cos(), phi.sin());
+    /// `cs` is `(cos phi, sin phi)`.
+    fn scan(&self, s: Side, y: f64, phi: f64, cs: (f64, f64)) -> Result<SideMinima, GeometryError> {
         let i = s.index();
         let (wlo, whi) = self.wheels[i].shape.domain();
         // Only the part of the wheel above the rail can touch it: the rail's
@@ -644,53 +735,63 @@ impl ContactGeometry {
         // The edge of the valid run (where the wheel point leaves the rail or
         // the wheel profile) between an invalid and a valid scan point, by
         // bisection to 1/512 of the step, so that a minimum next to an edge
-        // is bracketed whatever the step.
+        // is bracketed whatever the step. The bisection asks only whether
+        // the gap is defined (`over_rail`: the wheel profile, not the rail's)
+        // and evaluates the gap once, at the edge found.
         let edge = |bad: f64, good: (f64, [f64; 4])| -> (f64, [f64; 4]) {
-            let (mut bad, mut good) = (bad, good);
+            let (mut bad, mut good_u) = (bad, good.0);
             for _ in 0..9 {
-                let m = 0.5 * (bad + good.0);
-                match self.gap(s, y, cs, m) {
-                    Some(e) => good = (m, e),
-                    None => bad = m,
+                let m = 0.5 * (bad + good_u);
+                if self.over_rail(s, y, cs, m) {
+                    good_u = m;
+                } else {
+                    bad = m;
                 }
             }
-            good
+            match self.gap(s, y, cs, good_u) {
+                Some(e) if good_u != good.0 => (good_u, e),
+                _ => good,
+            }
         };
         // Pass 1: the coarse samples, split into runs of valid points with
         // their exact edges.
-        let mut runs: Vec<Vec<(f64, [f64; 4])>> = Vec::new();
-        let mut run: Vec<(f64, [f64; 4])> = Vec::new();
+        let mut runs: Vec<Vec<(f64, [f64; 4])>> = Vec::with_capacity(1);
+        let mut run: Vec<(f64, [f64; 4])> = Vec::with_capacity(n + 3);
         let mut last_u = f64::NAN;
-        for k in 0..=n {
-            let u = if k == n { hi } else { lo + k as f64 * step };
-            match self.gap(s, y, cs, u) {
-                Some(e) => {
-                    if run.is_empty() && last_u.is_finite() {
-                        let start = edge(last_u, (u, e));
-                        if start.0 < u {
-                            run.push(start);
+        SCAN_BUFFERS.with_borrow_mut(|(us, wz, gs)| {
+            us.clear();
+            us.extend((0..=n).map(|k| if k == n { hi } else { lo + k as f64 * step }));
+            self.gaps(s, y, cs, us, wz, gs);
+            for (&u, &e) in us.iter().zip(gs.iter()) {
+                match e {
+                    Some(e) => {
+                        if run.is_empty() && last_u.is_finite() {
+                            let start = edge(last_u, (u, e));
+                            if start.0 < u {
+                                run.push(start);
+                            }
+                        }
+                        run.push((u, e));
+                    }
+                    None => {
+                        if let Some(&p) = run.last() {
+                            let end = edge(u, p);
+                            if end.0 > p.0 {
+                                run.push(end);
+                            }
+                            runs.push(std::mem::take(&mut run));
                         }
                     }
-                    run.push((u, e));
                 }
-                None => {
-                    if let Some(&p) = run.last() {
-                        let end = edge(u, p);
-                        if end.0 > p.0 {
-                            run.push(end);
-                        }
-                        runs.push(std::mem::take(&mut run));
-                    }
-                }
+                last_u = u;
             }
-            last_u = u;
-        }
+        });
         if !run.is_empty() {
             runs.push(run);
         }
         let best = runs.iter().flatten().map(|p| p.1[0]).fold(f64::INFINITY, f64::min);
         // Pass 2: intervals that may hold a gap within `refine_band` of the
-        // lowest sample are resolved at step/8; the others only by the signs
+        // lowest sample are resolved at step/`fine_divisions`; the others only by the signs
         // of g' at their ends.
         let band = self.options.refine_band;
         for run in &runs {
@@ -701,7 +802,11 @@ impl ContactGeometry {
             for w in run.windows(2) {
                 let (a, b) = (w[0], w[1]);
                 let h = b.0 - a.0;
-                if hermite_min(a, b) - 0.125 * h * h * (b.1[2] - a.1[2]).abs() > best + band {
+                let slack = 0.125 * h * h * (b.1[2] - a.1[2]).abs();
+                // `hermite_floor` bounds `hermite_min` from below (1e-9 mm
+                // covers their round-off): where it decides, the 9-point
+                // sampling would decide the same and is skipped.
+                if hermite_floor(a, b) - slack - 1e-9 > best + band || hermite_min(a, b) - slack > best + band {
                     self.classify(s, y, cs, a, b, u32::MAX, &mut out);
                     continue;
                 }
@@ -767,20 +872,26 @@ impl ContactGeometry {
 
     /// Refines every minimum of `m` at `(y, phi)` (Newton on `g' = 0` in a
     /// bracket that is widened if the minimum moved out of it).
-    fn refine(&self, s: Side, y: f64, phi: f64, m: &mut SideMinima) {
-        let cs = (phi.cos(), phi.sin());
+    fn refine(&self, s: Side, y: f64, cs: (f64, f64), m: &mut SideMinima) {
         let step = self.options.scan_step.max(1e-3);
         let g1 = |u: f64| self.gap(s, y, cs, u).map(|e| e[1]);
         m.minima.retain_mut(|mn| {
             let (mut a, mut b) = (mn.lo, mn.hi);
+            let (mut ga, mut gb) = (g1(a), g1(b));
             for _ in 0..4 {
-                match (g1(a), g1(b)) {
-                    (Some(ga), Some(gb)) if ga < 0.0 && gb >= 0.0 => break,
-                    (Some(ga), _) if ga >= 0.0 => a -= step,
-                    _ => b += step,
+                match (ga, gb) {
+                    (Some(x), Some(z)) if x < 0.0 && z >= 0.0 => break,
+                    (Some(x), _) if x >= 0.0 => {
+                        a -= step;
+                        ga = g1(a);
+                    }
+                    _ => {
+                        b += step;
+                        gb = g1(b);
+                    }
                 }
             }
-            let (Some(ga), Some(gb)) = (g1(a), g1(b)) else {
+            let (Some(ga), Some(gb)) = (ga, gb) else {
                 return false;
             };
             if !(ga < 0.0 && gb >= 0.0) {
@@ -821,12 +932,13 @@ impl ContactGeometry {
     /// both sides at the solution.
     fn solve_inner(&self, y: f64, phi0: f64) -> Result<(f64, [SideMinima; 2]), GeometryError> {
         let scan_both = |phi: f64| -> Result<[SideMinima; 2], GeometryError> {
-            Ok([self.scan(Side::Left, y, phi)?, self.scan(Side::Right, y, phi)?])
+            let cs = (phi.cos(), phi.sin());
+            Ok([self.scan(Side::Left, y, phi, cs)?, self.scan(Side::Right, y, phi, cs)?])
         };
         if self.options.roll == RollMode::Zero {
             let mut sides = scan_both(0.0)?;
             for s in Side::BOTH {
-                self.refine(s, y, 0.0, &mut sides[s.index()]);
+                self.refine(s, y, (1.0, 0.0), &mut sides[s.index()]);
             }
             return Ok((0.0, sides));
         }
@@ -836,8 +948,9 @@ impl ContactGeometry {
         let mut phi = phi0;
         let mut residual = f64::NAN;
         for _ in 0..200 {
+            let cs = (phi.cos(), phi.sin());
             for s in Side::BOTH {
-                self.refine(s, y, phi, &mut sides[s.index()]);
+                self.refine(s, y, cs, &mut sides[s.index()]);
             }
             let (Some(il), Some(ir)) = (sides[0].lowest(), sides[1].lowest()) else {
                 if phi_scan == phi {
@@ -1031,19 +1144,18 @@ impl ContactGeometry {
     ) -> Result<(ContactSweep, Option<GeometryError>), GeometryError> {
         let mut states: Vec<ContactState> = Vec::with_capacity(ys.len());
         let mut jumps = Vec::new();
-        let mut prev: Option<(ContactState, [SideMinima; 2])> = None;
         let mut guess = 0.0;
         let mut stopped = None;
         for &y in ys {
             let (st, sides) = match self.state(y, guess) {
                 Ok(r) => r,
-                Err(e) if tolerant && prev.is_some() => {
+                Err(e) if tolerant && !states.is_empty() => {
                     stopped = Some(e);
                     break;
                 }
                 Err(e) => return Err(e),
             };
-            if let Some((pst, _)) = &prev {
+            if let Some(pst) = states.last() {
                 for s in Side::BOTH {
                     let (b0, b1) = sides[s.index()].basin_of(st.side(s).wheel_u);
                     let up = pst.side(s).wheel_u;
@@ -1068,8 +1180,7 @@ impl ContactGeometry {
             } else {
                 guess = st.roll;
             }
-            states.push(st.clone());
-            prev = Some((st, sides));
+            states.push(st);
         }
         jumps.sort_by(|a, b| a.y.total_cmp(&b.y));
         Ok((ContactSweep { states, jumps }, stopped))
@@ -1120,6 +1231,15 @@ impl ContactGeometry {
     }
 }
 
+/// The buffers of a scan's coarse pass (points, wheel profile, gaps), kept
+/// between scans: a sweep makes thousands, and nothing in a scan starts
+/// another.
+type ScanBuffers = (Vec<f64>, Vec<Option<[f64; 3]>>, Vec<Option<[f64; 4]>>);
+thread_local! {
+    static SCAN_BUFFERS: std::cell::RefCell<ScanBuffers> =
+        const { std::cell::RefCell::new((Vec::new(), Vec::new(), Vec::new())) };
+}
+
 /// A contact point moving more than this (mm on the wheel) between two
 /// shifts of a sweep is checked for a jump.
 const JUMP_SUSPECT: f64 = 0.25;
@@ -1140,6 +1260,17 @@ fn hermite_min(a: (f64, [f64; 4]), b: (f64, [f64; 4])) -> f64 {
             (2.0 * t3 - 3.0 * t2 + 1.0) * ga + (t3 - 2.0 * t2 + t) * ma + (-2.0 * t3 + 3.0 * t2) * gb + (t3 - t2) * mb
         })
         .fold(ga.min(gb), f64::min)
+}
+
+/// A lower bound of the cubic Hermite interpolant of [`hermite_min`] on all
+/// of `[a, b]`, in a few operations: with `t` in `[0, 1]` the value weights
+/// `(2t^3 - 3t^2 + 1, 3t^2 - 2t^3)` are non-negative and sum to 1, and the
+/// slope weights are `t (1 - t)^2` in `[0, 4/27]` and `t^2 (t - 1)` in
+/// `[-4/27, 0]`, so the interpolant is at least
+/// `min(g_a, g_b) - 4/27 (max(0, -h g'_a) + max(0, h g'_b))`.
+fn hermite_floor(a: (f64, [f64; 4]), b: (f64, [f64; 4])) -> f64 {
+    let h = b.0 - a.0;
+    a.1[0].min(b.1[0]) - 4.0 / 27.0 * ((-h * a.1[1]).max(0.0) + (h * b.1[1]).max(0.0))
 }
 
 fn check_kinds(wheels: [&Profile; 2], rails: [&Profile; 2]) -> Result<(), GeometryError> {
@@ -1291,5 +1422,94 @@ mod tests {
         assert!(g.solve(0.0).is_ok());
         let e = g.solve(10.0).unwrap_err().to_string();
         assert!(e.contains("end of the wheel profile") && e.contains("extend them"), "{e}");
+    }
+
+    /// Sums over the 2,001-shift sweep of the shipped pair, for
+    /// `sweep_of_the_shipped_pair_is_pinned`: `[sum uL, sum uR, sum t uL,
+    /// sum t uR, sum vL + vR, sum t 1000 roll, sum t Delta r, sum u of the
+    /// second contacts]` (mm and mrad; `t = k/2000` weights the k-th shift so
+    /// that two changes cannot cancel and the odd roll and Delta r do not sum
+    /// to zero) and the number of second contacts.
+    fn sweep_sums(sw: &ContactSweep) -> ([f64; 8], usize) {
+        let mut s = [0.0; 8];
+        let mut n2 = 0;
+        for (k, st) in sw.states.iter().enumerate() {
+            let t = k as f64 / 2000.0;
+            s[0] += st.left.wheel_u;
+            s[1] += st.right.wheel_u;
+            s[2] += t * st.left.wheel_u;
+            s[3] += t * st.right.wheel_u;
+            s[4] += st.left.rail_v + st.right.rail_v;
+            s[5] += t * 1000.0 * st.roll;
+            s[6] += t * st.delta_r();
+            for c in st.second.iter().flatten() {
+                s[7] += c.wheel_u;
+                n2 += 1;
+            }
+        }
+        (s, n2)
+    }
+
+    #[test]
+    fn sweep_of_the_shipped_pair_is_pinned() {
+        // Values computed by this search before the issue-21 speed-ups of the
+        // scan and the spline evaluation (commit e7bcf20), which must find the
+        // same minima: every state enters the sums (a contact point moving by
+        // more than about 1e-8 mm at any shift changes them by more than their
+        // tolerance, 1e-8 mm, which is 2,001 states' round-off with margin);
+        // the six jumps to 2e-9 mm in y (the bisection's 1e-9 mm interval) and
+        // their contact points to 1e-9 mm, a few states to 1e-9 mm / 1e-12 rad.
+        let o = ProfileOptions::default();
+        let w = builtin("s1002", &o).unwrap().unwrap();
+        let r = builtin("uic60", &o).unwrap().unwrap();
+        let g = ContactGeometry::symmetric(&w, &r, &TrackGeometry::default(), &WheelsetGeometry::default()).unwrap();
+        let ys: Vec<f64> = (0..=2000).map(|k| -12.0 + 24.0 * k as f64 / 2000.0).collect();
+        let sw = g.sweep(&ys).unwrap();
+        let (sums, n2) = sweep_sums(&sw);
+        let want = [
+            -13554.817686238364,
+            -13554.817686238546,
+            7320.403225773351,
+            -20875.22091201185,
+            -69118.32475688547,
+            -3764.320127643112,
+            8427.329286133803,
+            -5880.298043216828,
+        ];
+        assert_eq!(n2, 348);
+        for (i, (got, want)) in sums.iter().zip(want).enumerate() {
+            assert!((got - want).abs() < 1e-8, "sum {i}: {got:.12} against {want:.12}");
+        }
+        let jumps = [
+            (Side::Left, -6.2504117378, -38.397845728345, -35.223967917233),
+            (Side::Left, -4.847049218774, -28.339723700912, -17.862265633001),
+            (Side::Left, -0.207973411202, -8.039442486657, 2.177191570374),
+            (Side::Right, 0.207973411202, 2.177191570374, -8.039442486657),
+            (Side::Right, 4.847049218774, -17.862265633001, -28.339723700912),
+            (Side::Right, 6.250411732793, -35.223967492272, -38.397845626212),
+        ];
+        assert_eq!(sw.jumps.len(), jumps.len());
+        for (j, (side, y, u0, u1)) in sw.jumps.iter().zip(jumps) {
+            let (b, a) = (j.before.side(side).wheel_u, j.after.side(side).wheel_u);
+            assert!(j.side == side && (j.y - y).abs() < 2e-9, "jump at {} ({:?}), pinned {y}", j.y, j.side);
+            assert!((b - u0).abs() < 1e-9 && (a - u1).abs() < 1e-9, "jump at {y}: u {b:.12} -> {a:.12}");
+        }
+        // (index, roll rad, uL, uR, Delta r mm)
+        let states = [
+            (0, 1.31466743407014e-2, -46.121991633526, 24.095441521888, -24.896803475956),
+            (500, 6.513768172496695e-4, -31.246477782731, 14.410865612429, -4.680275729869),
+            (990, 3.93647917843411e-6, 2.667056271931, 3.760803385292, -0.026689144943),
+            (1000, 0.0, 3.248389546775, 3.248389546775, 0.0),
+            (1017, -6.712972705612575e-6, 4.089237952613, 2.200841335421, 0.046449422051),
+            (1400, -3.295082118085919e-4, 12.903578473461, -17.694918778509, 1.516028708758),
+            (1530, -2.552129871439045e-3, 16.025409518727, -39.393166943963, 14.92009124873),
+            (2000, -1.314667434070164e-2, 24.095441521888, -46.121991633526, 24.896803475956),
+        ];
+        for (k, roll, ul, ur, dr) in states {
+            let st = &sw.states[k];
+            assert!((st.roll - roll).abs() < 1e-12, "state {k}: roll {:e}", st.roll);
+            assert!((st.left.wheel_u - ul).abs() < 1e-9 && (st.right.wheel_u - ur).abs() < 1e-9, "state {k}");
+            assert!((st.delta_r() - dr).abs() < 1e-9, "state {k}: Delta r {}", st.delta_r());
+        }
     }
 }

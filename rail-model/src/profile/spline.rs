@@ -77,11 +77,16 @@ pub enum SplineError {
 #[derive(Clone, Debug)]
 pub struct CubicSpline {
     knots: Vec<f64>,
-    /// Per interval `k`: `z = c0 + c1 d + c2 d^2 + c3 d^3`, `d = u - u_k`.
-    coef: Vec<[f64; 4]>,
-    /// `bucket[b]` = index of the interval holding the left edge of bucket `b`.
-    bucket: Vec<u32>,
-    bucket_scale: f64,
+    /// Per interval `k`: `[u_k, c0, c1, c2, c3, u_{k+1}]` with
+    /// `z = c0 + c1 d + c2 d^2 + c3 d^3`, `d = u - u_k`: the interval's ends
+    /// beside its coefficients, so that finding and evaluating an interval
+    /// reads one 48-byte record.
+    seg: Vec<[f64; 6]>,
+    /// Where the interval search starts.
+    buckets: Buckets,
+    /// The domain `[u_0, u_{n-1}]`.
+    lo: f64,
+    hi: f64,
 }
 
 impl CubicSpline {
@@ -165,36 +170,27 @@ impl CubicSpline {
                 }
             }
         }
-        let coef: Vec<[f64; 4]> = (0..n - 1)
+        let seg: Vec<[f64; 6]> = (0..n - 1)
             .map(|k| {
                 let hk = h[k];
                 [
+                    u[k],
                     g[k],
                     (g[k + 1] - g[k]) / hk - hk * (2.0 * gamma[k] + gamma[k + 1]) / 6.0,
                     gamma[k] / 2.0,
                     (gamma[k + 1] - gamma[k]) / (6.0 * hk),
+                    u[k + 1],
                 ]
             })
             .collect();
         let knots = u[..n].to_vec();
-        let nb = 4 * n;
-        let span = knots[n - 1] - knots[0];
-        let bucket_scale = nb as f64 / span;
-        let mut bucket = Vec::with_capacity(nb + 1);
-        let mut k = 0usize;
-        for b in 0..=nb {
-            let ub = knots[0] + b as f64 / bucket_scale;
-            while k + 2 < n && knots[k + 1] <= ub {
-                k += 1;
-            }
-            bucket.push(k as u32);
-        }
-        Ok(CubicSpline { knots, coef, bucket, bucket_scale })
+        let buckets = Buckets::new(&knots, 8);
+        Ok(CubicSpline { lo: knots[0], hi: knots[n - 1], knots, seg, buckets })
     }
 
     /// The interval `[first, last]` knot on which the spline is defined.
     pub fn domain(&self) -> (f64, f64) {
-        (self.knots[0], self.knots[self.knots.len() - 1])
+        (self.lo, self.hi)
     }
 
     /// The knots (the abscissae of the fitted points).
@@ -202,27 +198,104 @@ impl CubicSpline {
         &self.knots
     }
 
-    fn interval(&self, u: f64) -> usize {
-        let b = ((u - self.knots[0]) * self.bucket_scale) as usize;
-        let mut k = self.bucket[b.min(self.bucket.len() - 1)] as usize;
-        while k + 2 < self.knots.len() && self.knots[k + 1] <= u {
-            k += 1;
+    /// Bounds `(min, max)` of `g` over the domain: each interval's cubic at
+    /// its ends and where its slope vanishes inside, widened by 1e-9 of the
+    /// largest value (plus 1e-9) to cover the round-off of those values and
+    /// of `eval`.
+    pub fn value_bounds(&self) -> (f64, f64) {
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for &[u0, c0, c1, c2, c3, u1] in &self.seg {
+            let h = u1 - u0;
+            let at = |d: f64| c0 + d * (c1 + d * (c2 + d * c3));
+            let mut ds = vec![0.0, h];
+            // Roots of c1 + 2 c2 d + 3 c3 d^2 in (0, h).
+            if c3 != 0.0 {
+                let disc = c2 * c2 - 3.0 * c3 * c1;
+                if disc >= 0.0 {
+                    let r = disc.sqrt();
+                    ds.extend([(-c2 - r) / (3.0 * c3), (-c2 + r) / (3.0 * c3)]);
+                }
+            } else if c2 != 0.0 {
+                ds.push(-c1 / (2.0 * c2));
+            }
+            for d in ds.into_iter().filter(|d| *d >= 0.0 && *d <= h) {
+                let g = at(d);
+                lo = lo.min(g);
+                hi = hi.max(g);
+            }
         }
-        k
+        let margin = 1e-9 * (1.0 + lo.abs().max(hi.abs()));
+        (lo - margin, hi + margin)
     }
 
     /// `[g(u), g'(u), g''(u)]`, or `None` outside the domain (no extrapolation:
     /// a profile has no surface beyond its last point).
     #[inline]
     pub fn eval(&self, u: f64) -> Option<[f64; 3]> {
-        let (lo, hi) = self.domain();
-        if !(u >= lo && u <= hi) {
+        if !(u >= self.lo && u <= self.hi) {
             return None;
         }
-        let k = self.interval(u);
-        let [c0, c1, c2, c3] = self.coef[k];
-        let d = u - self.knots[k];
+        // The bucket's interval, then forward to the one holding u. Buckets
+        // are narrower than most intervals, so the step is 0 or 1, taken
+        // without a branch (whose outcome the search's scan order makes
+        // unpredictable); the loop after it is for the rare bucket with two
+        // knots. The last interval is closed at the domain's end.
+        let mut k = self.buckets.start(u);
+        let last = self.seg.len() - 1;
+        k = (k + usize::from(self.seg[k][5] <= u)).min(last);
+        while k < last && self.seg[k][5] <= u {
+            k += 1;
+        }
+        // A bucket edge rounded past `u` can start one interval late.
+        while k > 0 && self.seg[k][0] > u {
+            k -= 1;
+        }
+        let [u0, c0, c1, c2, c3, _] = self.seg[k];
+        let d = u - u0;
         Some([c0 + d * (c1 + d * (c2 + d * c3)), c1 + d * (2.0 * c2 + 3.0 * d * c3), 2.0 * c2 + 6.0 * d * c3])
+    }
+}
+
+/// A uniform division of `[x_0, x_{n-1}]` into buckets, each knowing the
+/// interval `k` (`x_k <= x < x_{k+1}`, `k <= n - 2`) that holds its left
+/// edge: where the search for the interval of a point starts, O(1) on
+/// average for the profile and `Delta r` samples. A bucket edge rounded past
+/// the point can start the search one interval late, so callers check both
+/// ways.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct Buckets {
+    first: Vec<u32>,
+    x0: f64,
+    scale: f64,
+}
+
+impl Buckets {
+    /// `per_interval` buckets per interval on average over the increasing
+    /// `x` (at least 2 points).
+    pub(crate) fn new(x: &[f64], per_interval: usize) -> Buckets {
+        let n = x.len();
+        let nb = per_interval * n;
+        let scale = nb as f64 / (x[n - 1] - x[0]);
+        let mut first = Vec::with_capacity(nb + 1);
+        let mut k = 0usize;
+        for b in 0..=nb {
+            let xb = x[0] + b as f64 / scale;
+            while k + 2 < n && x[k + 1] <= xb {
+                k += 1;
+            }
+            first.push(k as u32);
+        }
+        Buckets { first, x0: x[0], scale }
+    }
+
+    /// The interval to start the search for `x` from (the first or last
+    /// bucket's for `x` outside the range or NaN).
+    #[inline]
+    pub(crate) fn start(&self, x: f64) -> usize {
+        // The conversion through i32 saturates (negative and NaN give 0)
+        // and is one instruction, against several for `as usize`.
+        let b = ((x - self.x0) * self.scale) as i32;
+        self.first[(b.max(0) as usize).min(self.first.len() - 1)] as usize
     }
 }
 
@@ -360,6 +433,45 @@ mod tests {
         for x in [0.0, 2.5, 7.0, 10.0] {
             assert!((s_inf.eval(x).unwrap()[0] - (icpt + slope * x)).abs() < 1e-6, "{x}");
         }
+    }
+
+    #[test]
+    fn the_bucket_lookup_finds_the_interval_of_a_linear_search() {
+        // Knots as uneven as a rail file's (0.1 mm, then two 1e-6 mm apart,
+        // then 0.45 mm): every query, at, next to and between the knots, is
+        // evaluated on the interval a linear search finds (the last one
+        // closed at the end), bit for bit.
+        let mut u: Vec<f64> = (0..40).map(|i| 0.1 * i as f64).collect();
+        u.extend([3.9 + 1e-6, 3.9 + 2e-6]);
+        u.extend((1..30).map(|i| 3.9 + 2e-6 + 0.45 * i as f64));
+        let z: Vec<f64> = u.iter().map(|x| (0.7 * x).sin()).collect();
+        let s = CubicSpline::interpolate(&u, &z).unwrap();
+        let (lo, hi) = s.domain();
+        let mut queries: Vec<f64> = u.clone();
+        queries.extend(u.iter().flat_map(|x| [x + 1e-12, x - 1e-12, x + 3e-7]));
+        queries.extend((0..=4000).map(|k| lo + (hi - lo) * k as f64 / 4000.0));
+        for x in queries.into_iter().filter(|x| *x >= lo && *x <= hi) {
+            let k = (0..s.seg.len()).rfind(|&k| s.seg[k][0] <= x).unwrap();
+            let [u0, c0, c1, c2, c3, _] = s.seg[k];
+            let d = x - u0;
+            let want = [c0 + d * (c1 + d * (c2 + d * c3)), c1 + d * (2.0 * c2 + 3.0 * d * c3), 2.0 * c2 + 6.0 * d * c3];
+            assert_eq!(s.eval(x), Some(want), "u = {x}");
+        }
+    }
+
+    #[test]
+    fn value_bounds_hold_the_spline_and_are_tight() {
+        // Extremes inside intervals (a sine over a few knots) and at the
+        // ends: every value on a fine grid lies within the bounds, which are
+        // within 1e-6 of the sampled extremes.
+        let u = grid(0.0, 10.0, 9);
+        let z: Vec<f64> = u.iter().map(|x| (1.3 * x).sin() + 0.1 * x).collect();
+        let s = CubicSpline::interpolate(&u, &z).unwrap();
+        let (lo, hi) = s.value_bounds();
+        let vals: Vec<f64> = grid(0.0, 10.0, 100_001).iter().map(|&x| s.eval(x).unwrap()[0]).collect();
+        let (vmin, vmax) = vals.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+        assert!(lo <= vmin && hi >= vmax, "{lo} {hi} against {vmin} {vmax}");
+        assert!(vmin - lo < 1e-6 && hi - vmax < 1e-6, "{lo} {hi} against {vmin} {vmax}");
     }
 
     #[test]
