@@ -197,12 +197,26 @@ impl Arrays {
 
     /// Writes the set to `path` in `format` (the parent folder is created).
     pub fn write(&self, path: &Path, format: Format) -> Result<(), ExportError> {
-        let bytes = self.to_bytes(format)?;
         let io = |e: std::io::Error| ExportError::Io { path: path.display().to_string(), message: e.to_string() };
+        // Checked before the file is created: a refused set leaves no file.
+        self.validate()?;
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir).map_err(io)?;
         }
-        std::fs::write(path, bytes).map_err(io)
+        match format {
+            Format::Npz => {
+                let file = std::fs::File::create(path).map_err(io)?;
+                let mut w = std::io::BufWriter::with_capacity(1 << 16, file);
+                let done = npy::write_npz(self, &mut w, &io).and_then(|()| std::io::Write::flush(&mut w).map_err(io));
+                if done.is_err() {
+                    // No partial archive (one over 4 GiB is refused midway).
+                    drop(w);
+                    let _ = std::fs::remove_file(path);
+                }
+                done
+            }
+            Format::Mat => std::fs::write(path, mat::mat_bytes(self)?).map_err(io),
+        }
     }
 }
 

@@ -133,20 +133,36 @@ const DOS_DATE: u16 = (1 << 5) | 1;
 
 /// The bytes of an `.npz` archive of every array of `set`.
 pub fn npz_bytes(set: &Arrays) -> Result<Vec<u8>, ExportError> {
+    let mut out = Vec::new();
+    write_npz(set, &mut out, &|e| ExportError::Value(e.to_string()))?;
+    Ok(out)
+}
+
+/// Writes the `.npz` archive of `set` to `w`, one member at a time (only
+/// the largest `.npy` is held in memory, not the archive: a many-megabyte
+/// buffer cost more in page faults than the CRC); `io` maps a write error.
+pub fn write_npz(
+    set: &Arrays,
+    w: &mut dyn std::io::Write,
+    io: &dyn Fn(std::io::Error) -> ExportError,
+) -> Result<(), ExportError> {
     set.validate()?;
     let too_large = || ExportError::TooLarge("the .npz archive would exceed 4 GiB (ZIP64 is not written)".into());
     let u32_of = |x: usize| u32::try_from(x).map_err(|_| too_large());
-    // The archive's size, within the headers' few hundred bytes per array:
-    // one allocation, no regrowth of a many-megabyte buffer.
-    let estimate: usize = set.arrays.iter().map(|a| 256 + 2 * a.name.len() + 16 * a.data.len()).sum();
-    let mut out = Vec::with_capacity(estimate);
+    let mut written = 0usize;
+    let mut put = |w: &mut dyn std::io::Write, bytes: &[u8]| -> Result<(), ExportError> {
+        w.write_all(bytes).map_err(io)?;
+        written += bytes.len();
+        Ok(())
+    };
     let mut central = Vec::new();
     let mut data = Vec::new();
+    let mut offset = 0usize;
     for a in &set.arrays {
         let name = format!("{}.npy", a.name);
         data.clear();
         write_npy(a, &mut data);
-        let (crc, size, offset) = (crc32(&data), u32_of(data.len())?, u32_of(out.len())?);
+        let (crc, size, at) = (crc32(&data), u32_of(data.len())?, u32_of(offset)?);
         // Fields shared by the local header (from "version needed") and the
         // central directory entry (from its "version needed").
         let mut common = Vec::with_capacity(26);
@@ -158,10 +174,13 @@ pub fn npz_bytes(set: &Arrays) -> Result<Vec<u8>, ExportError> {
         }
         common.extend_from_slice(&(name.len() as u16).to_le_bytes());
         common.extend_from_slice(&0u16.to_le_bytes()); // extra field length
-        out.extend_from_slice(&0x0403_4b50u32.to_le_bytes());
-        out.extend_from_slice(&common);
-        out.extend_from_slice(name.as_bytes());
-        out.extend_from_slice(&data);
+        let mut header = Vec::with_capacity(4 + common.len() + name.len());
+        header.extend_from_slice(&0x0403_4b50u32.to_le_bytes());
+        header.extend_from_slice(&common);
+        header.extend_from_slice(name.as_bytes());
+        put(w, &header)?;
+        put(w, &data)?;
+        offset += header.len() + data.len();
         central.extend_from_slice(&0x0201_4b50u32.to_le_bytes());
         central.extend_from_slice(&20u16.to_le_bytes()); // version made by: 2.0, MS-DOS
         central.extend_from_slice(&common);
@@ -169,21 +188,23 @@ pub fn npz_bytes(set: &Arrays) -> Result<Vec<u8>, ExportError> {
             central.extend_from_slice(&x.to_le_bytes()); // comment length, disk, internal attributes
         }
         central.extend_from_slice(&0u32.to_le_bytes()); // external attributes
-        central.extend_from_slice(&offset.to_le_bytes());
+        central.extend_from_slice(&at.to_le_bytes());
         central.extend_from_slice(name.as_bytes());
     }
     let entries = u16::try_from(set.arrays.len())
         .map_err(|_| ExportError::TooLarge("more than 65535 arrays in one .npz".into()))?;
-    let (cd_size, cd_offset) = (u32_of(central.len())?, u32_of(out.len())?);
-    out.extend_from_slice(&central);
-    out.extend_from_slice(&0x0605_4b50u32.to_le_bytes());
+    let (cd_size, cd_offset) = (u32_of(central.len())?, u32_of(offset)?);
+    let mut end = central;
+    end.extend_from_slice(&0x0605_4b50u32.to_le_bytes());
     for x in [0u16, 0, entries, entries] {
-        out.extend_from_slice(&x.to_le_bytes());
+        end.extend_from_slice(&x.to_le_bytes());
     }
-    out.extend_from_slice(&cd_size.to_le_bytes());
-    out.extend_from_slice(&cd_offset.to_le_bytes());
-    out.extend_from_slice(&0u16.to_le_bytes()); // comment length
-    Ok(out)
+    end.extend_from_slice(&cd_size.to_le_bytes());
+    end.extend_from_slice(&cd_offset.to_le_bytes());
+    end.extend_from_slice(&0u16.to_le_bytes()); // comment length
+    put(w, &end)?;
+    debug_assert_eq!(written, offset + end.len());
+    Ok(())
 }
 
 #[cfg(test)]
