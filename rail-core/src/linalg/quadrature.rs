@@ -16,18 +16,14 @@ pub fn integrate(f: &[f64], y: &[f64]) -> f64 {
             total += lin;
             continue;
         }
-        let ln_r = (b / a).ln();
-        let p = (yb / ya).ln() / ln_r;
+        let r = b / a;
+        let p = (yb / ya).ln() / r.ln();
         if !(p.abs() <= 6.0) {
             total += lin;
             continue;
         }
         let e = p + 1.0;
-        // `ya a (r^e - 1) / e` by `expm1(e ln r)`: no `powf` (a tenth of a
-        // response sweep), and accurate where r^e is near 1. (The algebraic
-        // `(b yb - a ya) / e` cancels there: on a narrow band its error
-        // grows as the rounding of p over e.)
-        let part = if e.abs() < 1e-9 { ya * a * ln_r } else { ya * a * (e * ln_r).exp_m1() / e };
+        let part = if e.abs() < 1e-9 { ya * a * r.ln() } else { ya * a * (r.powf(e) - 1.0) / e };
         total += if part.is_finite() { part } else { lin };
     }
     total
