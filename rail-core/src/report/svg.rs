@@ -49,18 +49,8 @@ pub fn push_num(out: &mut String, x: f64) {
     }
     let a = c.unsigned_abs();
     let (int, frac) = (a / 100, a % 100);
-    let mut digits = [0u8; 20];
-    let mut k = digits.len();
-    let mut v = int;
-    loop {
-        k -= 1;
-        digits[k] = b'0' + (v % 10) as u8;
-        v /= 10;
-        if v == 0 {
-            break;
-        }
-    }
-    digits[k..].iter().for_each(|&d| out.push(d as char));
+    // Integer formatting is cheap; only std's float formatting was slow.
+    let _ = write!(out, "{int}");
     if frac != 0 {
         out.push('.');
         out.push((b'0' + (frac / 10) as u8) as char);

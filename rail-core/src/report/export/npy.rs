@@ -149,12 +149,7 @@ pub fn write_npz(
     set.validate()?;
     let too_large = || ExportError::TooLarge("the .npz archive would exceed 4 GiB (ZIP64 is not written)".into());
     let u32_of = |x: usize| u32::try_from(x).map_err(|_| too_large());
-    let mut written = 0usize;
-    let mut put = |w: &mut dyn std::io::Write, bytes: &[u8]| -> Result<(), ExportError> {
-        w.write_all(bytes).map_err(io)?;
-        written += bytes.len();
-        Ok(())
-    };
+    let put = |w: &mut dyn std::io::Write, bytes: &[u8]| w.write_all(bytes).map_err(io);
     let mut central = Vec::new();
     let mut data = Vec::new();
     let mut offset = 0usize;
@@ -202,9 +197,7 @@ pub fn write_npz(
     end.extend_from_slice(&cd_size.to_le_bytes());
     end.extend_from_slice(&cd_offset.to_le_bytes());
     end.extend_from_slice(&0u16.to_le_bytes()); // comment length
-    put(w, &end)?;
-    debug_assert_eq!(written, offset + end.len());
-    Ok(())
+    put(w, &end)
 }
 
 #[cfg(test)]
