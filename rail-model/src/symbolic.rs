@@ -156,15 +156,15 @@ impl Expr {
     }
     /// The simplified sum of `v`.
     pub fn add(v: Vec<Expr>) -> Expr {
-        Expr::Add(v).simplify()
+        Expr::Add(v).into_simplified()
     }
     /// The simplified product of `v`.
     pub fn mul(v: Vec<Expr>) -> Expr {
-        Expr::Mul(v).simplify()
+        Expr::Mul(v).into_simplified()
     }
     /// The simplified power `b ^ e`.
     pub fn pow(b: Expr, e: Expr) -> Expr {
-        Expr::Pow(Box::new(b), Box::new(e)).simplify()
+        Expr::Pow(Box::new(b), Box::new(e)).into_simplified()
     }
     /// `-e` as `(-1) * e`, simplified.
     #[allow(clippy::should_implement_trait)] // a simplifying constructor, not an operator
@@ -173,7 +173,7 @@ impl Expr {
     }
     /// The call `f(args)`, folded to a number when every argument is one.
     pub fn call(f: Func, args: Vec<Expr>) -> Expr {
-        Expr::Call(f, args).simplify()
+        Expr::Call(f, args).into_simplified()
     }
     /// `a - b` as `a + (-1) * b`, simplified.
     #[allow(clippy::should_implement_trait)] // a simplifying constructor, not an operator
@@ -217,23 +217,63 @@ impl Expr {
 
     /// Returns the canonical form (see the module documentation); a
     /// subtree below [`MAX_DEPTH`] levels is returned as it is.
+    ///
+    /// A subtree already in canonical form ([`Expr::is_canonical`]) is
+    /// copied rather than rebuilt, so simplifying a combination of
+    /// simplified parts costs a walk of the parts, not their
+    /// reconstruction; the result is the same tree either way.
     pub fn simplify(&self) -> Expr {
         let Some(_level) = DepthGuard::enter() else { return self.clone() };
+        if self.is_canonical() {
+            return self.clone();
+        }
         match self {
             Expr::Num(_) | Expr::Sym(_) => self.clone(),
             Expr::Add(terms) => simplify_add(terms.iter().map(|t| t.simplify()).collect()),
             Expr::Mul(factors) => simplify_mul(factors.iter().map(|f| f.simplify()).collect()),
             Expr::Pow(b, e) => simplify_pow(b.simplify(), e.simplify()),
+            Expr::Call(f, args) => simplify_call(*f, args.iter().map(|a| a.simplify()).collect()),
+        }
+    }
+
+    /// [`Expr::simplify`] of an expression given by value: its canonical
+    /// subtrees are moved into the result, not copied.
+    pub fn into_simplified(mut self) -> Expr {
+        let Some(_level) = DepthGuard::enter() else { return self };
+        if self.is_canonical() {
+            return self;
+        }
+        let owned =
+            |v: &mut Vec<Expr>| -> Vec<Expr> { std::mem::take(v).into_iter().map(Expr::into_simplified).collect() };
+        match &mut self {
+            Expr::Num(_) | Expr::Sym(_) => self,
+            Expr::Add(terms) => simplify_add(owned(terms)),
+            Expr::Mul(factors) => simplify_mul(owned(factors)),
+            Expr::Pow(b, e) => {
+                simplify_pow(std::mem::take(&mut **b).into_simplified(), std::mem::take(&mut **e).into_simplified())
+            }
+            Expr::Call(f, args) => simplify_call(*f, owned(args)),
+        }
+    }
+
+    /// Whether [`Expr::simplify`] returns this expression unchanged, decided
+    /// without building anything. Conservative: `false` where the rules
+    /// would need to run to tell (a zero coefficient, a non-finite number,
+    /// a repeated base or term, a subtree deeper than [`MAX_DEPTH`]), so
+    /// `true` always means canonical.
+    pub fn is_canonical(&self) -> bool {
+        let Some(_level) = DepthGuard::enter() else { return false };
+        match self {
+            Expr::Num(_) | Expr::Sym(_) => true,
+            Expr::Add(terms) => canonical_sum(terms) && terms.iter().all(Expr::is_canonical),
+            Expr::Mul(factors) => canonical_product(factors) && factors.iter().all(Expr::is_canonical),
+            Expr::Pow(b, e) => canonical_power(b, e) && b.is_canonical() && e.is_canonical(),
             Expr::Call(f, args) => {
-                let args: Vec<Expr> = args.iter().map(|a| a.simplify()).collect();
-                if let Some(vals) = args.iter().map(|a| a.as_num()).collect::<Option<Vec<f64>>>() {
-                    if let Ok(r) = f.apply(&vals) {
-                        if r.is_finite() {
-                            return Expr::Num(r);
-                        }
-                    }
-                }
-                Expr::Call(*f, args)
+                let folds = args.iter().all(|a| matches!(a, Expr::Num(_))) && {
+                    let vals: Vec<f64> = args.iter().filter_map(Expr::as_num).collect();
+                    f.apply(&vals).is_ok_and(f64::is_finite)
+                };
+                !folds && args.iter().all(Expr::is_canonical)
             }
         }
     }
@@ -461,6 +501,111 @@ pub fn powf(b: f64, e: f64) -> f64 {
     }
 }
 
+/// A call with simplified arguments, folded to a number when every
+/// argument is one and the value is finite.
+fn simplify_call(f: Func, args: Vec<Expr>) -> Expr {
+    if let Some(vals) = args.iter().map(|a| a.as_num()).collect::<Option<Vec<f64>>>() {
+        if let Ok(r) = f.apply(&vals) {
+            if r.is_finite() {
+                return Expr::Num(r);
+            }
+        }
+    }
+    Expr::Call(f, args)
+}
+
+/// The non-numeric part of a canonical term, as `split_coeff` leaves it,
+/// as a list of factors: those after a leading number, those of a product
+/// without one, or the term itself. One factor is never a product, so two
+/// rests are the same expression exactly when the lists are.
+fn term_rest(t: &Expr) -> &[Expr] {
+    match t {
+        Expr::Mul(f) if matches!(f.first(), Some(Expr::Num(_))) => &f[1..],
+        Expr::Mul(f) => f,
+        _ => std::slice::from_ref(t),
+    }
+}
+
+/// Whether two terms' rests (`term_rest`) are the same expression to
+/// `Expr::total_cmp`, i.e. whether `simplify_add` would collect them.
+fn same_rest(a: &Expr, b: &Expr) -> bool {
+    match (term_rest(a), term_rest(b)) {
+        ([x], [y]) => x.total_cmp(y) == Ordering::Equal,
+        (x, y) if x.len() > 1 && y.len() > 1 => cmp_slices(x, y) == Ordering::Equal,
+        _ => false,
+    }
+}
+
+/// The top level of [`Expr::is_canonical`] for a sum (the operands are
+/// checked by the caller): what `simplify_add` of these operands, each
+/// canonical, would return unchanged.
+fn canonical_sum(terms: &[Expr]) -> bool {
+    if terms.len() < 2 {
+        return false;
+    }
+    for (i, t) in terms.iter().enumerate() {
+        match t {
+            Expr::Add(_) => return false,
+            // One constant, first; `0 + c` is c exactly for a finite c.
+            Expr::Num(c) if i > 0 || *c == 0.0 || !c.is_finite() => return false,
+            // A zero coefficient would drop or keep the term by other rules.
+            Expr::Mul(f) if matches!(f.first(), Some(Expr::Num(c)) if *c == 0.0) => return false,
+            _ => {}
+        }
+    }
+    if !terms.windows(2).all(|w| w[0].total_cmp(&w[1]) == Ordering::Less) {
+        return false;
+    }
+    // Like terms (the same rest with other coefficients) would be collected.
+    let start = usize::from(matches!(terms[0], Expr::Num(_)));
+    let rest = &terms[start..];
+    !rest.iter().enumerate().any(|(i, a)| rest[i + 1..].iter().any(|b| same_rest(a, b)))
+}
+
+/// The top level of [`Expr::is_canonical`] for a product (the factors are
+/// checked by the caller): what `simplify_mul` of these factors, each
+/// canonical, would return unchanged.
+fn canonical_product(factors: &[Expr]) -> bool {
+    if factors.len() < 2 {
+        return false;
+    }
+    for (i, f) in factors.iter().enumerate() {
+        match f {
+            Expr::Mul(_) => return false,
+            // One coefficient, first, neither 1 nor 0; `1 * c` is c exactly for a finite c.
+            Expr::Num(c) if i > 0 || *c == 0.0 || *c == 1.0 || !c.is_finite() => return false,
+            _ => {}
+        }
+    }
+    let start = usize::from(matches!(factors[0], Expr::Num(_)));
+    let rest = &factors[start..];
+    // A number times a single sum is distributed.
+    if start == 1 && rest.len() == 1 && matches!(rest[0], Expr::Add(_)) {
+        return false;
+    }
+    if !rest.windows(2).all(|w| w[0].total_cmp(&w[1]) == Ordering::Less) {
+        return false;
+    }
+    // Powers of one base would be combined.
+    !rest
+        .iter()
+        .enumerate()
+        .any(|(i, a)| rest[i + 1..].iter().any(|b| pow_base(a).total_cmp(pow_base(b)) == Ordering::Equal))
+}
+
+/// The top level of [`Expr::is_canonical`] for `b ^ e` (both checked by
+/// the caller): what `simplify_pow` would return unchanged.
+fn canonical_power(b: &Expr, e: &Expr) -> bool {
+    match (b, e) {
+        (_, Expr::Num(ev)) if *ev == 0.0 || *ev == 1.0 => false,
+        (Expr::Num(bv), Expr::Num(ev)) => !powf(*bv, *ev).is_finite(),
+        (Expr::Pow(..) | Expr::Mul(_), Expr::Num(ev)) => *ev != ev.trunc(),
+        (_, Expr::Num(_)) => true,
+        (Expr::Num(bv), _) => *bv != 1.0,
+        _ => true,
+    }
+}
+
 /// Splits a canonical term into its numeric coefficient and the rest.
 fn split_coeff(mut t: Expr) -> (f64, Expr) {
     match &mut t {
@@ -598,9 +743,13 @@ fn simplify_mul(factors: Vec<Expr>) -> Expr {
     out.sort_by(|a, b| a.total_cmp(b));
     // A second pass is needed when distribution produced factors that
     // collect with existing ones, e.g. x * (x*y)^2.
-    let needs_pass = out
-        .windows(2)
-        .any(|w| pow_base(&w[0]) == pow_base(&w[1]) && !is_undefined_constant(&w[0]) && !is_undefined_constant(&w[1]));
+    // Bases are compared as the collection above compares them: with `==`,
+    // `0^a * (-0)^a` (equal bases that never collect) recursed without end.
+    let needs_pass = out.windows(2).any(|w| {
+        pow_base(&w[0]).total_cmp(pow_base(&w[1])) == Ordering::Equal
+            && !is_undefined_constant(&w[0])
+            && !is_undefined_constant(&w[1])
+    });
     if needs_pass {
         let mut again = out;
         again.push(Expr::Num(coeff));
@@ -1552,5 +1701,126 @@ mod tests {
         let vals = [1.3, -0.7, 2.2];
         let want = ev(&e, &[("a", 1.3), ("b", -0.7), ("c", 2.2)]);
         assert!((c.eval(&vals).expect("eval") - want).abs() < 1e-14);
+    }
+
+    /// The simplification walk without the canonical-subtree shortcut:
+    /// every level rebuilt by the rules, as before the shortcut existed.
+    fn by_rules(e: &Expr) -> Expr {
+        match e {
+            Expr::Num(_) | Expr::Sym(_) => e.clone(),
+            Expr::Add(t) => simplify_add(t.iter().map(by_rules).collect()),
+            Expr::Mul(f) => simplify_mul(f.iter().map(by_rules).collect()),
+            Expr::Pow(b, x) => simplify_pow(by_rules(b), by_rules(x)),
+            Expr::Call(g, a) => simplify_call(*g, a.iter().map(by_rules).collect()),
+        }
+    }
+
+    fn subtrees<'e>(e: &'e Expr, out: &mut Vec<&'e Expr>) {
+        out.push(e);
+        match e {
+            Expr::Num(_) | Expr::Sym(_) => {}
+            Expr::Add(v) | Expr::Mul(v) | Expr::Call(_, v) => v.iter().for_each(|c| subtrees(c, out)),
+            Expr::Pow(b, x) => {
+                subtrees(b, out);
+                subtrees(x, out);
+            }
+        }
+    }
+
+    /// Raw trees from a fixed pseudo-random sequence, with the numbers the
+    /// rules treat specially (0, -0, 1, -1, inf, a power that overflows) and
+    /// repeated symbols, so that collection, distribution and folding occur.
+    fn random_tree(seed: &mut u64, depth: u32) -> Expr {
+        let mut next = |n: u64| {
+            *seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (*seed >> 33) % n
+        };
+        let leaf = next(3) == 0 || depth == 0;
+        if leaf {
+            const NUMS: [f64; 9] = [0.0, -0.0, 1.0, -1.0, 2.0, 0.5, -3.0, f64::INFINITY, 1e300];
+            return match next(2) {
+                0 => Expr::Num(NUMS[next(NUMS.len() as u64) as usize]),
+                _ => Expr::sym(["a", "b", "x"][next(3) as usize]),
+            };
+        }
+        let kind = next(5);
+        let n = 1 + next(3) as usize;
+        let mut kids = || (0..n).map(|_| random_tree(seed, depth - 1)).collect::<Vec<_>>();
+        match kind {
+            0 | 1 => Expr::Add(kids()),
+            2 | 3 => Expr::Mul(kids()),
+            _ => {
+                let mut k = kids();
+                let b = k.pop().unwrap_or(Expr::Num(2.0));
+                if n == 1 {
+                    Expr::Call([Func::Sqrt, Func::Ln, Func::Sin][(b.size() % 3) as usize], vec![b])
+                } else {
+                    Expr::Pow(Box::new(k.remove(0)), Box::new(b))
+                }
+            }
+        }
+    }
+
+    /// `is_canonical` is only a shortcut: wherever it says yes, the rules
+    /// give the tree back unchanged, so `simplify` (with the shortcut) and
+    /// the full walk agree bit for bit; and it says yes to the simplified
+    /// trees of this corpus often enough to be worth having.
+    #[test]
+    fn canonical_shortcut_agrees_with_the_rules() {
+        let mut seed = 7u64;
+        let (mut simplified, mut recognised) = (0, 0);
+        for _ in 0..3000 {
+            let raw = random_tree(&mut seed, 4);
+            let full = by_rules(&raw);
+            assert_eq!(format!("{:?}", raw.simplify()), format!("{full:?}"), "simplify of {raw:?}");
+            assert_eq!(format!("{:?}", raw.clone().into_simplified()), format!("{full:?}"), "of {raw:?}");
+            let mut all = Vec::new();
+            subtrees(&raw, &mut all);
+            subtrees(&full, &mut all);
+            for t in all {
+                if t.is_canonical() {
+                    assert_eq!(format!("{:?}", by_rules(t)), format!("{t:?}"), "canonical {t:?}");
+                }
+            }
+            // Non-finite numbers are left to the rules on purpose.
+            let finite = {
+                let mut v = Vec::new();
+                subtrees(&full, &mut v);
+                v.iter().all(|t| t.as_num().is_none_or(f64::is_finite))
+            };
+            if finite && !matches!(full, Expr::Num(_) | Expr::Sym(_)) {
+                simplified += 1;
+                recognised += usize::from(full.is_canonical());
+            }
+        }
+        // All but those with an undefined part times 0 (left to the rules).
+        assert!(recognised * 100 >= simplified * 98, "{recognised} of {simplified} simplified trees recognised");
+        // Raw trees that look canonical but for one rule each.
+        let (x, y, n) = (|| Expr::sym("x"), || Expr::sym("y"), Expr::Num);
+        let pw = |b: Expr, e: Expr| Expr::Pow(Box::new(b), Box::new(e));
+        let near_misses = [
+            Expr::Add(vec![x(), Expr::Mul(vec![n(2.0), x()])]),
+            Expr::Add(vec![Expr::Mul(vec![n(2.0), x()]), Expr::Mul(vec![n(3.0), x()])]),
+            Expr::Add(vec![Expr::Mul(vec![x(), y()]), Expr::Mul(vec![n(2.0), x(), y()])]),
+            Expr::Add(vec![y(), x()]),
+            Expr::Add(vec![n(0.0), x()]),
+            Expr::Add(vec![n(1.0), n(2.0), x()]),
+            Expr::Mul(vec![x(), pw(x(), n(2.0))]),
+            Expr::Mul(vec![n(2.0), Expr::Add(vec![x(), y()])]),
+            Expr::Mul(vec![n(1.0), x(), y()]),
+            Expr::Mul(vec![y(), x()]),
+            pw(pw(x(), y()), n(2.0)),
+            pw(Expr::Mul(vec![x(), y()]), n(3.0)),
+            pw(n(2.0), n(3.0)),
+            pw(x(), n(1.0)),
+            Expr::Call(Func::Sqrt, vec![n(4.0)]),
+        ];
+        for t in &near_misses {
+            assert!(!t.is_canonical(), "{t:?} is not canonical");
+            assert_eq!(format!("{:?}", t.simplify()), format!("{:?}", by_rules(t)), "{t:?}");
+        }
+        for s in ["-2*f22*(dy/v - psi) - 2*f23*(dpsi/v + sigma*(y - u)/(r0*l_b))", "k*(h_c - h_b)^2 + a/(b*c)"] {
+            assert!(p(s).is_canonical(), "{s}");
+        }
     }
 }
