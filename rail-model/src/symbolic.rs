@@ -633,29 +633,84 @@ fn into_operands(mut e: Expr, flat: &mut Vec<Expr>, of_add: bool) {
     }
 }
 
+/// The part of a term that like terms share, as `split_coeff` would leave
+/// it, borrowed from the term: one expression, or the factors of a product.
+#[derive(Clone, Copy)]
+enum Rest<'e> {
+    One(&'e Expr),
+    Many(&'e [Expr]),
+}
+
+impl<'e> Rest<'e> {
+    /// The coefficient and the rest of `t`, as `split_coeff(t)` gives them.
+    fn of(t: &'e Expr) -> (f64, Rest<'e>) {
+        const ONE: &Expr = &Expr::Num(1.0);
+        match t {
+            Expr::Num(x) => (*x, Rest::One(ONE)),
+            Expr::Mul(f) => match f.first() {
+                Some(Expr::Num(c)) if f.len() == 2 => (*c, Rest::One(&f[1])),
+                Some(Expr::Num(c)) => (*c, Rest::Many(&f[1..])),
+                _ => (1.0, Rest::One(t)),
+            },
+            _ => (1.0, Rest::One(t)),
+        }
+    }
+
+    /// `Expr::total_cmp` of the expressions the two rests stand for.
+    fn cmp(self, other: Rest) -> Ordering {
+        match (self, other) {
+            (Rest::One(a), Rest::One(b)) => a.total_cmp(b),
+            (Rest::Many(a), Rest::Many(b)) => cmp_slices(a, b),
+            (Rest::One(a), Rest::Many(b)) => match a {
+                Expr::Mul(v) => cmp_slices(v, b),
+                _ => rank(a).cmp(&4),
+            },
+            (Rest::Many(_), Rest::One(_)) => other.cmp(self).reverse(),
+        }
+    }
+
+    /// Whether the rest is the number 1 (the term is a constant).
+    fn is_one(self) -> bool {
+        matches!(self, Rest::One(Expr::Num(x)) if *x == 1.0)
+    }
+}
+
 fn simplify_add(terms: Vec<Expr>) -> Expr {
     let mut flat = Vec::with_capacity(terms.len());
     for t in terms {
         into_operands(t, &mut flat, true);
     }
     let mut constant = 0.0;
-    let mut collected: Vec<(Expr, f64)> = Vec::new();
-    for t in flat {
-        let (c, rest) = split_coeff(t);
-        if rest == Expr::Num(1.0) {
+    // Each distinct rest, in order: the index in `flat` of its first term,
+    // the sum of the coefficients of its terms, and whether it has several.
+    let mut collected: Vec<(usize, f64, bool)> = Vec::new();
+    for (k, t) in flat.iter().enumerate() {
+        let (c, rest) = Rest::of(t);
+        if rest.is_one() {
             constant += c;
             continue;
         }
-        match collected.binary_search_by(|(e, _)| e.total_cmp(&rest)) {
-            Ok(i) => collected[i].1 += c,
-            Err(i) => collected.insert(i, (rest, c)),
+        match collected.binary_search_by(|(i, ..)| Rest::of(&flat[*i]).1.cmp(rest)) {
+            Ok(i) => {
+                collected[i].1 += c;
+                collected[i].2 = true;
+            }
+            Err(i) => collected.insert(i, (k, c, false)),
         }
     }
     let mut out: Vec<Expr> = Vec::with_capacity(collected.len() + 1);
     if constant != 0.0 {
         out.push(Expr::Num(constant));
     }
-    for (rest, c) in collected {
+    for (k, c, several) in collected {
+        let t = std::mem::take(&mut flat[k]);
+        // A term alone keeps its coefficient: in canonical form it is
+        // already what `simplify_mul` would make of coefficient and rest.
+        if !several && c != 0.0 && c != 1.0 && t.is_canonical() {
+            out.push(t);
+            continue;
+        }
+        let (_, rest) = split_coeff(t);
         // `x - x` is 0 only where x is a number: an undefined constant stays
         // (as `0*x`), so that evaluation still reports it.
         if c == 0.0 && !is_undefined_constant(&rest) {
@@ -695,34 +750,48 @@ fn simplify_mul(factors: Vec<Expr>) -> Expr {
         into_operands(f, &mut flat, false);
     }
     let mut coeff = 1.0;
+    // Each distinct base, in order: its first factor, kept whole, and the
+    // exponents of the further factors of that base.
     let mut collected: Vec<(Expr, Vec<Expr>)> = Vec::new();
     for f in flat {
         if let Expr::Num(x) = f {
             coeff *= x;
             continue;
         }
-        let (base, exp) = split_pow(f);
-        match collected.binary_search_by(|(b, _)| b.total_cmp(&base)) {
-            Ok(i) => collected[i].1.push(exp),
-            Err(i) => collected.insert(i, (base, vec![exp])),
+        match collected.binary_search_by(|(b, _)| pow_base(b).total_cmp(pow_base(&f))) {
+            Ok(i) => collected[i].1.push(split_pow(f).1),
+            Err(i) => collected.insert(i, (f, Vec::new())),
         }
     }
     // 0*x is 0 only where x is a number: an undefined constant factor
     // (`0*(1/0)`, `0*ln(0)`) keeps the product, which evaluates to NaN.
     let mut out: Vec<Expr> = Vec::with_capacity(collected.len() + 1);
-    for (base, exps) in collected {
-        if exps.len() > 1 && undefined_factor(&base, &exps) {
-            // x * x^-1 is 1 only for a number x.
-            for e in exps {
-                match simplify_pow(base.clone(), e) {
-                    Expr::Num(x) => coeff *= x,
-                    other => out.push(other),
+    for (first, more) in collected {
+        let mut p = if more.is_empty() {
+            // `simplify_pow(base, exponent)` of a factor alone: the factor
+            // itself where no rule applies to the power.
+            match &first {
+                Expr::Pow(b, e) if !canonical_power(b, e) => {
+                    let (base, exp) = split_pow(first);
+                    simplify_pow(base, exp)
                 }
+                _ => first,
             }
-            continue;
-        }
-        let e = if exps.len() == 1 { exps.into_iter().next().unwrap_or(Expr::Num(1.0)) } else { simplify_add(exps) };
-        let mut p = simplify_pow(base, e);
+        } else {
+            let (base, e0) = split_pow(first);
+            let exps: Vec<Expr> = std::iter::once(e0).chain(more).collect();
+            if undefined_factor(&base, &exps) {
+                // x * x^-1 is 1 only for a number x.
+                for e in exps {
+                    match simplify_pow(base.clone(), e) {
+                        Expr::Num(x) => coeff *= x,
+                        other => out.push(other),
+                    }
+                }
+                continue;
+            }
+            simplify_pow(base, simplify_add(exps))
+        };
         match &mut p {
             Expr::Num(x) => coeff *= *x,
             Expr::Mul(inner) => {
@@ -1822,5 +1891,26 @@ mod tests {
         for s in ["-2*f22*(dy/v - psi) - 2*f23*(dpsi/v + sigma*(y - u)/(r0*l_b))", "k*(h_c - h_b)^2 + a/(b*c)"] {
             assert!(p(s).is_canonical(), "{s}");
         }
+    }
+
+    /// The canonical forms and derivatives of 4000 pseudo-random trees are
+    /// those of 3ba6353, before the shortcuts and the rewritten collection
+    /// in `simplify_add` / `simplify_mul`: an FNV-1a digest of their
+    /// `Debug` text, computed there with this generator.
+    #[test]
+    fn simplification_and_derivatives_are_unchanged() {
+        let mut seed = 11u64;
+        let mut h: u64 = 0xcbf29ce484222325;
+        for _ in 0..4000 {
+            let raw = random_tree(&mut seed, 5);
+            let mut text = format!("{:?}", raw.simplify());
+            if let Ok(d) = raw.simplify().diff("x") {
+                text.push_str(&format!("{d:?}"));
+            }
+            for b in text.bytes() {
+                h = (h ^ u64::from(b)).wrapping_mul(0x100000001b3);
+            }
+        }
+        assert_eq!(h, 0xf2e3bb56353dfb87, "digest {h:#x}");
     }
 }
