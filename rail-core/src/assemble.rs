@@ -115,13 +115,20 @@ impl Assembler {
     pub fn new(model: Model) -> Result<Assembler, ModelError> {
         let system = SymbolicSystem::new(&model);
         let np = model.parameters.len();
+        // `Model::parameter_index` by hashing: a train has hundreds of
+        // parameters and its entries thousands of symbols. The first of
+        // equal names wins, as there.
+        let mut index: std::collections::HashMap<&str, usize> = std::collections::HashMap::with_capacity(np);
+        for (i, p) in model.parameters.iter().enumerate() {
+            index.entry(p.name.as_str()).or_insert(i);
+        }
         let slot = |n: &str| {
             if n == "v" {
                 Some(np)
             } else if let Some(i) = equivalent_index(n) {
                 Some(np + 1 + i)
             } else {
-                model.parameter_index(n)
+                index.get(n).copied()
             }
         };
         let mut compiled = Vec::new();

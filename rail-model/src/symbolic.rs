@@ -900,69 +900,90 @@ fn prec(e: &Expr) -> u8 {
     }
 }
 
+/// `e` in parentheses when its precedence is below `min`.
+struct Wrap<'e>(&'e Expr, u8);
+
+impl fmt::Display for Wrap<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if prec(self.0) < self.1 {
+            write!(f, "({})", self.0)
+        } else {
+            write!(f, "{}", self.0)
+        }
+    }
+}
+
+/// Writes `parts` joined by `*`, each wrapped at product precedence.
+fn write_product(f: &mut fmt::Formatter<'_>, parts: &[std::borrow::Cow<'_, Expr>]) -> fmt::Result {
+    for (i, x) in parts.iter().enumerate() {
+        if i > 0 {
+            f.write_str("*")?;
+        }
+        write!(f, "{}", Wrap(x, 3))?;
+    }
+    Ok(())
+}
+
 impl fmt::Display for Expr {
     /// Infix form in the model language itself, so a printed entry can be
     /// pasted back into a model file.
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        use std::borrow::Cow;
         let Some(_level) = DepthGuard::enter() else { return write!(f, "...") };
-        fn wrap(e: &Expr, min: u8) -> String {
-            if prec(e) < min {
-                format!("({e})")
-            } else {
-                e.to_string()
-            }
-        }
         match self {
             Expr::Num(x) => write!(f, "{}", fmt_num(*x)),
             Expr::Sym(n) => write!(f, "{n}"),
             Expr::Add(v) => {
                 for (i, t) in v.iter().enumerate() {
-                    let (c, rest) = split_coeff(t.clone());
+                    let (c, _) = Rest::of(t);
                     if i == 0 {
-                        write!(f, "{}", wrap(t, 1))?;
+                        write!(f, "{}", Wrap(t, 1))?;
                     } else if c < 0.0 {
+                        let (c, rest) = split_coeff(t.clone());
                         let pos = simplify_mul(vec![Expr::Num(-c), rest]);
-                        write!(f, " - {}", wrap(&pos, 2))?;
+                        write!(f, " - {}", Wrap(&pos, 2))?;
                     } else {
-                        write!(f, " + {}", wrap(t, 1))?;
+                        write!(f, " + {}", Wrap(t, 1))?;
                     }
                 }
                 Ok(())
             }
             Expr::Mul(v) => {
-                let mut num = Vec::new();
-                let mut den = Vec::new();
+                let mut num: Vec<Cow<Expr>> = Vec::new();
+                let mut den: Vec<Cow<Expr>> = Vec::new();
                 let mut sign = "";
                 for x in v {
                     match x {
                         Expr::Num(c) if *c == -1.0 => sign = "-",
                         Expr::Num(c) if *c < 0.0 => {
                             sign = "-";
-                            num.push(Expr::Num(-c));
+                            num.push(Cow::Owned(Expr::Num(-c)));
                         }
                         Expr::Pow(b, e) if e.as_num().is_some_and(|n| n < 0.0) => {
-                            den.push(simplify_pow((**b).clone(), Expr::Num(-e.as_num().unwrap_or(1.0))))
+                            den.push(Cow::Owned(simplify_pow((**b).clone(), Expr::Num(-e.as_num().unwrap_or(1.0)))))
                         }
-                        other => num.push(other.clone()),
+                        other => num.push(Cow::Borrowed(other)),
                     }
                 }
-                let numer = if num.is_empty() {
-                    "1".to_string()
+                f.write_str(sign)?;
+                if num.is_empty() {
+                    f.write_str("1")?;
                 } else {
-                    num.iter().map(|x| wrap(x, 3)).collect::<Vec<_>>().join("*")
-                };
-                write!(f, "{sign}{numer}")?;
+                    write_product(f, &num)?;
+                }
                 if !den.is_empty() {
-                    let d = den.iter().map(|x| wrap(x, 3)).collect::<Vec<_>>().join("*");
                     if den.len() > 1 {
-                        write!(f, "/({d})")?;
+                        f.write_str("/(")?;
+                        write_product(f, &den)?;
+                        f.write_str(")")?;
                     } else {
-                        write!(f, "/{d}")?;
+                        f.write_str("/")?;
+                        write_product(f, &den)?;
                     }
                 }
                 Ok(())
             }
-            Expr::Pow(b, e) => write!(f, "{}^{}", wrap(b, 5), wrap(e, 5)),
+            Expr::Pow(b, e) => write!(f, "{}^{}", Wrap(b, 5), Wrap(e, 5)),
             Expr::Call(g, args) => {
                 write!(f, "{}(", g.name())?;
                 for (i, a) in args.iter().enumerate() {

@@ -61,6 +61,9 @@ pub(crate) fn load(
     depth: usize,
 ) -> Result<Vec<Vehicle>, ModelError> {
     let mut out: Vec<Vehicle> = Vec::new();
+    // Each distinct file is built once: a consist repeats its coach, and
+    // building one from the same text, folder and depth gives the same model.
+    let mut specs: Vec<&str> = Vec::new();
     for rv in raw {
         let prefix = rv.prefix.get_ref();
         if !prefix.chars().next().is_some_and(|c| c.is_ascii_alphabetic())
@@ -80,21 +83,13 @@ pub(crate) fn load(
                 format!("vehicles nested more than {MAX_INCLUDE_DEPTH} deep (does a file include itself?)"),
             ));
         }
-        let model = open(rv.model.get_ref(), &src.file, base, depth + 1).map_err(|e| match e {
-            // An error inside the vehicle's file points there; say which
-            // `[[vehicle]]` brought it in.
-            ModelError::At { location, message, snippet } => ModelError::At {
-                location,
-                message: format!(
-                    "{message} (in vehicle '{prefix}', included at {})",
-                    src.location(rv.model.span().start)
-                ),
-                snippet,
-            },
-            ModelError::General(m) => src.error(rv.model.span(), m),
-        })?;
-        let rename =
-            model.parameters.iter().map(|p| (p.name.clone(), Expr::sym(&format!("{prefix}{}", p.name)))).collect();
+        let spec = rv.model.get_ref().as_str();
+        let model = match specs.iter().position(|s| *s == spec) {
+            Some(j) => out[j].model.clone(),
+            None => open_vehicle(spec, rv, src, base, depth)?,
+        };
+        specs.push(spec);
+        let rename = renaming(&model, prefix);
         let base_off = train_src.include(model.src.clone());
         out.push(Vehicle {
             model,
@@ -107,6 +102,33 @@ pub(crate) fn load(
         });
     }
     Ok(out)
+}
+
+/// Builds the vehicle model that `rv` names (see [`open`]); an error inside
+/// its file says which `[[vehicle]]` brought it in.
+fn open_vehicle(
+    spec: &str,
+    rv: &RawVehicle,
+    src: &Source,
+    base: Option<&Path>,
+    depth: usize,
+) -> Result<Model, ModelError> {
+    let prefix = rv.prefix.get_ref();
+    open(spec, &src.file, base, depth + 1).map_err(|e| match e {
+        // An error inside the vehicle's file points there; say which
+        // `[[vehicle]]` brought it in.
+        ModelError::At { location, message, snippet } => ModelError::At {
+            location,
+            message: format!("{message} (in vehicle '{prefix}', included at {})", src.location(rv.model.span().start)),
+            snippet,
+        },
+        ModelError::General(m) => src.error(rv.model.span(), m),
+    })
+}
+
+/// Parameter name -> the prefixed name, as expressions.
+fn renaming(model: &Model, prefix: &str) -> BTreeMap<String, Expr> {
+    model.parameters.iter().map(|p| (p.name.clone(), Expr::sym(&format!("{prefix}{}", p.name)))).collect()
 }
 
 /// The model a `[[vehicle]]` names: a file relative to the including
