@@ -98,7 +98,10 @@ pub struct SymbolicSystem {
 /// ([`crate::kinematics`]).
 fn point_participation(model: &Model, body: usize, point: &[Expr; 3], axis: usize) -> Vec<(usize, Expr)> {
     let b = &model.bodies[body];
-    let r: [Expr; 3] = std::array::from_fn(|i| Expr::sub(point[i].clone(), b.cg[i].clone()));
+    // The offset along `axis` itself has no lever about any axis
+    // (`kinematics::rotation_lever`), so it is not formed.
+    let r: [Expr; 3] =
+        std::array::from_fn(|i| if i == axis { Expr::Num(0.0) } else { Expr::sub(point[i].clone(), b.cg[i].clone()) });
     kinematics::point_participation(&model.dofs, body, axis, &r)
 }
 

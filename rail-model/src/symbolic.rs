@@ -262,18 +262,26 @@ impl Expr {
     /// a repeated base or term, a subtree deeper than [`MAX_DEPTH`]), so
     /// `true` always means canonical.
     pub fn is_canonical(&self) -> bool {
-        let Some(_level) = DepthGuard::enter() else { return false };
+        self.canonical_within(WALK_DEPTH.with(|d| MAX_DEPTH.saturating_sub(d.get())))
+    }
+
+    /// [`Expr::is_canonical`] with `levels` levels left before
+    /// [`MAX_DEPTH`] (what `DepthGuard` would allow), counted here rather
+    /// than in the thread-local counter at every node.
+    fn canonical_within(&self, levels: usize) -> bool {
+        let Some(below) = levels.checked_sub(1) else { return false };
+        let all = |v: &[Expr]| v.iter().all(|c| c.canonical_within(below));
         match self {
             Expr::Num(_) | Expr::Sym(_) => true,
-            Expr::Add(terms) => canonical_sum(terms) && terms.iter().all(Expr::is_canonical),
-            Expr::Mul(factors) => canonical_product(factors) && factors.iter().all(Expr::is_canonical),
-            Expr::Pow(b, e) => canonical_power(b, e) && b.is_canonical() && e.is_canonical(),
+            Expr::Add(terms) => canonical_sum(terms) && all(terms),
+            Expr::Mul(factors) => canonical_product(factors) && all(factors),
+            Expr::Pow(b, e) => canonical_power(b, e) && b.canonical_within(below) && e.canonical_within(below),
             Expr::Call(f, args) => {
                 let folds = args.iter().all(|a| matches!(a, Expr::Num(_))) && {
                     let vals: Vec<f64> = args.iter().filter_map(Expr::as_num).collect();
                     f.apply(&vals).is_ok_and(f64::is_finite)
                 };
-                !folds && args.iter().all(Expr::is_canonical)
+                !folds && all(args)
             }
         }
     }
@@ -309,6 +317,25 @@ impl Expr {
             match e {
                 Expr::Num(_) => {}
                 Expr::Sym(n) if n == name => return true,
+                Expr::Sym(_) => {}
+                Expr::Add(v) | Expr::Mul(v) | Expr::Call(_, v) => stack.extend(v.iter()),
+                Expr::Pow(b, x) => {
+                    stack.push(b);
+                    stack.push(x);
+                }
+            }
+        }
+        false
+    }
+
+    /// Whether any of the symbols `names` occurs in the expression
+    /// (iterative; one walk for all of them).
+    pub fn depends_on_any(&self, names: &[&str]) -> bool {
+        let mut stack = vec![self];
+        while let Some(e) = stack.pop() {
+            match e {
+                Expr::Num(_) => {}
+                Expr::Sym(n) if names.contains(&n.as_str()) => return true,
                 Expr::Sym(_) => {}
                 Expr::Add(v) | Expr::Mul(v) | Expr::Call(_, v) => stack.extend(v.iter()),
                 Expr::Pow(b, x) => {
@@ -1594,13 +1621,15 @@ pub struct NonLinear {
 /// any of `vars`.
 pub fn linear_in(e: &Expr, vars: &[&str]) -> Result<Linear, NonLinear> {
     let e = e.simplify();
+    // A variable that does not occur has the coefficient 0.
+    let present = e.symbols();
     let mut terms = Vec::new();
-    for v in vars {
+    for v in vars.iter().filter(|v| present.contains(**v)) {
         let c = match e.diff(v) {
             Ok(c) => c,
             Err(_) => return Err(NonLinear { variable: v.to_string(), coefficient: e.clone() }),
         };
-        if vars.iter().any(|w| c.depends_on(w)) {
+        if c.depends_on_any(vars) {
             return Err(NonLinear { variable: v.to_string(), coefficient: c });
         }
         if !c.is_zero() {
