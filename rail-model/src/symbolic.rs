@@ -541,28 +541,6 @@ fn simplify_call(f: Func, args: Vec<Expr>) -> Expr {
     Expr::Call(f, args)
 }
 
-/// The non-numeric part of a canonical term, as `split_coeff` leaves it,
-/// as a list of factors: those after a leading number, those of a product
-/// without one, or the term itself. One factor is never a product, so two
-/// rests are the same expression exactly when the lists are.
-fn term_rest(t: &Expr) -> &[Expr] {
-    match t {
-        Expr::Mul(f) if matches!(f.first(), Some(Expr::Num(_))) => &f[1..],
-        Expr::Mul(f) => f,
-        _ => std::slice::from_ref(t),
-    }
-}
-
-/// Whether two terms' rests (`term_rest`) are the same expression to
-/// `Expr::total_cmp`, i.e. whether `simplify_add` would collect them.
-fn same_rest(a: &Expr, b: &Expr) -> bool {
-    match (term_rest(a), term_rest(b)) {
-        ([x], [y]) => x.total_cmp(y) == Ordering::Equal,
-        (x, y) if x.len() > 1 && y.len() > 1 => cmp_slices(x, y) == Ordering::Equal,
-        _ => false,
-    }
-}
-
 /// The top level of [`Expr::is_canonical`] for a sum (the operands are
 /// checked by the caller): what `simplify_add` of these operands, each
 /// canonical, would return unchanged.
@@ -586,7 +564,10 @@ fn canonical_sum(terms: &[Expr]) -> bool {
     // Like terms (the same rest with other coefficients) would be collected.
     let start = usize::from(matches!(terms[0], Expr::Num(_)));
     let rest = &terms[start..];
-    !rest.iter().enumerate().any(|(i, a)| rest[i + 1..].iter().any(|b| same_rest(a, b)))
+    !rest
+        .iter()
+        .enumerate()
+        .any(|(i, a)| rest[i + 1..].iter().any(|b| Rest::of(a).1.cmp(Rest::of(b).1) == Ordering::Equal))
 }
 
 /// The top level of [`Expr::is_canonical`] for a product (the factors are
