@@ -1853,7 +1853,7 @@ mod tests {
                 let mut k = kids();
                 let b = k.pop().unwrap_or(Expr::Num(2.0));
                 if n == 1 {
-                    Expr::Call([Func::Sqrt, Func::Ln, Func::Sin][(b.size() % 3) as usize], vec![b])
+                    Expr::Call([Func::Sqrt, Func::Ln, Func::Sin][b.size() % 3], vec![b])
                 } else {
                     Expr::Pow(Box::new(k.remove(0)), Box::new(b))
                 }
