@@ -156,15 +156,15 @@ impl Expr {
     }
     /// The simplified sum of `v`.
     pub fn add(v: Vec<Expr>) -> Expr {
-        Expr::Add(v).simplify()
+        Expr::Add(v).into_simplified()
     }
     /// The simplified product of `v`.
     pub fn mul(v: Vec<Expr>) -> Expr {
-        Expr::Mul(v).simplify()
+        Expr::Mul(v).into_simplified()
     }
     /// The simplified power `b ^ e`.
     pub fn pow(b: Expr, e: Expr) -> Expr {
-        Expr::Pow(Box::new(b), Box::new(e)).simplify()
+        Expr::Pow(Box::new(b), Box::new(e)).into_simplified()
     }
     /// `-e` as `(-1) * e`, simplified.
     #[allow(clippy::should_implement_trait)] // a simplifying constructor, not an operator
@@ -173,7 +173,7 @@ impl Expr {
     }
     /// The call `f(args)`, folded to a number when every argument is one.
     pub fn call(f: Func, args: Vec<Expr>) -> Expr {
-        Expr::Call(f, args).simplify()
+        Expr::Call(f, args).into_simplified()
     }
     /// `a - b` as `a + (-1) * b`, simplified.
     #[allow(clippy::should_implement_trait)] // a simplifying constructor, not an operator
@@ -217,23 +217,71 @@ impl Expr {
 
     /// Returns the canonical form (see the module documentation); a
     /// subtree below [`MAX_DEPTH`] levels is returned as it is.
+    ///
+    /// A subtree already in canonical form ([`Expr::is_canonical`]) is
+    /// copied rather than rebuilt, so simplifying a combination of
+    /// simplified parts costs a walk of the parts, not their
+    /// reconstruction; the result is the same tree either way.
     pub fn simplify(&self) -> Expr {
         let Some(_level) = DepthGuard::enter() else { return self.clone() };
+        if self.is_canonical() {
+            return self.clone();
+        }
         match self {
             Expr::Num(_) | Expr::Sym(_) => self.clone(),
             Expr::Add(terms) => simplify_add(terms.iter().map(|t| t.simplify()).collect()),
             Expr::Mul(factors) => simplify_mul(factors.iter().map(|f| f.simplify()).collect()),
             Expr::Pow(b, e) => simplify_pow(b.simplify(), e.simplify()),
+            Expr::Call(f, args) => simplify_call(*f, args.iter().map(|a| a.simplify()).collect()),
+        }
+    }
+
+    /// [`Expr::simplify`] of an expression given by value: its canonical
+    /// subtrees are moved into the result, not copied.
+    pub fn into_simplified(mut self) -> Expr {
+        let Some(_level) = DepthGuard::enter() else { return self };
+        if self.is_canonical() {
+            return self;
+        }
+        let owned =
+            |v: &mut Vec<Expr>| -> Vec<Expr> { std::mem::take(v).into_iter().map(Expr::into_simplified).collect() };
+        match &mut self {
+            Expr::Num(_) | Expr::Sym(_) => self,
+            Expr::Add(terms) => simplify_add(owned(terms)),
+            Expr::Mul(factors) => simplify_mul(owned(factors)),
+            Expr::Pow(b, e) => {
+                simplify_pow(std::mem::take(&mut **b).into_simplified(), std::mem::take(&mut **e).into_simplified())
+            }
+            Expr::Call(f, args) => simplify_call(*f, owned(args)),
+        }
+    }
+
+    /// Whether [`Expr::simplify`] returns this expression unchanged, decided
+    /// without building anything. Conservative: `false` where the rules
+    /// would need to run to tell (a zero coefficient, a non-finite number,
+    /// a repeated base or term, a subtree deeper than [`MAX_DEPTH`]), so
+    /// `true` always means canonical.
+    pub fn is_canonical(&self) -> bool {
+        self.canonical_within(WALK_DEPTH.with(|d| MAX_DEPTH.saturating_sub(d.get())))
+    }
+
+    /// [`Expr::is_canonical`] with `levels` levels left before
+    /// [`MAX_DEPTH`] (what `DepthGuard` would allow), counted here rather
+    /// than in the thread-local counter at every node.
+    fn canonical_within(&self, levels: usize) -> bool {
+        let Some(below) = levels.checked_sub(1) else { return false };
+        let all = |v: &[Expr]| v.iter().all(|c| c.canonical_within(below));
+        match self {
+            Expr::Num(_) | Expr::Sym(_) => true,
+            Expr::Add(terms) => canonical_sum(terms) && all(terms),
+            Expr::Mul(factors) => canonical_product(factors) && all(factors),
+            Expr::Pow(b, e) => canonical_power(b, e) && b.canonical_within(below) && e.canonical_within(below),
             Expr::Call(f, args) => {
-                let args: Vec<Expr> = args.iter().map(|a| a.simplify()).collect();
-                if let Some(vals) = args.iter().map(|a| a.as_num()).collect::<Option<Vec<f64>>>() {
-                    if let Ok(r) = f.apply(&vals) {
-                        if r.is_finite() {
-                            return Expr::Num(r);
-                        }
-                    }
-                }
-                Expr::Call(*f, args)
+                let folds = args.iter().all(|a| matches!(a, Expr::Num(_))) && {
+                    let vals: Vec<f64> = args.iter().filter_map(Expr::as_num).collect();
+                    f.apply(&vals).is_ok_and(f64::is_finite)
+                };
+                !folds && all(args)
             }
         }
     }
@@ -269,6 +317,25 @@ impl Expr {
             match e {
                 Expr::Num(_) => {}
                 Expr::Sym(n) if n == name => return true,
+                Expr::Sym(_) => {}
+                Expr::Add(v) | Expr::Mul(v) | Expr::Call(_, v) => stack.extend(v.iter()),
+                Expr::Pow(b, x) => {
+                    stack.push(b);
+                    stack.push(x);
+                }
+            }
+        }
+        false
+    }
+
+    /// Whether any of the symbols `names` occurs in the expression
+    /// (iterative; one walk for all of them).
+    pub fn depends_on_any(&self, names: &[&str]) -> bool {
+        let mut stack = vec![self];
+        while let Some(e) = stack.pop() {
+            match e {
+                Expr::Num(_) => {}
+                Expr::Sym(n) if names.contains(&n.as_str()) => return true,
                 Expr::Sym(_) => {}
                 Expr::Add(v) | Expr::Mul(v) | Expr::Call(_, v) => stack.extend(v.iter()),
                 Expr::Pow(b, x) => {
@@ -461,6 +528,92 @@ pub fn powf(b: f64, e: f64) -> f64 {
     }
 }
 
+/// A call with simplified arguments, folded to a number when every
+/// argument is one and the value is finite.
+fn simplify_call(f: Func, args: Vec<Expr>) -> Expr {
+    if let Some(vals) = args.iter().map(|a| a.as_num()).collect::<Option<Vec<f64>>>() {
+        if let Ok(r) = f.apply(&vals) {
+            if r.is_finite() {
+                return Expr::Num(r);
+            }
+        }
+    }
+    Expr::Call(f, args)
+}
+
+/// The top level of [`Expr::is_canonical`] for a sum (the operands are
+/// checked by the caller): what `simplify_add` of these operands, each
+/// canonical, would return unchanged.
+fn canonical_sum(terms: &[Expr]) -> bool {
+    if terms.len() < 2 {
+        return false;
+    }
+    for (i, t) in terms.iter().enumerate() {
+        match t {
+            Expr::Add(_) => return false,
+            // One constant, first; `0 + c` is c exactly for a finite c.
+            Expr::Num(c) if i > 0 || *c == 0.0 || !c.is_finite() => return false,
+            // A zero coefficient would drop or keep the term by other rules.
+            Expr::Mul(f) if matches!(f.first(), Some(Expr::Num(c)) if *c == 0.0) => return false,
+            _ => {}
+        }
+    }
+    if !terms.windows(2).all(|w| w[0].total_cmp(&w[1]) == Ordering::Less) {
+        return false;
+    }
+    // Like terms (the same rest with other coefficients) would be collected.
+    let start = usize::from(matches!(terms[0], Expr::Num(_)));
+    let rest = &terms[start..];
+    !rest
+        .iter()
+        .enumerate()
+        .any(|(i, a)| rest[i + 1..].iter().any(|b| Rest::of(a).1.cmp(Rest::of(b).1) == Ordering::Equal))
+}
+
+/// The top level of [`Expr::is_canonical`] for a product (the factors are
+/// checked by the caller): what `simplify_mul` of these factors, each
+/// canonical, would return unchanged.
+fn canonical_product(factors: &[Expr]) -> bool {
+    if factors.len() < 2 {
+        return false;
+    }
+    for (i, f) in factors.iter().enumerate() {
+        match f {
+            Expr::Mul(_) => return false,
+            // One coefficient, first, neither 1 nor 0; `1 * c` is c exactly for a finite c.
+            Expr::Num(c) if i > 0 || *c == 0.0 || *c == 1.0 || !c.is_finite() => return false,
+            _ => {}
+        }
+    }
+    let start = usize::from(matches!(factors[0], Expr::Num(_)));
+    let rest = &factors[start..];
+    // A number times a single sum is distributed.
+    if start == 1 && rest.len() == 1 && matches!(rest[0], Expr::Add(_)) {
+        return false;
+    }
+    if !rest.windows(2).all(|w| w[0].total_cmp(&w[1]) == Ordering::Less) {
+        return false;
+    }
+    // Powers of one base would be combined.
+    !rest
+        .iter()
+        .enumerate()
+        .any(|(i, a)| rest[i + 1..].iter().any(|b| pow_base(a).total_cmp(pow_base(b)) == Ordering::Equal))
+}
+
+/// The top level of [`Expr::is_canonical`] for `b ^ e` (both checked by
+/// the caller): what `simplify_pow` would return unchanged.
+fn canonical_power(b: &Expr, e: &Expr) -> bool {
+    match (b, e) {
+        (_, Expr::Num(ev)) if *ev == 0.0 || *ev == 1.0 => false,
+        (Expr::Num(bv), Expr::Num(ev)) => !powf(*bv, *ev).is_finite(),
+        (Expr::Pow(..) | Expr::Mul(_), Expr::Num(ev)) => *ev != ev.trunc(),
+        (_, Expr::Num(_)) => true,
+        (Expr::Num(bv), _) => *bv != 1.0,
+        _ => true,
+    }
+}
+
 /// Splits a canonical term into its numeric coefficient and the rest.
 fn split_coeff(mut t: Expr) -> (f64, Expr) {
     match &mut t {
@@ -488,29 +641,84 @@ fn into_operands(mut e: Expr, flat: &mut Vec<Expr>, of_add: bool) {
     }
 }
 
+/// The part of a term that like terms share, as `split_coeff` would leave
+/// it, borrowed from the term: one expression, or the factors of a product.
+#[derive(Clone, Copy)]
+enum Rest<'e> {
+    One(&'e Expr),
+    Many(&'e [Expr]),
+}
+
+impl<'e> Rest<'e> {
+    /// The coefficient and the rest of `t`, as `split_coeff(t)` gives them.
+    fn of(t: &'e Expr) -> (f64, Rest<'e>) {
+        const ONE: &Expr = &Expr::Num(1.0);
+        match t {
+            Expr::Num(x) => (*x, Rest::One(ONE)),
+            Expr::Mul(f) => match f.first() {
+                Some(Expr::Num(c)) if f.len() == 2 => (*c, Rest::One(&f[1])),
+                Some(Expr::Num(c)) => (*c, Rest::Many(&f[1..])),
+                _ => (1.0, Rest::One(t)),
+            },
+            _ => (1.0, Rest::One(t)),
+        }
+    }
+
+    /// `Expr::total_cmp` of the expressions the two rests stand for.
+    fn cmp(self, other: Rest) -> Ordering {
+        match (self, other) {
+            (Rest::One(a), Rest::One(b)) => a.total_cmp(b),
+            (Rest::Many(a), Rest::Many(b)) => cmp_slices(a, b),
+            (Rest::One(a), Rest::Many(b)) => match a {
+                Expr::Mul(v) => cmp_slices(v, b),
+                _ => rank(a).cmp(&4),
+            },
+            (Rest::Many(_), Rest::One(_)) => other.cmp(self).reverse(),
+        }
+    }
+
+    /// Whether the rest is the number 1 (the term is a constant).
+    fn is_one(self) -> bool {
+        matches!(self, Rest::One(Expr::Num(x)) if *x == 1.0)
+    }
+}
+
 fn simplify_add(terms: Vec<Expr>) -> Expr {
     let mut flat = Vec::with_capacity(terms.len());
     for t in terms {
         into_operands(t, &mut flat, true);
     }
     let mut constant = 0.0;
-    let mut collected: Vec<(Expr, f64)> = Vec::new();
-    for t in flat {
-        let (c, rest) = split_coeff(t);
-        if rest == Expr::Num(1.0) {
+    // Each distinct rest, in order: the index in `flat` of its first term,
+    // the sum of the coefficients of its terms, and whether it has several.
+    let mut collected: Vec<(usize, f64, bool)> = Vec::new();
+    for (k, t) in flat.iter().enumerate() {
+        let (c, rest) = Rest::of(t);
+        if rest.is_one() {
             constant += c;
             continue;
         }
-        match collected.binary_search_by(|(e, _)| e.total_cmp(&rest)) {
-            Ok(i) => collected[i].1 += c,
-            Err(i) => collected.insert(i, (rest, c)),
+        match collected.binary_search_by(|(i, ..)| Rest::of(&flat[*i]).1.cmp(rest)) {
+            Ok(i) => {
+                collected[i].1 += c;
+                collected[i].2 = true;
+            }
+            Err(i) => collected.insert(i, (k, c, false)),
         }
     }
     let mut out: Vec<Expr> = Vec::with_capacity(collected.len() + 1);
     if constant != 0.0 {
         out.push(Expr::Num(constant));
     }
-    for (rest, c) in collected {
+    for (k, c, several) in collected {
+        let t = std::mem::take(&mut flat[k]);
+        // A term alone keeps its coefficient: in canonical form it is
+        // already what `simplify_mul` would make of coefficient and rest.
+        if !several && c != 0.0 && c != 1.0 && t.is_canonical() {
+            out.push(t);
+            continue;
+        }
+        let (_, rest) = split_coeff(t);
         // `x - x` is 0 only where x is a number: an undefined constant stays
         // (as `0*x`), so that evaluation still reports it.
         if c == 0.0 && !is_undefined_constant(&rest) {
@@ -550,34 +758,48 @@ fn simplify_mul(factors: Vec<Expr>) -> Expr {
         into_operands(f, &mut flat, false);
     }
     let mut coeff = 1.0;
+    // Each distinct base, in order: its first factor, kept whole, and the
+    // exponents of the further factors of that base.
     let mut collected: Vec<(Expr, Vec<Expr>)> = Vec::new();
     for f in flat {
         if let Expr::Num(x) = f {
             coeff *= x;
             continue;
         }
-        let (base, exp) = split_pow(f);
-        match collected.binary_search_by(|(b, _)| b.total_cmp(&base)) {
-            Ok(i) => collected[i].1.push(exp),
-            Err(i) => collected.insert(i, (base, vec![exp])),
+        match collected.binary_search_by(|(b, _)| pow_base(b).total_cmp(pow_base(&f))) {
+            Ok(i) => collected[i].1.push(split_pow(f).1),
+            Err(i) => collected.insert(i, (f, Vec::new())),
         }
     }
     // 0*x is 0 only where x is a number: an undefined constant factor
     // (`0*(1/0)`, `0*ln(0)`) keeps the product, which evaluates to NaN.
     let mut out: Vec<Expr> = Vec::with_capacity(collected.len() + 1);
-    for (base, exps) in collected {
-        if exps.len() > 1 && undefined_factor(&base, &exps) {
-            // x * x^-1 is 1 only for a number x.
-            for e in exps {
-                match simplify_pow(base.clone(), e) {
-                    Expr::Num(x) => coeff *= x,
-                    other => out.push(other),
+    for (first, more) in collected {
+        let mut p = if more.is_empty() {
+            // `simplify_pow(base, exponent)` of a factor alone: the factor
+            // itself where no rule applies to the power.
+            match &first {
+                Expr::Pow(b, e) if !canonical_power(b, e) => {
+                    let (base, exp) = split_pow(first);
+                    simplify_pow(base, exp)
                 }
+                _ => first,
             }
-            continue;
-        }
-        let e = if exps.len() == 1 { exps.into_iter().next().unwrap_or(Expr::Num(1.0)) } else { simplify_add(exps) };
-        let mut p = simplify_pow(base, e);
+        } else {
+            let (base, e0) = split_pow(first);
+            let exps: Vec<Expr> = std::iter::once(e0).chain(more).collect();
+            if undefined_factor(&base, &exps) {
+                // x * x^-1 is 1 only for a number x.
+                for e in exps {
+                    match simplify_pow(base.clone(), e) {
+                        Expr::Num(x) => coeff *= x,
+                        other => out.push(other),
+                    }
+                }
+                continue;
+            }
+            simplify_pow(base, simplify_add(exps))
+        };
         match &mut p {
             Expr::Num(x) => coeff *= *x,
             Expr::Mul(inner) => {
@@ -598,9 +820,13 @@ fn simplify_mul(factors: Vec<Expr>) -> Expr {
     out.sort_by(|a, b| a.total_cmp(b));
     // A second pass is needed when distribution produced factors that
     // collect with existing ones, e.g. x * (x*y)^2.
-    let needs_pass = out
-        .windows(2)
-        .any(|w| pow_base(&w[0]) == pow_base(&w[1]) && !is_undefined_constant(&w[0]) && !is_undefined_constant(&w[1]));
+    // Bases are compared as the collection above compares them: with `==`,
+    // `0^a * (-0)^a` (equal bases that never collect) recursed without end.
+    let needs_pass = out.windows(2).any(|w| {
+        pow_base(&w[0]).total_cmp(pow_base(&w[1])) == Ordering::Equal
+            && !is_undefined_constant(&w[0])
+            && !is_undefined_constant(&w[1])
+    });
     if needs_pass {
         let mut again = out;
         again.push(Expr::Num(coeff));
@@ -682,69 +908,90 @@ fn prec(e: &Expr) -> u8 {
     }
 }
 
+/// `e` in parentheses when its precedence is below `min`.
+struct Wrap<'e>(&'e Expr, u8);
+
+impl fmt::Display for Wrap<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if prec(self.0) < self.1 {
+            write!(f, "({})", self.0)
+        } else {
+            write!(f, "{}", self.0)
+        }
+    }
+}
+
+/// Writes `parts` joined by `*`, each wrapped at product precedence.
+fn write_product(f: &mut fmt::Formatter<'_>, parts: &[std::borrow::Cow<'_, Expr>]) -> fmt::Result {
+    for (i, x) in parts.iter().enumerate() {
+        if i > 0 {
+            f.write_str("*")?;
+        }
+        write!(f, "{}", Wrap(x, 3))?;
+    }
+    Ok(())
+}
+
 impl fmt::Display for Expr {
     /// Infix form in the model language itself, so a printed entry can be
     /// pasted back into a model file.
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        use std::borrow::Cow;
         let Some(_level) = DepthGuard::enter() else { return write!(f, "...") };
-        fn wrap(e: &Expr, min: u8) -> String {
-            if prec(e) < min {
-                format!("({e})")
-            } else {
-                e.to_string()
-            }
-        }
         match self {
             Expr::Num(x) => write!(f, "{}", fmt_num(*x)),
             Expr::Sym(n) => write!(f, "{n}"),
             Expr::Add(v) => {
                 for (i, t) in v.iter().enumerate() {
-                    let (c, rest) = split_coeff(t.clone());
+                    let (c, _) = Rest::of(t);
                     if i == 0 {
-                        write!(f, "{}", wrap(t, 1))?;
+                        write!(f, "{}", Wrap(t, 1))?;
                     } else if c < 0.0 {
+                        let (c, rest) = split_coeff(t.clone());
                         let pos = simplify_mul(vec![Expr::Num(-c), rest]);
-                        write!(f, " - {}", wrap(&pos, 2))?;
+                        write!(f, " - {}", Wrap(&pos, 2))?;
                     } else {
-                        write!(f, " + {}", wrap(t, 1))?;
+                        write!(f, " + {}", Wrap(t, 1))?;
                     }
                 }
                 Ok(())
             }
             Expr::Mul(v) => {
-                let mut num = Vec::new();
-                let mut den = Vec::new();
+                let mut num: Vec<Cow<Expr>> = Vec::new();
+                let mut den: Vec<Cow<Expr>> = Vec::new();
                 let mut sign = "";
                 for x in v {
                     match x {
                         Expr::Num(c) if *c == -1.0 => sign = "-",
                         Expr::Num(c) if *c < 0.0 => {
                             sign = "-";
-                            num.push(Expr::Num(-c));
+                            num.push(Cow::Owned(Expr::Num(-c)));
                         }
                         Expr::Pow(b, e) if e.as_num().is_some_and(|n| n < 0.0) => {
-                            den.push(simplify_pow((**b).clone(), Expr::Num(-e.as_num().unwrap_or(1.0))))
+                            den.push(Cow::Owned(simplify_pow((**b).clone(), Expr::Num(-e.as_num().unwrap_or(1.0)))))
                         }
-                        other => num.push(other.clone()),
+                        other => num.push(Cow::Borrowed(other)),
                     }
                 }
-                let numer = if num.is_empty() {
-                    "1".to_string()
+                f.write_str(sign)?;
+                if num.is_empty() {
+                    f.write_str("1")?;
                 } else {
-                    num.iter().map(|x| wrap(x, 3)).collect::<Vec<_>>().join("*")
-                };
-                write!(f, "{sign}{numer}")?;
+                    write_product(f, &num)?;
+                }
                 if !den.is_empty() {
-                    let d = den.iter().map(|x| wrap(x, 3)).collect::<Vec<_>>().join("*");
                     if den.len() > 1 {
-                        write!(f, "/({d})")?;
+                        f.write_str("/(")?;
+                        write_product(f, &den)?;
+                        f.write_str(")")?;
                     } else {
-                        write!(f, "/{d}")?;
+                        f.write_str("/")?;
+                        write_product(f, &den)?;
                     }
                 }
                 Ok(())
             }
-            Expr::Pow(b, e) => write!(f, "{}^{}", wrap(b, 5), wrap(e, 5)),
+            Expr::Pow(b, e) => write!(f, "{}^{}", Wrap(b, 5), Wrap(e, 5)),
             Expr::Call(g, args) => {
                 write!(f, "{}(", g.name())?;
                 for (i, a) in args.iter().enumerate() {
@@ -1355,13 +1602,15 @@ pub struct NonLinear {
 /// any of `vars`.
 pub fn linear_in(e: &Expr, vars: &[&str]) -> Result<Linear, NonLinear> {
     let e = e.simplify();
+    // A variable that does not occur has the coefficient 0.
+    let present = e.symbols();
     let mut terms = Vec::new();
-    for v in vars {
+    for v in vars.iter().filter(|v| present.contains(**v)) {
         let c = match e.diff(v) {
             Ok(c) => c,
             Err(_) => return Err(NonLinear { variable: v.to_string(), coefficient: e.clone() }),
         };
-        if vars.iter().any(|w| c.depends_on(w)) {
+        if c.depends_on_any(vars) {
             return Err(NonLinear { variable: v.to_string(), coefficient: c });
         }
         if !c.is_zero() {
@@ -1552,5 +1801,147 @@ mod tests {
         let vals = [1.3, -0.7, 2.2];
         let want = ev(&e, &[("a", 1.3), ("b", -0.7), ("c", 2.2)]);
         assert!((c.eval(&vals).expect("eval") - want).abs() < 1e-14);
+    }
+
+    /// The simplification walk without the canonical-subtree shortcut:
+    /// every level rebuilt by the rules, as before the shortcut existed.
+    fn by_rules(e: &Expr) -> Expr {
+        match e {
+            Expr::Num(_) | Expr::Sym(_) => e.clone(),
+            Expr::Add(t) => simplify_add(t.iter().map(by_rules).collect()),
+            Expr::Mul(f) => simplify_mul(f.iter().map(by_rules).collect()),
+            Expr::Pow(b, x) => simplify_pow(by_rules(b), by_rules(x)),
+            Expr::Call(g, a) => simplify_call(*g, a.iter().map(by_rules).collect()),
+        }
+    }
+
+    fn subtrees<'e>(e: &'e Expr, out: &mut Vec<&'e Expr>) {
+        out.push(e);
+        match e {
+            Expr::Num(_) | Expr::Sym(_) => {}
+            Expr::Add(v) | Expr::Mul(v) | Expr::Call(_, v) => v.iter().for_each(|c| subtrees(c, out)),
+            Expr::Pow(b, x) => {
+                subtrees(b, out);
+                subtrees(x, out);
+            }
+        }
+    }
+
+    /// Raw trees from a fixed pseudo-random sequence, with the numbers the
+    /// rules treat specially (0, -0, 1, -1, inf, a power that overflows) and
+    /// repeated symbols, so that collection, distribution and folding occur.
+    fn random_tree(seed: &mut u64, depth: u32) -> Expr {
+        let mut next = |n: u64| {
+            *seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (*seed >> 33) % n
+        };
+        let leaf = next(3) == 0 || depth == 0;
+        if leaf {
+            const NUMS: [f64; 9] = [0.0, -0.0, 1.0, -1.0, 2.0, 0.5, -3.0, f64::INFINITY, 1e300];
+            return match next(2) {
+                0 => Expr::Num(NUMS[next(NUMS.len() as u64) as usize]),
+                _ => Expr::sym(["a", "b", "x"][next(3) as usize]),
+            };
+        }
+        let kind = next(5);
+        let n = 1 + next(3) as usize;
+        let mut kids = || (0..n).map(|_| random_tree(seed, depth - 1)).collect::<Vec<_>>();
+        match kind {
+            0 | 1 => Expr::Add(kids()),
+            2 | 3 => Expr::Mul(kids()),
+            _ => {
+                let mut k = kids();
+                let b = k.pop().unwrap_or(Expr::Num(2.0));
+                if n == 1 {
+                    Expr::Call([Func::Sqrt, Func::Ln, Func::Sin][b.size() % 3], vec![b])
+                } else {
+                    Expr::Pow(Box::new(k.remove(0)), Box::new(b))
+                }
+            }
+        }
+    }
+
+    /// `is_canonical` is only a shortcut: wherever it says yes, the rules
+    /// give the tree back unchanged, so `simplify` (with the shortcut) and
+    /// the full walk agree bit for bit; and it says yes to the simplified
+    /// trees of this corpus often enough to be worth having.
+    #[test]
+    fn canonical_shortcut_agrees_with_the_rules() {
+        let mut seed = 7u64;
+        let (mut simplified, mut recognised) = (0, 0);
+        for _ in 0..3000 {
+            let raw = random_tree(&mut seed, 4);
+            let full = by_rules(&raw);
+            assert_eq!(format!("{:?}", raw.simplify()), format!("{full:?}"), "simplify of {raw:?}");
+            assert_eq!(format!("{:?}", raw.clone().into_simplified()), format!("{full:?}"), "of {raw:?}");
+            let mut all = Vec::new();
+            subtrees(&raw, &mut all);
+            subtrees(&full, &mut all);
+            for t in all {
+                if t.is_canonical() {
+                    assert_eq!(format!("{:?}", by_rules(t)), format!("{t:?}"), "canonical {t:?}");
+                }
+            }
+            // Non-finite numbers are left to the rules on purpose.
+            let finite = {
+                let mut v = Vec::new();
+                subtrees(&full, &mut v);
+                v.iter().all(|t| t.as_num().is_none_or(f64::is_finite))
+            };
+            if finite && !matches!(full, Expr::Num(_) | Expr::Sym(_)) {
+                simplified += 1;
+                recognised += usize::from(full.is_canonical());
+            }
+        }
+        // All but those with an undefined part times 0 (left to the rules).
+        assert!(recognised * 100 >= simplified * 98, "{recognised} of {simplified} simplified trees recognised");
+        // Raw trees that look canonical but for one rule each.
+        let (x, y, n) = (|| Expr::sym("x"), || Expr::sym("y"), Expr::Num);
+        let pw = |b: Expr, e: Expr| Expr::Pow(Box::new(b), Box::new(e));
+        let near_misses = [
+            Expr::Add(vec![x(), Expr::Mul(vec![n(2.0), x()])]),
+            Expr::Add(vec![Expr::Mul(vec![n(2.0), x()]), Expr::Mul(vec![n(3.0), x()])]),
+            Expr::Add(vec![Expr::Mul(vec![x(), y()]), Expr::Mul(vec![n(2.0), x(), y()])]),
+            Expr::Add(vec![y(), x()]),
+            Expr::Add(vec![n(0.0), x()]),
+            Expr::Add(vec![n(1.0), n(2.0), x()]),
+            Expr::Mul(vec![x(), pw(x(), n(2.0))]),
+            Expr::Mul(vec![n(2.0), Expr::Add(vec![x(), y()])]),
+            Expr::Mul(vec![n(1.0), x(), y()]),
+            Expr::Mul(vec![y(), x()]),
+            pw(pw(x(), y()), n(2.0)),
+            pw(Expr::Mul(vec![x(), y()]), n(3.0)),
+            pw(n(2.0), n(3.0)),
+            pw(x(), n(1.0)),
+            Expr::Call(Func::Sqrt, vec![n(4.0)]),
+        ];
+        for t in &near_misses {
+            assert!(!t.is_canonical(), "{t:?} is not canonical");
+            assert_eq!(format!("{:?}", t.simplify()), format!("{:?}", by_rules(t)), "{t:?}");
+        }
+        for s in ["-2*f22*(dy/v - psi) - 2*f23*(dpsi/v + sigma*(y - u)/(r0*l_b))", "k*(h_c - h_b)^2 + a/(b*c)"] {
+            assert!(p(s).is_canonical(), "{s}");
+        }
+    }
+
+    /// The canonical forms and derivatives of 4000 pseudo-random trees are
+    /// those of 3ba6353, before the shortcuts and the rewritten collection
+    /// in `simplify_add` / `simplify_mul`: an FNV-1a digest of their
+    /// `Debug` text, computed there with this generator.
+    #[test]
+    fn simplification_and_derivatives_are_unchanged() {
+        let mut seed = 11u64;
+        let mut h: u64 = 0xcbf29ce484222325;
+        for _ in 0..4000 {
+            let raw = random_tree(&mut seed, 5);
+            let mut text = format!("{:?}", raw.simplify());
+            if let Ok(d) = raw.simplify().diff("x") {
+                text.push_str(&format!("{d:?}"));
+            }
+            for b in text.bytes() {
+                h = (h ^ u64::from(b)).wrapping_mul(0x100000001b3);
+            }
+        }
+        assert_eq!(h, 0xf2e3bb56353dfb87, "digest {h:#x}");
     }
 }
