@@ -15,7 +15,9 @@
 //!
 //! `eigen_trains`: the same for the trains of benches/make_train.py,
 //! models/emu17_x2.toml (68 states) and models/emu17_x8.toml (272 states,
-//! the blocked Hessenberg reduction), at 100 km/h.
+//! the blocked Hessenberg reduction), at 100 km/h, plus `spectrum` (the
+//! eigenvalues with H kept) and `one_vector` (one eigenvector from it by
+//! inverse iteration on H, what the stability grid computes per label).
 //!
 //! `stability_compute`: the library calls behind `rail stability` and
 //! `rail study` without start-up, plots or JSON: `root_locus` of emu17 and
@@ -34,7 +36,7 @@ mod old_eigen;
 use criterion::{criterion_group, criterion_main, Criterion};
 use rail_core::assemble::Assembler;
 use rail_core::damped;
-use rail_core::linalg::eigen::{decompose, eigen, eigenvalues, EigenOptions};
+use rail_core::linalg::eigen::{decompose, eigen, eigenvalues, spectrum, EigenOptions};
 use rail_core::model::Model;
 use rail_core::stability::{critical_speed, root_locus, StabilityCriterion};
 use std::hint::black_box;
@@ -79,6 +81,13 @@ fn bench(c: &mut Criterion) {
         });
         g.bench_function(format!("eigenvalues_{label}"), |b| {
             b.iter(|| black_box(eigenvalues(black_box(&a), &opts).expect("values")))
+        });
+        g.bench_function(format!("spectrum_{label}"), |b| {
+            b.iter(|| black_box(spectrum(black_box(&a), &opts).expect("spectrum")))
+        });
+        let s = spectrum(&a, &opts).expect("spectrum");
+        g.bench_function(format!("one_vector_{label}"), |b| {
+            b.iter(|| black_box(s.vector(black_box(&a), 0, &opts).expect("vector")))
         });
     }
     g.finish();

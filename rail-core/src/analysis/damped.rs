@@ -154,29 +154,36 @@ pub fn modes_of(values: &[Complex64], vectors: &DMatrix<Complex64>, n: usize) ->
         if l.im < 0.0 {
             continue;
         }
-        let mut shape: DVector<Complex64> = vectors.column(i).rows(0, n).into_owned();
-        let nrm = shape.norm();
-        if nrm > 0.0 {
-            shape /= Complex64::new(nrm, 0.0);
-        }
-        let (imax, big) =
-            shape.iter().enumerate().fold((0, 0.0), |acc, (j, z)| if z.norm() > acc.1 { (j, z.norm()) } else { acc });
-        if big > 0.0 {
-            let ph = shape[imax] / Complex64::new(big, 0.0);
-            shape /= ph;
-        }
-        let mag = l.norm();
-        modes.push((
-            i,
-            DampedMode {
-                eigenvalue: l,
-                frequency_hz: l.im / (2.0 * std::f64::consts::PI),
-                damping_ratio: if mag > 0.0 { -l.re / mag } else { 0.0 },
-                shape,
-            },
-        ));
+        let column: Vec<Complex64> = vectors.column(i).rows(0, n).iter().copied().collect();
+        let shape = displacement_shape(&column, n);
+        let (frequency_hz, damping_ratio) = frequency_and_damping(l);
+        modes.push((i, DampedMode { eigenvalue: l, frequency_hz, damping_ratio, shape }));
     }
     modes
+}
+
+/// `(Im(lambda) / 2 pi [Hz], -Re(lambda) / |lambda| [-])` of one
+/// eigenvalue (damping ratio 0 for `lambda = 0`).
+pub fn frequency_and_damping(l: Complex64) -> (f64, f64) {
+    let mag = l.norm();
+    (l.im / (2.0 * std::f64::consts::PI), if mag > 0.0 { -l.re / mag } else { 0.0 })
+}
+
+/// Displacement part (first n entries) of a right eigenvector of A, unit
+/// 2-norm, largest entry real and positive (the shapes of [`modes_of`]).
+pub fn displacement_shape(vector: &[Complex64], n: usize) -> DVector<Complex64> {
+    let mut shape = DVector::from_column_slice(&vector[..n]);
+    let nrm = shape.norm();
+    if nrm > 0.0 {
+        shape /= Complex64::new(nrm, 0.0);
+    }
+    let (imax, big) =
+        shape.iter().enumerate().fold((0, 0.0), |acc, (j, z)| if z.norm() > acc.1 { (j, z.norm()) } else { acc });
+    if big > 0.0 {
+        let ph = shape[imax] / Complex64::new(big, 0.0);
+        shape /= ph;
+    }
+    shape
 }
 
 #[cfg(test)]

@@ -56,21 +56,33 @@
 //! unstable at the top an interval open to the right.
 //!
 //! **Tracked modes.** The 2n eigenvalues are followed from one grid speed
-//! to the next ([`Tracks`]): the score of continuing branch b with
-//! eigenvalue j is `MAC(u_b, u_j) (1 - |lambda_pred,b - lambda_j| /
-//! (|lambda_pred,b| + |lambda_j|))`, with `u` the displacement part of the
-//! eigenvector, MAC the modal assurance criterion `|u_b^H u_j|^2 /
-//! (|u_b|^2 |u_j|^2)` and `lambda_pred` the linear extrapolation from the
-//! two previous speeds. The eigenvalue factor separates a mode from its
-//! conjugate (whose MAC is near 1 for a nearly real shape). Each branch
-//! scores only its 8 eigenvalues of highest closeness. Pairs are assigned
-//! greedily by decreasing score; equal scores go to the lower branch
-//! index, then to the lower eigenvalue index, so the result is
-//! deterministic.
+//! to the next ([`Tracks`]), from `lambda_pred`, the linear extrapolation
+//! of each branch from the two previous speeds ([`track_plan`]). Where the
+//! nearest eigenvalue is at least 1 / [`CONTINUITY_RATIO`] times nearer
+//! than the nearest one outside its [`CLUSTER`] (nearly repeated
+//! eigenvalues, within 1e-4 of |lambda|) and the cluster is not wanted by
+//! more branches than it has members, eigenvalue continuity assigns the
+//! branch. Otherwise the score of eigenvalue j is `MAC(u_b, u_j) (1 -
+//! |lambda_pred,b - lambda_j| / (|lambda_pred,b| + |lambda_j|))`, with `u`
+//! the displacement part of the eigenvector, MAC the modal assurance
+//! criterion `|u_b^H u_j|^2 / (|u_b|^2 |u_j|^2)`, over the 8 eigenvalues of
+//! highest closeness; the eigenvalue factor separates a mode from its
+//! conjugate (whose MAC is near 1 for a nearly real shape). Pairs are
+//! assigned greedily by decreasing score, continuity first; equal scores
+//! go to the lower branch index, then to the lower eigenvalue index, so the
+//! result is deterministic ([`assign_branches`]).
+//!
+//! The grid keeps eigenvalues only ([`crate::linalg::eigen::spectrum`]); a
+//! shape the tracking needs comes from inverse iteration on the kept
+//! Hessenberg form, `O(n^2)` per vector, and a speed is decomposed with
+//! every vector when the checks need more than [`FULL_FROM`] of them, when
+//! a branch finds no eigenvalue of its own, or when the chunk before needed
+//! it ([`root_locus`]; docs/stability.md, "Tracked modes"). A coarse grid
+//! is so tracked by shapes throughout, a fine one mostly by continuity.
 
 use crate::assemble::{Assembler, Matrices};
 use crate::damped::{self, DampedError, Decomposition};
-use crate::linalg::eigen::{cabs, newton_eigenpair, EigenOptions, Eigenpair, NEWTON_STEPS};
+use crate::linalg::eigen::{cabs, newton_eigenpair, spectrum, EigenOptions, Eigenpair, Spectrum, NEWTON_STEPS};
 use crate::modal;
 use crate::model::ModelError;
 use nalgebra::{DMatrix, DVector};
@@ -267,6 +279,53 @@ impl SpeedPoint {
     }
 }
 
+/// One eigenvalue of A(v) with `Im(lambda) >= 0` on the speed grid, without
+/// a shape (the grid keeps eigenvalues only; module documentation).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Root {
+    /// `lambda = sigma + i omega` [1/s].
+    pub eigenvalue: Complex64,
+    /// Damped frequency `omega / 2 pi` [Hz]; 0 for a real eigenvalue.
+    pub frequency_hz: f64,
+    /// `zeta = -sigma / |lambda|` [-]; negative when unstable.
+    pub damping_ratio: f64,
+    /// Neutral by [`StabilityCriterion::is_neutral`] (undamped or rigid).
+    pub neutral: bool,
+    /// Index of this eigenvalue in the spectrum's `values`.
+    pub index: usize,
+}
+
+/// The eigenvalues at one grid speed, and the two least damped
+/// oscillatory modes with their shapes and labels.
+#[derive(Clone, Debug)]
+pub struct GridSpeed {
+    /// Speed [m/s].
+    pub speed: f64,
+    /// Every eigenvalue with `Im >= 0`, sorted by damping ratio, least damped first.
+    pub roots: Vec<Root>,
+    /// The two least damped non-neutral modes with `Im > 0` (fewer if the
+    /// spectrum has fewer), least damped first, with shape and label.
+    pub least_damped: Vec<Mode>,
+    /// `max|lambda|` over all eigenvalues [1/s], the scale of the
+    /// rigid-mode test.
+    pub scale: f64,
+}
+
+impl GridSpeed {
+    /// Whether some non-neutral eigenvalue is growing (`Re > 0`).
+    pub fn unstable(&self) -> bool {
+        self.roots.iter().any(|m| !m.neutral && m.eigenvalue.re > 0.0)
+    }
+    /// The non-neutral eigenvalue with the largest real part, if any is not neutral.
+    pub fn least_stable(&self) -> Option<&Root> {
+        self.roots.iter().filter(|m| !m.neutral).max_by(|a, b| a.eigenvalue.re.total_cmp(&b.eigenvalue.re))
+    }
+    /// Largest real part over the non-neutral eigenvalues [1/s] (`-inf` if all are neutral).
+    pub fn max_real(&self) -> f64 {
+        self.least_stable().map(|m| m.eigenvalue.re).unwrap_or(f64::NEG_INFINITY)
+    }
+}
+
 /// The state matrix A(v) of the model at speed `v` [m/s] and its matrices.
 fn state_at(asm: &Assembler, params: &[f64], v: f64) -> Result<(DMatrix<f64>, Matrices), StabilityError> {
     if !(v.is_finite() && v > 0.0) {
@@ -383,13 +442,21 @@ pub struct Tracks {
     pub values: Vec<Vec<Complex64>>,
     /// One label per branch: its label at the first grid speed.
     pub labels: Vec<String>,
+    /// Branch assignments (one branch, one step) that were ambiguous by
+    /// eigenvalue continuity and decided by the MAC of the shapes
+    /// (module documentation).
+    pub shape_checks: usize,
+    /// Grid speeds at which every eigenvector was computed for the
+    /// tracking (more than [`FULL_FROM`] of the branches ambiguous in one
+    /// step, or an inverse-iteration vector failed its residual check).
+    pub full_decompositions: usize,
 }
 
 /// Root locus over a speed grid, the unstable intervals and the critical speed.
 #[derive(Clone, Debug)]
 pub struct StabilityResult {
     /// One point per grid speed, ascending.
-    pub points: Vec<SpeedPoint>,
+    pub points: Vec<GridSpeed>,
     /// Every unstable interval, ascending.
     pub intervals: Vec<UnstableInterval>,
     /// The first interval summarised.
@@ -889,47 +956,151 @@ fn mac(a: &[Complex64], b: &[Complex64]) -> f64 {
     }
 }
 
-/// Candidates per branch whose MAC is computed: the nearest in predicted
-/// eigenvalue (the MAC of all pairs costs `4 n^3` and dominated the sweep of
-/// an 8-coach train).
+/// Candidates per ambiguous branch whose MAC is computed: the nearest in
+/// predicted eigenvalue (the MAC of all pairs costs `4 n^3` and dominated
+/// the sweep of an 8-coach train).
 const CANDIDATES: usize = 8;
 
-/// Assigns the eigenvalues `values` (with displacement shapes `shapes`) of
-/// the next speed to the branches, whose predicted eigenvalues are `pred`
-/// and last shapes `prev` (module documentation). Each branch scores its
-/// [`CANDIDATES`] eigenvalues of highest eigenvalue closeness; a branch left
+/// Eigenvalue continuity alone assigns a branch when its nearest
+/// eigenvalue is at most this fraction of the distance to the nearest
+/// other (distinct) one (module documentation).
+pub const CONTINUITY_RATIO: f64 = 0.25;
+
+/// When the shape checks of one step need more distinct eigenvectors at a
+/// speed than this fraction of its eigenvalues, all of them are computed
+/// there (one full decomposition) instead of one inverse iteration each:
+/// at 68-272 states one vector costs 1/30-1/50 of the eigenvalues, the
+/// full decomposition 2.1-2.6 times them (benches/eigen.rs, `eigen_trains`).
+pub const FULL_FROM: f64 = 0.25;
+
+/// Eigenvalues closer than this, relative to `|lambda|`, form one cluster
+/// (module documentation): the nearly repeated modes of identical coaches,
+/// bogies and wheelsets. Within a cluster, branches are assigned by
+/// eigenvalue continuity alone, which moves a tracked damping ratio by at
+/// most this much against an assignment by shapes.
+pub const CLUSTER: f64 = 1e-4;
+
+/// The closeness of a predicted eigenvalue `p` and an eigenvalue `w`,
+/// `1 - |p - w| / (|p| + |w|)` (1 when both are 0), given their moduli.
+fn closeness(p: Complex64, w: Complex64, p_abs: f64, w_abs: f64) -> f64 {
+    let den = p_abs + w_abs;
+    if den > 0.0 {
+        1.0 - cabs(p - w) / den
+    } else {
+        1.0
+    }
+}
+
+/// The [`CANDIDATES`] eigenvalues of highest closeness to `p` (ties to the
+/// lower index), in that order.
+fn candidates(p: Complex64, values: &[Complex64], value_abs: &[f64]) -> Vec<usize> {
+    let pa = cabs(p);
+    let mut near: Vec<(f64, usize)> =
+        values.iter().zip(value_abs).enumerate().map(|(j, (&w, &wa))| (closeness(p, w, pa, wa), j)).collect();
+    let by_closeness = |x: &(f64, usize), y: &(f64, usize)| y.0.total_cmp(&x.0).then(x.1.cmp(&y.1));
+    let k = CANDIDATES.min(near.len());
+    if k == 0 {
+        return Vec::new();
+    }
+    if k < near.len() {
+        near.select_nth_unstable_by(k - 1, by_closeness);
+    }
+    near.truncate(k);
+    near.sort_by(by_closeness);
+    near.into_iter().map(|(_, j)| j).collect()
+}
+
+/// Every branch scored by shape against its [`candidates`]: the tracking
+/// when every vector of both speeds is known.
+pub fn by_shape(pred: &[Complex64], values: &[Complex64]) -> Vec<Continuation> {
+    let value_abs: Vec<f64> = values.iter().map(|&z| cabs(z)).collect();
+    pred.iter().map(|&p| Continuation::Shapes(candidates(p, values, &value_abs))).collect()
+}
+
+/// How one branch is continued to the next speed ([`track_plan`]).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Continuation {
+    /// By eigenvalue continuity: one of these eigenvalues (the cluster of
+    /// the nearest to the prediction), the nearest first.
+    Continuity(Vec<usize>),
+    /// Ambiguous: these candidates, scored by shape (MAC) and closeness.
+    Shapes(Vec<usize>),
+}
+
+/// How each branch is continued (module documentation). A branch is
+/// ambiguous when the nearest eigenvalue to its prediction `pred[b]` is
+/// not [`CONTINUITY_RATIO`] times nearer than the nearest one outside its
+/// [`CLUSTER`], or when more branches than the cluster has members want
+/// that cluster; its candidates are then its [`candidates`].
+pub fn track_plan(pred: &[Complex64], values: &[Complex64]) -> Vec<Continuation> {
+    let value_abs: Vec<f64> = values.iter().map(|&z| cabs(z)).collect();
+    let tied = |i: usize, j: usize| cabs(values[i] - values[j]) <= CLUSTER * value_abs[i].max(value_abs[j]);
+    // The lowest index of each eigenvalue's cluster.
+    let rep: Vec<usize> = (0..values.len()).map(|j| (0..=j).find(|&i| tied(i, j)).unwrap_or(j)).collect();
+    let mut copies = vec![0usize; values.len()];
+    for &r in &rep {
+        copies[r] += 1;
+    }
+    let mut wanted = vec![0usize; values.len()];
+    let mut nearest = vec![usize::MAX; pred.len()];
+    let mut dist: Vec<Vec<f64>> = Vec::with_capacity(pred.len());
+    let mut clear = vec![false; pred.len()];
+    for (b, &p) in pred.iter().enumerate() {
+        let d: Vec<f64> = values.iter().map(|&w| cabs(p - w)).collect();
+        if let Some(j1) = (0..values.len()).min_by(|&x, &y| d[x].total_cmp(&d[y]).then(x.cmp(&y))) {
+            let d2 = (0..values.len()).filter(|&j| rep[j] != rep[j1]).map(|j| d[j]).fold(f64::INFINITY, f64::min);
+            clear[b] = d[j1] <= CONTINUITY_RATIO * d2;
+            nearest[b] = j1;
+            wanted[rep[j1]] += 1;
+        }
+        dist.push(d);
+    }
+    (0..pred.len())
+        .map(|b| {
+            let j1 = nearest[b];
+            let d = &dist[b];
+            let by_distance = |x: &usize, y: &usize| d[*x].total_cmp(&d[*y]).then(x.cmp(y));
+            if j1 != usize::MAX && clear[b] && wanted[rep[j1]] <= copies[rep[j1]] {
+                let mut c: Vec<usize> = (0..values.len()).filter(|&j| rep[j] == rep[j1]).collect();
+                c.sort_by(by_distance);
+                return Continuation::Continuity(c);
+            }
+            Continuation::Shapes(candidates(pred[b], values, &value_abs))
+        })
+        .collect()
+}
+
+/// Assigns the eigenvalues `values` of the next speed to the branches,
+/// whose predicted eigenvalues are `pred`, by the `plan` of [`track_plan`]
+/// (module documentation). A branch continued by continuity scores the
+/// members of its cluster by `1 + closeness`, ahead of every other pair; an
+/// ambiguous one scores its candidates by `mac(b, j)` times the closeness.
+/// The pairs are taken greedily by decreasing score; equal scores go to the
+/// lower branch index, then to the lower eigenvalue index. A branch left
 /// without one (all taken) gets the closest remaining eigenvalue. Returns,
-/// per branch, the index into `values`.
-pub fn assign_branches(
+/// per branch, the index into `values`, and how many branches were left
+/// without a pair.
+pub fn assign_branches<E>(
     pred: &[Complex64],
-    prev: &[Vec<Complex64>],
     values: &[Complex64],
-    shapes: &[Vec<Complex64>],
-) -> Vec<usize> {
+    plan: &[Continuation],
+    mac: &mut dyn FnMut(usize, usize) -> Result<f64, E>,
+) -> Result<(Vec<usize>, usize), E> {
     let nb = pred.len();
     // |lambda| once per eigenvalue and the fast modulus: libm's hypot in
     // the all-pairs closeness was 4 % of a fine grid on a 272-state train.
     let pred_abs: Vec<f64> = pred.iter().map(|&z| cabs(z)).collect();
     let value_abs: Vec<f64> = values.iter().map(|&z| cabs(z)).collect();
-    let closeness = |b: usize, j: usize| {
-        let den = pred_abs[b] + value_abs[j];
-        if den > 0.0 {
-            1.0 - cabs(pred[b] - values[j]) / den
-        } else {
-            1.0
-        }
-    };
-    let mut pairs: Vec<(f64, usize, usize)> = Vec::with_capacity(nb * CANDIDATES);
-    let mut near: Vec<(f64, usize)> = Vec::with_capacity(values.len());
-    for (b, prev_b) in prev.iter().enumerate().take(nb) {
-        near.clear();
-        near.extend((0..values.len()).map(|j| (closeness(b, j), j)));
-        let k = CANDIDATES.min(near.len());
-        if k < near.len() {
-            near.select_nth_unstable_by(k - 1, |x, y| y.0.total_cmp(&x.0).then(x.1.cmp(&y.1)));
-        }
-        for &(c, j) in &near[..k] {
-            pairs.push((mac(prev_b, &shapes[j]) * c, b, j));
+    let closeness = |b: usize, j: usize| closeness(pred[b], values[j], pred_abs[b], value_abs[j]);
+    let mut pairs: Vec<(f64, usize, usize)> = Vec::with_capacity(nb * 2);
+    for (b, how) in plan.iter().enumerate().take(nb) {
+        match how {
+            Continuation::Shapes(list) => {
+                for &j in list {
+                    pairs.push((mac(b, j)? * closeness(b, j), b, j));
+                }
+            }
+            Continuation::Continuity(list) => pairs.extend(list.iter().map(|&j| (1.0 + closeness(b, j), b, j))),
         }
     }
     pairs.sort_by(|x, y| y.0.total_cmp(&x.0).then(x.1.cmp(&y.1)).then(x.2.cmp(&y.2)));
@@ -941,8 +1112,10 @@ pub fn assign_branches(
             taken[j] = true;
         }
     }
+    let mut left = 0;
     for (b, slot) in out.iter_mut().enumerate() {
         if *slot == usize::MAX {
+            left += 1;
             let j = (0..values.len())
                 .filter(|&j| !taken[j])
                 .max_by(|&x, &y| closeness(b, x).total_cmp(&closeness(b, y)).then(y.cmp(&x)));
@@ -952,7 +1125,7 @@ pub fn assign_branches(
             }
         }
     }
-    out
+    Ok((out, left))
 }
 
 /// Displacement parts (first n rows) of the columns of V.
@@ -960,15 +1133,83 @@ fn shapes(vectors: &DMatrix<Complex64>, n: usize) -> Vec<Vec<Complex64>> {
     vectors.column_iter().map(|c| c.rows(0, n).iter().copied().collect()).collect()
 }
 
-/// One grid speed of the root locus, decomposed: the labelled point, all
-/// eigenvalues in Schur order, the displacement shapes and, at the first
-/// speed, the label of every eigenvalue.
-struct GridPoint {
-    point: SpeedPoint,
-    values: Vec<Complex64>,
-    shapes: Vec<Vec<Complex64>>,
-    labels: Option<Vec<String>>,
+/// The eigenvectors of one grid speed, computed as the tracking asks for
+/// them: by inverse iteration on the kept Hessenberg form, or all at once
+/// by the full decomposition (the first speed, many ambiguous branches, or
+/// a vector that failed its residual check).
+struct GridShapes {
+    speed: f64,
+    n: usize,
+    a: DMatrix<f64>,
+    spectrum: Option<Spectrum>,
+    cache: std::collections::HashMap<usize, Vec<Complex64>>,
+    full: Option<Vec<Vec<Complex64>>>,
+    /// Whether `full` was computed for the tracking (not for the first speed).
+    computed_full: bool,
 }
+
+impl GridShapes {
+    /// Every shape by the full decomposition, if not yet.
+    fn make_full(&mut self) -> Result<(), StabilityError> {
+        if self.full.is_none() {
+            let e =
+                damped::right_eigen(&self.a).map_err(|e| StabilityError::Damped { speed: self.speed, source: e })?;
+            self.full = Some(shapes(&e.vectors, self.n));
+            self.computed_full = true;
+        }
+        Ok(())
+    }
+
+    /// The displacement part of eigenvector `k` (not normalised: the MAC
+    /// does not need it).
+    fn shape(&mut self, k: usize) -> Result<&[Complex64], StabilityError> {
+        if self.full.is_none() && !self.cache.contains_key(&k) {
+            let v = match &self.spectrum {
+                Some(sp) => sp.vector(&self.a, k, &EigenOptions::default()).ok(),
+                None => None,
+            };
+            match v {
+                Some(v) => {
+                    self.cache.insert(k, v[..self.n].to_vec());
+                }
+                None => self.make_full()?,
+            }
+        }
+        match &self.full {
+            Some(f) => Ok(&f[k]),
+            None => Ok(&self.cache[&k]),
+        }
+    }
+}
+
+/// One grid speed of the root locus: its eigenvalues (in Schur order), the
+/// two least damped modes, the source of further shapes and, at the first
+/// speed, the label of every eigenvalue and the least stable mode.
+struct GridPoint {
+    point: GridSpeed,
+    values: Vec<Complex64>,
+    shapes: GridShapes,
+    first: Option<(Vec<String>, Option<Mode>)>,
+}
+
+/// The roots of a spectrum (`Im >= 0`, least damped first), as
+/// [`damped::modes_of`] orders and computes them.
+fn roots(values: &[Complex64], crit: &StabilityCriterion, scale: f64) -> Vec<Root> {
+    let mut roots: Vec<Root> = values
+        .iter()
+        .enumerate()
+        .filter(|(_, l)| l.im >= 0.0)
+        .map(|(index, &l)| {
+            let (frequency_hz, damping_ratio) = damped::frequency_and_damping(l);
+            Root { eigenvalue: l, frequency_hz, damping_ratio, neutral: crit.is_neutral(l, scale), index }
+        })
+        .collect();
+    roots.sort_by(|x, y| x.damping_ratio.total_cmp(&y.damping_ratio));
+    roots
+}
+
+/// How many modes per grid speed carry a shape and a label.
+const LEAST_DAMPED: usize = 2;
 
 fn grid_point(
     asm: &Assembler,
@@ -976,23 +1217,81 @@ fn grid_point(
     v: f64,
     crit: &StabilityCriterion,
     first: bool,
+    full: bool,
 ) -> Result<GridPoint, StabilityError> {
-    let (point, e, mats) = modes_at(asm, params, v, crit)?;
-    let shapes = shapes(&e.vectors, asm.model.ndof());
-    let labels = first.then(|| {
-        let sh: Vec<DVector<Complex64>> = shapes.iter().map(|s| DVector::from_vec(s.clone())).collect();
-        modal::label_complex_modes(&asm.model, &mats.m, &sh)
-    });
-    Ok(GridPoint { point, values: e.values, shapes, labels })
+    let n = asm.model.ndof();
+    let (a, mats) = state_at(asm, params, v)?;
+    let damped_err = |e: damped::DampedError| StabilityError::Damped { speed: v, source: e };
+    if first || full {
+        // Every shape: at the first speed for the branches' labels, else
+        // because the tracking needs most of them (root_locus).
+        let e = damped::right_eigen(&a).map_err(damped_err)?;
+        let pt = point(asm, &mats, v, crit, &e.values, &e.vectors);
+        let all = shapes(&e.vectors, n);
+        let first = first.then(|| {
+            let sh: Vec<DVector<Complex64>> = all.iter().map(|s| DVector::from_vec(s.clone())).collect();
+            (modal::label_complex_modes(&asm.model, &mats.m, &sh), pt.least_stable().cloned())
+        });
+        let least_damped: Vec<Mode> =
+            pt.modes.iter().filter(|m| !m.neutral && m.eigenvalue.im > 0.0).take(LEAST_DAMPED).cloned().collect();
+        let point = GridSpeed { speed: v, roots: roots(&e.values, crit, pt.scale), least_damped, scale: pt.scale };
+        let shapes = GridShapes {
+            speed: v,
+            n,
+            a,
+            spectrum: None,
+            cache: Default::default(),
+            full: Some(all),
+            computed_full: first.is_none(),
+        };
+        return Ok(GridPoint { point, values: e.values, shapes, first });
+    }
+    let sp = spectrum(&a, &EigenOptions::default()).map_err(|e| damped_err(e.into()))?;
+    let scale = spectral_scale(&sp.values);
+    let roots = roots(&sp.values, crit, scale);
+    let chosen: Vec<&Root> = roots.iter().filter(|m| !m.neutral && m.eigenvalue.im > 0.0).take(LEAST_DAMPED).collect();
+    let mut vectors = Vec::with_capacity(chosen.len());
+    for r in &chosen {
+        match sp.vector(&a, r.index, &EigenOptions::default()) {
+            Ok(x) => vectors.push(x),
+            Err(_) => {
+                // A vector that fails its residual check: the full decomposition's.
+                let e = damped::right_eigen(&a).map_err(damped_err)?;
+                vectors = chosen.iter().map(|r| e.vectors.column(r.index).iter().copied().collect()).collect();
+                break;
+            }
+        }
+    }
+    let sh: Vec<DVector<Complex64>> = vectors.iter().map(|x| damped::displacement_shape(x, n)).collect();
+    let labels = modal::label_complex_modes(&asm.model, &mats.m, &sh);
+    let least_damped = chosen
+        .iter()
+        .zip(sh)
+        .zip(labels)
+        .map(|((r, shape), label)| Mode {
+            eigenvalue: r.eigenvalue,
+            frequency_hz: r.frequency_hz,
+            damping_ratio: r.damping_ratio,
+            label,
+            shape,
+            neutral: r.neutral,
+            index: r.index,
+        })
+        .collect();
+    let values = sp.values.clone();
+    let shapes =
+        GridShapes { speed: v, n, a, spectrum: Some(sp), cache: Default::default(), full: None, computed_full: false };
+    Ok(GridPoint { point: GridSpeed { speed: v, roots, least_damped, scale }, values, shapes, first: None })
 }
 
 /// Damped modes on a speed grid [m/s], every unstable interval and the
 /// critical speed, by the criterion `crit` (module documentation). Any
 /// model, with or without creep (without, A does not depend on v). The
-/// grid speeds are decomposed in parallel on rayon's current pool, in
-/// chunks of a few speeds per thread; the tracking then runs through them
-/// in order, and the crossings are narrowed in parallel. `progress` is
-/// called after each chunk with (done, total).
+/// grid speeds are computed in parallel on rayon's current pool, in
+/// chunks of a few speeds per thread (eigenvalues only, and the shapes of
+/// the two least damped modes); the tracking then runs through them in
+/// order, computing the shapes it needs, and the crossings are narrowed in
+/// parallel. `progress` is called after each chunk with (done, total).
 pub fn root_locus(
     asm: &Assembler,
     params: &[f64],
@@ -1005,26 +1304,49 @@ pub fn root_locus(
     let mut points = Vec::with_capacity(grid.len());
     let mut values: Vec<Vec<Complex64>> = Vec::with_capacity(grid.len());
     let mut tracks = Tracks::default();
-    let mut prev_shapes: Vec<Vec<Complex64>> = Vec::new();
+    // The previous speed's shapes and, per branch, its eigenvalue's index there.
+    let mut prev: Option<GridShapes> = None;
+    let mut prev_index: Vec<usize> = Vec::new();
+    let mut least_stable_first: Option<Mode> = None;
     let chunk = (4 * rayon::current_num_threads()).max(8);
-    for (c, block) in grid.chunks(chunk).enumerate() {
-        let done: Vec<Result<GridPoint, StabilityError>> =
-            block.par_iter().enumerate().map(|(k, &v)| grid_point(asm, params, v, crit, c == 0 && k == 0)).collect();
+    // Whether the chunk's speeds are decomposed with every eigenvector: when
+    // most steps of the previous chunk needed them (a coarse grid).
+    let mut full = false;
+    // Chunks: the first speed alone, then two speeds decomposed in full (the
+    // first step with a linear prediction checks continuity against the
+    // shapes and decides how the next chunk is decomposed), then `chunk`
+    // speeds at a time.
+    let mut bounds = vec![0, 1.min(grid.len()), 3.min(grid.len())];
+    while bounds[bounds.len() - 1] < grid.len() {
+        let last = bounds[bounds.len() - 1];
+        bounds.push((last + chunk).min(grid.len()));
+    }
+    bounds.dedup();
+    for range in bounds.windows(2) {
+        let (start, block) = (range[0], &grid[range[0]..range[1]]);
+        let done: Vec<Result<GridPoint, StabilityError>> = block
+            .par_iter()
+            .enumerate()
+            .map(|(k, &v)| grid_point(asm, params, v, crit, start + k == 0, full || start == 1))
+            .collect();
+        // Steps of this chunk with a linear prediction, and how many of them
+        // needed every vector at one of their speeds.
+        let (mut steps, mut over_cap, mut disagree) = (0, 0, 0);
         for (k, gp) in done.into_iter().enumerate() {
-            let s = c * chunk + k;
+            let s = start + k;
             let v = grid[s];
-            let GridPoint { point, values: w, shapes: sh, labels } = gp?;
-            if s == 0 {
+            let GridPoint { point, values: w, mut shapes, first } = gp?;
+            if let Some((labels, least_stable)) = first {
                 // Branch order: by |lambda|, then +Im before -Im.
                 let mut order: Vec<usize> = (0..w.len()).collect();
                 order.sort_by(|&i, &j| {
                     let (a, b) = (w[i], w[j]);
                     a.norm().total_cmp(&b.norm()).then(b.im.total_cmp(&a.im)).then(i.cmp(&j))
                 });
-                let labels = labels.unwrap_or_default();
                 tracks.labels = order.iter().map(|&i| labels.get(i).cloned().unwrap_or_default()).collect();
                 tracks.values.push(order.iter().map(|&i| w[i]).collect());
-                prev_shapes = order.iter().map(|&i| sh[i].clone()).collect();
+                prev_index = order;
+                least_stable_first = least_stable;
             } else {
                 let last = &tracks.values[s - 1];
                 let pred: Vec<Complex64> = if s >= 2 {
@@ -1034,14 +1356,86 @@ pub fn root_locus(
                 } else {
                     last.clone()
                 };
-                let idx = assign_branches(&pred, &prev_shapes, &w, &sh);
+                let mut plan = track_plan(&pred, &w);
+                // Distinct shapes the checks need at the two speeds.
+                let mut need_prev: Vec<usize> = Vec::new();
+                let mut need: Vec<usize> = Vec::new();
+                for (b, c) in plan.iter().enumerate() {
+                    if let Continuation::Shapes(list) = c {
+                        need_prev.push(prev_index[b]);
+                        need.extend_from_slice(list);
+                    }
+                }
+                need_prev.sort_unstable();
+                need_prev.dedup();
+                need.sort_unstable();
+                need.dedup();
+                let before = prev.as_mut().ok_or(StabilityError::EmptyGrid)?;
+                let cap = FULL_FROM * w.len() as f64;
+                if s >= 2 {
+                    steps += 1;
+                    if need_prev.len() as f64 > cap || need.len() as f64 > cap {
+                        over_cap += 1;
+                    }
+                }
+                if need_prev.len() as f64 > cap {
+                    before.make_full()?;
+                }
+                if need.len() as f64 > cap {
+                    shapes.make_full()?;
+                }
+                if before.full.is_some() && shapes.full.is_some() {
+                    // Would continuity have assigned this step as the shapes
+                    // do? If not, the next chunk is decomposed in full.
+                    let cont = assign_branches::<StabilityError>(&pred, &w, &plan, &mut |b, j| {
+                        let u = before.shape(prev_index[b])?.to_vec();
+                        Ok(mac(&u, shapes.shape(j)?))
+                    })?
+                    .0;
+                    plan = by_shape(&pred, &w);
+                    let idx = assign_branches::<StabilityError>(&pred, &w, &plan, &mut |b, j| {
+                        let u = before.shape(prev_index[b])?.to_vec();
+                        Ok(mac(&u, shapes.shape(j)?))
+                    })?
+                    .0;
+                    let same = |i: usize, j: usize| cabs(w[i] - w[j]) <= CLUSTER * cabs(w[i]).max(cabs(w[j]));
+                    if s >= 2 && cont.iter().zip(&idx).any(|(&i, &j)| !same(i, j)) {
+                        disagree += 1;
+                    }
+                }
+                let (mut idx, left) = assign_branches::<StabilityError>(&pred, &w, &plan, &mut |b, j| {
+                    let u = before.shape(prev_index[b])?.to_vec();
+                    Ok(mac(&u, shapes.shape(j)?))
+                })?;
+                if left > 0 && !(before.full.is_some() && shapes.full.is_some()) {
+                    // A branch found no eigenvalue of its own: the step again
+                    // with every shape.
+                    before.make_full()?;
+                    shapes.make_full()?;
+                    plan = by_shape(&pred, &w);
+                    idx = assign_branches::<StabilityError>(&pred, &w, &plan, &mut |b, j| {
+                        let u = before.shape(prev_index[b])?.to_vec();
+                        Ok(mac(&u, shapes.shape(j)?))
+                    })?
+                    .0;
+                }
+                tracks.shape_checks += plan.iter().filter(|c| matches!(c, Continuation::Shapes(_))).count();
                 tracks.values.push(idx.iter().map(|&j| w[j]).collect());
-                prev_shapes = idx.iter().map(|&j| sh[j].clone()).collect();
+                prev_index = idx;
+            }
+            if let Some(old) = prev.replace(shapes) {
+                tracks.full_decompositions += old.computed_full as usize;
             }
             points.push(point);
             values.push(w);
         }
+        if steps > 0 {
+            full = 2 * over_cap >= steps || disagree > 0;
+        }
         progress(points.len(), grid.len());
+    }
+    if let Some(last) = prev {
+        tracks.full_decompositions += last.computed_full as usize;
     }
     // Every change of the verdict between neighbouring grid speeds.
     let unstable: Vec<bool> = values.iter().map(|w| crit.unstable(w)).collect();
@@ -1068,7 +1462,7 @@ pub fn root_locus(
     let (verdict, hunting, hunting_speed) = match intervals.first() {
         None => (Verdict::StableUpTo(grid[grid.len() - 1]), None, None),
         Some(UnstableInterval { from: None, .. }) => {
-            (Verdict::UnstableFrom(grid[0]), points[0].least_stable().cloned(), Some(grid[0]))
+            (Verdict::UnstableFrom(grid[0]), least_stable_first, Some(grid[0]))
         }
         Some(UnstableInterval { from: Some(c), .. }) => {
             (Verdict::Critical { speed: c.speed, bracket: c.bracket }, Some(c.mode.clone()), Some(c.mode_speed))

@@ -59,6 +59,12 @@ pub struct Tracks {
     pub eigenvalue: Vec<Vec<C64>>,
     /// One label per branch: its label at the first speed.
     pub label: Vec<String>,
+    /// Branch steps that eigenvalue continuity left ambiguous, decided by
+    /// the MAC of the shapes (docs/stability.md, "Tracked modes").
+    pub shape_checks: usize,
+    /// Grid speeds after the first decomposed with every eigenvector for
+    /// the tracking (a coarse grid, or many ambiguous branches).
+    pub full_decompositions: usize,
 }
 
 /// Every mode at one speed.
@@ -168,8 +174,8 @@ fn crossing(c: &stability::Crossing) -> Crossing {
 }
 
 /// The two least damped oscillatory (non-neutral, Im > 0) modes.
-fn least_damped(pt: &stability::SpeedPoint) -> Vec<ModeSummary> {
-    pt.modes.iter().filter(|m| !m.neutral && m.eigenvalue.im > 0.0).take(2).map(ModeSummary::of).collect()
+fn least_damped(pt: &stability::GridSpeed) -> Vec<ModeSummary> {
+    pt.least_damped.iter().map(ModeSummary::of).collect()
 }
 
 /// The result of a sweep already done (`r`), with every mode at the
@@ -209,7 +215,10 @@ pub fn result(asm: &Assembler, p: &[f64], r: &StabilityResult, shapes_at_m_s: &[
             "eigenvalues: balanced Hessenberg-QR of A(v) = [0 I; -M^-1 K(v) -M^-1 C(v)] (rail_core::damped); \
              critical speed by regula falsi on the crossing mode's real part (rail_core::stability::root_locus)",
         )
-        .from_("tracks: MAC of the displacement shapes times eigenvalue continuity (docs/stability.md)");
+        .from_(
+            "tracks: eigenvalue continuity, and the MAC of the displacement shapes where continuity is ambiguous \
+             (docs/stability.md)",
+        );
     finish(
         "stability",
         Stability {
@@ -237,11 +246,13 @@ pub fn result(asm: &Assembler, p: &[f64], r: &StabilityResult, shapes_at_m_s: &[
             neutral_at_first_speed: r
                 .points
                 .first()
-                .map(|pt| pt.modes.iter().filter(|m| m.neutral).count())
+                .map(|pt| pt.roots.iter().filter(|m| m.neutral).count())
                 .unwrap_or(0),
             tracks: Tracks {
                 eigenvalue: r.tracks.values.iter().map(|row| row.iter().copied().map(C64).collect()).collect(),
                 label: r.tracks.labels.clone(),
+                shape_checks: r.tracks.shape_checks,
+                full_decompositions: r.tracks.full_decompositions,
             },
             shapes_at,
         },

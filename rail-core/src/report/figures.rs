@@ -696,7 +696,7 @@ mod tests {
             spectral_scale_per_s: vec![400.0; 5],
             least_damped: vec![Vec::new(); 5],
             neutral_at_first_speed: 0,
-            tracks: Tracks { eigenvalue, label },
+            tracks: Tracks { eigenvalue, label, shape_checks: 0, full_decompositions: 0 },
             shapes_at: Vec::new(),
         };
         let b = branches(&r);

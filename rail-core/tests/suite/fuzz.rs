@@ -230,7 +230,7 @@ fn exercise(text: &str) -> Result<(), String> {
         ) {
             reached(4);
             for pt in &r.points {
-                finite("eigenvalues", pt.modes.iter().flat_map(|m| [m.eigenvalue.re, m.eigenvalue.im]))?;
+                finite("eigenvalues", pt.roots.iter().flat_map(|m| [m.eigenvalue.re, m.eigenvalue.im]))?;
             }
         }
     }

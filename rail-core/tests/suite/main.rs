@@ -20,6 +20,7 @@ mod stability_checks;
 mod stability_figures;
 mod suspension;
 mod track_inputs;
+mod tracking;
 mod unchanged;
 mod units;
 mod util;

@@ -175,10 +175,12 @@ fn undamped_modes_are_neutral() {
         root_locus(&base, &pb, &grid, &StabilityCriterion::with_speed_tolerance(1e-7), &mut |_, _| {}).expect("sweep");
     let (v, vb) = (r.critical_speed().expect("critical"), rb.critical_speed().expect("critical"));
     assert!((v - vb).abs() < 2e-7, "{v} vs {vb}");
-    let pt = &r.points[0];
+    let (pt, _, _) = modes_at(&asm, &p, grid[0], &StabilityCriterion::with_speed_tolerance(1e-7)).expect("modes");
     let osc: Vec<&Mode> = pt.modes.iter().filter(|m| m.label.starts_with("x ")).collect();
     assert_eq!(osc.len(), 1);
     assert!(osc[0].neutral && osc[0].eigenvalue.re.abs() < 1e-12 * osc[0].eigenvalue.norm(), "{:?}", osc[0].eigenvalue);
+    // The grid's eigenvalues (no shapes) hold it as neutral too.
+    assert!(r.points[0].roots.iter().any(|m| m.neutral && m.eigenvalue == osc[0].eigenvalue));
 }
 
 #[test]
@@ -202,7 +204,7 @@ fn bad_grids_and_no_creep_are_errors() {
     // v), stable here; only a critical speed requires creep.
     let r = root_locus(&asm2, &p2, &[10.0, 20.0], &StabilityCriterion::default(), &mut |_, _| {}).expect("no creep");
     assert_eq!(r.verdict, Verdict::StableUpTo(20.0));
-    assert_eq!(r.points[0].modes.len(), 2);
+    assert_eq!(r.points[0].roots.len(), 2);
     let e = require_creep(&asm2.model).expect_err("no creep");
     assert!(e.to_string().contains("no creep terms"), "{e}");
 }

@@ -99,7 +99,7 @@ const PANEL: usize = 32;
 pub(crate) const BLOCKED_FROM: usize = 100;
 
 /// A Householder reflector `I - tau u u^T` acting on rows `k+1..n`.
-type Reflector = (Vec<f64>, f64);
+pub(crate) type Reflector = (Vec<f64>, f64);
 
 /// Reduces the n x n column-major matrix `a` in place to upper Hessenberg
 /// form `H = Q^T A Q` (entries below the subdiagonal set to zero). With
@@ -116,6 +116,14 @@ type Reflector = (Vec<f64>, f64);
 /// rounding differs (tested: `Q H Q^T = A` to the same backward error).
 #[inline(always)]
 pub(crate) fn reduce(a: &mut [f64], n: usize, want_q: bool) -> Option<Vec<f64>> {
+    let reflectors = reflect(a, n);
+    want_q.then(|| accumulate(&reflectors, n))
+}
+
+/// [`reduce`] without Q: `a` overwritten by H, and the reflectors
+/// `P_0 .. P_{n-3}` returned, `Q = P_0 P_1 ... P_{n-3}` ([`apply_q`]).
+#[inline(always)]
+pub(crate) fn reflect(a: &mut [f64], n: usize) -> Vec<Reflector> {
     debug_assert_eq!(a.len(), n * n);
     // Reflector k acts on rows/columns k+1..n; keep u_k (length n-k-1) and tau_k.
     let mut reflectors: Vec<Reflector> = Vec::with_capacity(n.saturating_sub(2));
@@ -143,16 +151,19 @@ pub(crate) fn reduce(a: &mut [f64], n: usize, want_q: bool) -> Option<Vec<f64>> 
         }
         reflectors.push((u, tau));
     }
-    if !want_q {
-        return None;
-    }
+    reflectors
+}
+
+/// `Q = P_0 P_1 ... P_{n-3}` of the reflectors of [`reflect`] (column-major).
+#[inline(always)]
+fn accumulate(reflectors: &[Reflector], n: usize) -> Vec<f64> {
     let mut q = vec![0.0; n * n];
     for i in 0..n {
         q[i * n + i] = 1.0;
     }
     if n >= BLOCKED_FROM {
-        accumulate_blocked(&mut q, n, &reflectors);
-        return Some(q);
+        accumulate_blocked(&mut q, n, reflectors);
+        return q;
     }
     for (k, (u, tau)) in reflectors.iter().enumerate().rev() {
         if *tau == 0.0 {
@@ -165,7 +176,27 @@ pub(crate) fn reduce(a: &mut [f64], n: usize, want_q: bool) -> Option<Vec<f64>> 
             axpy(-s, u, c);
         }
     }
-    Some(q)
+    q
+}
+
+/// `x = Q y` for a complex vector, Q the product of the reflectors of
+/// [`reflect`] (`O(n^2)`: each `P_k = I - tau u u^T` applied in turn, the
+/// last first).
+pub(crate) fn apply_q(reflectors: &[Reflector], y: &mut [num_complex::Complex64]) {
+    for (k, (u, tau)) in reflectors.iter().enumerate().rev() {
+        if *tau == 0.0 {
+            continue;
+        }
+        let c = &mut y[k + 1..];
+        let mut s = num_complex::Complex64::new(0.0, 0.0);
+        for (ui, ci) in u.iter().zip(c.iter()) {
+            s += ci * *ui;
+        }
+        s *= *tau;
+        for (ui, ci) in u.iter().zip(c.iter_mut()) {
+            *ci -= s * *ui;
+        }
+    }
 }
 
 /// The triangular factor T of a block of reflectors, `H_0 H_1 ... H_{nb-1}

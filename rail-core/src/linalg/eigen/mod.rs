@@ -23,9 +23,12 @@
 //!    of `A - lambda I`, at most [`EigenOptions::refinement_steps`] steps)
 //!    and is an error if it still fails. Then `V^-1`.
 //!
-//! Beside the decomposition, [`newton`] follows one eigenpair by Newton's
-//! method (a few LU factorisations of `A - lambda I` instead of a Schur
-//! form): what the critical-speed search needs between two speeds.
+//! Beside the decomposition, [`selected`] keeps the Hessenberg form of the
+//! eigenvalue-only QR and computes the vectors of chosen eigenvalues by
+//! inverse iteration on it, `O(n^2)` each (what a speed grid needs), and
+//! [`newton`] follows one eigenpair by Newton's method (a few LU
+//! factorisations of `A - lambda I` instead of a Schur form): what the
+//! critical-speed search needs between two speeds.
 //!
 //! **`V^-1` rather than left eigenvectors.** The modal receptance and the
 //! eigenvalue sensitivities need the left eigenvectors scaled so that
@@ -86,6 +89,7 @@ mod balance;
 mod hessenberg;
 mod newton;
 mod schur;
+mod selected;
 mod vectors;
 
 use nalgebra::DMatrix;
@@ -93,6 +97,7 @@ use num_complex::Complex64;
 
 pub use newton::{newton_eigenpair, Eigenpair, NewtonError, NEWTON_STEPS};
 pub use schur::DEFAULT_ITERATIONS_PER_EIGENVALUE;
+pub use selected::{spectrum, Spectrum};
 
 /// Tolerances and limits of [`eigen`] (defaults: [`EigenOptions::default`]).
 #[derive(Clone, Debug, PartialEq)]

@@ -348,3 +348,68 @@ fn restrained_wheelset_issue_9() {
         }
     }
 }
+
+/// The spectrum's eigenvalues are [`eigenvalues`]'s to the bit (the same
+/// arithmetic; the stability grid relies on it), and every selected vector
+/// passes the solver's residual check (1e-12) and is the decomposition's
+/// vector up to phase for a simple eigenvalue: `MAC >= 1 - 1e-10` (two
+/// backward-stable vectors of an eigenvalue with gap delta differ by about
+/// `eps ||A|| / delta`; the random matrices' gaps are far above 1e-4 ||A||).
+#[test]
+fn selected_vectors_by_inverse_iteration() {
+    let mut rng = Rng::new(41);
+    let sizes: Vec<usize> = (1..=40).chain([hessenberg::BLOCKED_FROM, 131]).collect();
+    for n in sizes {
+        let a = rng.matrix(n);
+        let s = spectrum(&a, &opts()).expect("spectrum");
+        let w = eigenvalues(&a, &opts()).expect("eigenvalues");
+        assert_eq!(s.values.len(), w.len());
+        for (x, y) in s.values.iter().zip(&w) {
+            assert_eq!((x.re.to_bits(), x.im.to_bits()), (y.re.to_bits(), y.im.to_bits()), "n = {n}");
+        }
+        let e = eigen(&a, &opts()).expect("eigen");
+        for k in 0..n {
+            let v = s.vector(&a, k, &opts()).unwrap_or_else(|err| panic!("n = {n}, k = {k}: {err}"));
+            let norm: f64 = v.iter().map(|z| z.norm_sqr()).sum::<f64>().sqrt();
+            assert!((norm - 1.0).abs() < 1e-14, "unit norm, n = {n}");
+            let col: Vec<Complex64> = e.vectors.column(k).iter().copied().collect();
+            let ab: Complex64 = col.iter().zip(&v).map(|(p, q)| p.conj() * q).sum();
+            let gap = w
+                .iter()
+                .enumerate()
+                .filter(|(j, _)| *j != k)
+                .map(|(_, l)| (l - w[k]).norm())
+                .fold(f64::INFINITY, f64::min);
+            if gap > 1e-4 * hessenberg::norm2(a.as_slice()) {
+                assert!(ab.norm_sqr() >= 1.0 - 1e-10, "n = {n}, k = {k}: MAC {}", ab.norm_sqr());
+            }
+        }
+    }
+}
+
+/// A repeated eigenvalue (two identical uncoupled 2 x 2 blocks, eigenvalues
+/// `-1 +- 3i` twice) and a zero pivot (a diagonal matrix): each vector is
+/// an eigenvector to round-off (residual check) and nonzero.
+#[test]
+fn selected_vectors_of_repeated_and_exact_eigenvalues() {
+    let block = [[-1.0, 3.0], [-3.0, -1.0]];
+    let mut a = DMatrix::zeros(4, 4);
+    for b in 0..2 {
+        for i in 0..2 {
+            for j in 0..2 {
+                a[(2 * b + i, 2 * b + j)] = block[i][j];
+            }
+        }
+    }
+    let d = DMatrix::from_diagonal(&DVector::from_vec(vec![2.0, -1.0, 5.0]));
+    for m in [a, d] {
+        let s = spectrum(&m, &opts()).expect("spectrum");
+        for k in 0..m.nrows() {
+            let v = s.vector(&m, k, &opts()).expect("vector");
+            let mc = m.map(|x| Complex64::new(x, 0.0));
+            let x = DVector::from_vec(v);
+            let r = (&mc * &x - &x * s.values[k]).norm();
+            assert!(r <= 1e-14 * m.norm(), "k = {k}: residual {r}");
+        }
+    }
+}
