@@ -1384,41 +1384,44 @@ pub fn root_locus(
                 if need.len() as f64 > cap {
                     shapes.make_full()?;
                 }
-                if before.full.is_some() && shapes.full.is_some() {
-                    // Would continuity have assigned this step as the shapes
-                    // do? If not, the next chunk is decomposed in full.
-                    let cont = assign_branches::<StabilityError>(&pred, &w, &plan, &mut |b, j| {
-                        let u = before.shape(prev_index[b])?.to_vec();
-                        Ok(mac(&u, shapes.shape(j)?))
-                    })?
-                    .0;
-                    plan = by_shape(&pred, &w);
-                    let idx = assign_branches::<StabilityError>(&pred, &w, &plan, &mut |b, j| {
-                        let u = before.shape(prev_index[b])?.to_vec();
-                        Ok(mac(&u, shapes.shape(j)?))
-                    })?
-                    .0;
-                    let same = |i: usize, j: usize| cabs(w[i] - w[j]) <= CLUSTER * cabs(w[i]).max(cabs(w[j]));
-                    if s >= 2 && cont.iter().zip(&idx).any(|(&i, &j)| !same(i, j)) {
-                        disagree += 1;
+                let both_full = before.full.is_some() && shapes.full.is_some();
+                let mut score = |b: usize, j: usize| -> Result<f64, StabilityError> {
+                    let u = before.shape(prev_index[b])?;
+                    Ok(mac(u, shapes.shape(j)?))
+                };
+                let idx = if both_full {
+                    // Every shape known: each branch scored by shape. At the
+                    // chunk's last step, would continuity have assigned it
+                    // alike (beyond a cluster)? If not, the next chunk is
+                    // decomposed in full.
+                    let shaped = by_shape(&pred, &w);
+                    let idx = assign_branches(&pred, &w, &shaped, &mut score)?.0;
+                    if s >= 2 && s + 1 == range[1] {
+                        let cont = assign_branches(&pred, &w, &plan, &mut score)?.0;
+                        let same = |i: usize, j: usize| cabs(w[i] - w[j]) <= CLUSTER * cabs(w[i]).max(cabs(w[j]));
+                        if cont.iter().zip(&idx).any(|(&i, &j)| !same(i, j)) {
+                            disagree += 1;
+                        }
                     }
-                }
-                let (mut idx, left) = assign_branches::<StabilityError>(&pred, &w, &plan, &mut |b, j| {
-                    let u = before.shape(prev_index[b])?.to_vec();
-                    Ok(mac(&u, shapes.shape(j)?))
-                })?;
-                if left > 0 && !(before.full.is_some() && shapes.full.is_some()) {
-                    // A branch found no eigenvalue of its own: the step again
-                    // with every shape.
-                    before.make_full()?;
-                    shapes.make_full()?;
-                    plan = by_shape(&pred, &w);
-                    idx = assign_branches::<StabilityError>(&pred, &w, &plan, &mut |b, j| {
-                        let u = before.shape(prev_index[b])?.to_vec();
-                        Ok(mac(&u, shapes.shape(j)?))
-                    })?
-                    .0;
-                }
+                    plan = shaped;
+                    idx
+                } else {
+                    let (idx, left) = assign_branches(&pred, &w, &plan, &mut score)?;
+                    if left == 0 {
+                        idx
+                    } else {
+                        // A branch found no eigenvalue of its own: the step
+                        // again with every shape.
+                        before.make_full()?;
+                        shapes.make_full()?;
+                        plan = by_shape(&pred, &w);
+                        let mut score = |b: usize, j: usize| -> Result<f64, StabilityError> {
+                            let u = before.shape(prev_index[b])?;
+                            Ok(mac(u, shapes.shape(j)?))
+                        };
+                        assign_branches(&pred, &w, &plan, &mut score)?.0
+                    }
+                };
                 tracks.shape_checks += plan.iter().filter(|c| matches!(c, Continuation::Shapes(_))).count();
                 tracks.values.push(idx.iter().map(|&j| w[j]).collect());
                 prev_index = idx;
