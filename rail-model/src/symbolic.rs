@@ -312,20 +312,7 @@ impl Expr {
 
     /// Whether the symbol `name` occurs in the expression (iterative).
     pub fn depends_on(&self, name: &str) -> bool {
-        let mut stack = vec![self];
-        while let Some(e) = stack.pop() {
-            match e {
-                Expr::Num(_) => {}
-                Expr::Sym(n) if n == name => return true,
-                Expr::Sym(_) => {}
-                Expr::Add(v) | Expr::Mul(v) | Expr::Call(_, v) => stack.extend(v.iter()),
-                Expr::Pow(b, x) => {
-                    stack.push(b);
-                    stack.push(x);
-                }
-            }
-        }
-        false
+        self.depends_on_any(&[name])
     }
 
     /// Whether any of the symbols `names` occurs in the expression

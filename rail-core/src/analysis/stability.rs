@@ -263,15 +263,45 @@ pub struct SpeedPoint {
     pub scale: f64,
 }
 
+/// What the criterion reads of a mode or a root: its eigenvalue and
+/// whether it is neutral.
+trait Eigenvalued {
+    fn value(&self) -> Complex64;
+    fn is_neutral(&self) -> bool;
+}
+
+impl Eigenvalued for Mode {
+    fn value(&self) -> Complex64 {
+        self.eigenvalue
+    }
+    fn is_neutral(&self) -> bool {
+        self.neutral
+    }
+}
+
+impl Eigenvalued for Root {
+    fn value(&self) -> Complex64 {
+        self.eigenvalue
+    }
+    fn is_neutral(&self) -> bool {
+        self.neutral
+    }
+}
+
+/// The non-neutral item with the largest real part, if any is not neutral.
+fn least_stable_of<T: Eigenvalued>(items: &[T]) -> Option<&T> {
+    items.iter().filter(|m| !m.is_neutral()).max_by(|a, b| a.value().re.total_cmp(&b.value().re))
+}
+
 impl SpeedPoint {
     /// Whether some non-neutral eigenvalue is growing (`Re > 0`).
     pub fn unstable(&self) -> bool {
-        self.modes.iter().any(|m| !m.neutral && m.eigenvalue.re > 0.0)
+        self.max_real() > 0.0
     }
     /// The non-neutral mode with the largest real part (the least stable
     /// one), if any mode is not neutral.
     pub fn least_stable(&self) -> Option<&Mode> {
-        self.modes.iter().filter(|m| !m.neutral).max_by(|a, b| a.eigenvalue.re.total_cmp(&b.eigenvalue.re))
+        least_stable_of(&self.modes)
     }
     /// Largest real part over the non-neutral modes [1/s] (`-inf` if all are neutral).
     pub fn max_real(&self) -> f64 {
@@ -314,15 +344,15 @@ pub struct GridSpeed {
 impl GridSpeed {
     /// Whether some non-neutral eigenvalue is growing (`Re > 0`).
     pub fn unstable(&self) -> bool {
-        self.roots.iter().any(|m| !m.neutral && m.eigenvalue.re > 0.0)
+        self.max_real() > 0.0
     }
     /// The non-neutral eigenvalue with the largest real part, if any is not neutral.
     pub fn least_stable(&self) -> Option<&Root> {
-        self.roots.iter().filter(|m| !m.neutral).max_by(|a, b| a.eigenvalue.re.total_cmp(&b.eigenvalue.re))
+        least_stable_of(&self.roots)
     }
     /// Largest real part over the non-neutral eigenvalues [1/s] (`-inf` if all are neutral).
     pub fn max_real(&self) -> f64 {
-        self.least_stable().map(|m| m.eigenvalue.re).unwrap_or(f64::NEG_INFINITY)
+        self.least_stable().map(|r| r.eigenvalue.re).unwrap_or(f64::NEG_INFINITY)
     }
 }
 
