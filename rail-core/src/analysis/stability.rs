@@ -1252,40 +1252,37 @@ fn grid_point(
     let n = asm.model.ndof();
     let (a, mats) = state_at(asm, params, v)?;
     let damped_err = |e: damped::DampedError| StabilityError::Damped { speed: v, source: e };
-    if first || full {
-        // Every shape: at the first speed for the branches' labels, else
-        // because the tracking needs most of them (root_locus).
+    // Every vector: at the first speed for the branches' labels, else
+    // because the tracking needs most of them (root_locus).
+    let (values, spectrum, all) = if first || full {
         let e = damped::right_eigen(&a).map_err(damped_err)?;
-        let pt = point(asm, &mats, v, crit, &e.values, &e.vectors);
-        let all = shapes(&e.vectors, n);
-        let first = first.then(|| {
-            let sh: Vec<DVector<Complex64>> = all.iter().map(|s| DVector::from_vec(s.clone())).collect();
-            (modal::label_complex_modes(&asm.model, &mats.m, &sh), pt.least_stable().cloned())
-        });
-        let least_damped: Vec<Mode> =
-            pt.modes.iter().filter(|m| !m.neutral && m.eigenvalue.im > 0.0).take(LEAST_DAMPED).cloned().collect();
-        let point = GridSpeed { speed: v, roots: roots(&e.values, crit, pt.scale), least_damped, scale: pt.scale };
-        let shapes = GridShapes {
-            speed: v,
-            n,
-            a,
-            spectrum: None,
-            cache: Default::default(),
-            full: Some(all),
-            computed_full: first.is_none(),
-        };
-        return Ok(GridPoint { point, values: e.values, shapes, first });
-    }
-    let sp = spectrum(&a, &EigenOptions::default()).map_err(|e| damped_err(e.into()))?;
-    let scale = spectral_scale(&sp.values);
-    let roots = roots(&sp.values, crit, scale);
-    let chosen: Vec<&Root> = roots.iter().filter(|m| !m.neutral && m.eigenvalue.im > 0.0).take(LEAST_DAMPED).collect();
+        (e.values, None, Some(shapes(&e.vectors, n)))
+    } else {
+        let sp = spectrum(&a, &EigenOptions::default()).map_err(|e| damped_err(e.into()))?;
+        (sp.values.clone(), Some(sp), None)
+    };
+    let scale = spectral_scale(&values);
+    let roots = roots(&values, crit, scale);
+    // The displacement part (at least) of the right eigenvector of
+    // eigenvalue k: from the decomposition, or by inverse iteration on the
+    // spectrum's Hessenberg form.
+    let vector = |k: usize, all: &Option<Vec<Vec<Complex64>>>| -> Option<Vec<Complex64>> {
+        match (all, &spectrum) {
+            (Some(all), _) => Some(all[k].clone()),
+            (None, Some(sp)) => sp.vector(&a, k, &EigenOptions::default()).ok(),
+            (None, None) => None,
+        }
+    };
+    let mut chosen: Vec<&Root> =
+        roots.iter().filter(|m| !m.neutral && m.eigenvalue.im > 0.0).take(LEAST_DAMPED).collect();
+    let first_stable = if first { least_stable_of(&roots) } else { None };
+    chosen.extend(first_stable);
     let mut vectors = Vec::with_capacity(chosen.len());
     for r in &chosen {
-        match sp.vector(&a, r.index, &EigenOptions::default()) {
-            Ok(x) => vectors.push(x),
-            Err(_) => {
-                // A vector that fails its residual check: the full decomposition's.
+        match vector(r.index, &all) {
+            Some(x) => vectors.push(x),
+            None => {
+                // A vector that failed its residual check: the full decomposition's.
                 let e = damped::right_eigen(&a).map_err(damped_err)?;
                 vectors = chosen.iter().map(|r| e.vectors.column(r.index).iter().copied().collect()).collect();
                 break;
@@ -1294,7 +1291,7 @@ fn grid_point(
     }
     let sh: Vec<DVector<Complex64>> = vectors.iter().map(|x| damped::displacement_shape(x, n)).collect();
     let labels = modal::label_complex_modes(&asm.model, &mats.m, &sh);
-    let least_damped = chosen
+    let mut modes: Vec<Mode> = chosen
         .iter()
         .zip(sh)
         .zip(labels)
@@ -1308,10 +1305,23 @@ fn grid_point(
             index: r.index,
         })
         .collect();
-    let values = sp.values.clone();
-    let shapes =
-        GridShapes { speed: v, n, a, spectrum: Some(sp), cache: Default::default(), full: None, computed_full: false };
-    Ok(GridPoint { point: GridSpeed { speed: v, roots, least_damped, scale }, values, shapes, first: None })
+    let first = if first {
+        let least_stable = first_stable.and(modes.pop());
+        let sh: Vec<DVector<Complex64>> = all.iter().flatten().map(|s| DVector::from_column_slice(s)).collect();
+        Some((modal::label_complex_modes(&asm.model, &mats.m, &sh), least_stable))
+    } else {
+        None
+    };
+    let shapes = GridShapes {
+        speed: v,
+        n,
+        a,
+        computed_full: all.is_some() && first.is_none(),
+        spectrum,
+        cache: Default::default(),
+        full: all,
+    };
+    Ok(GridPoint { point: GridSpeed { speed: v, roots, least_damped: modes, scale }, values, shapes, first })
 }
 
 /// Damped modes on a speed grid [m/s], every unstable interval and the
