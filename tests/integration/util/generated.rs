@@ -36,7 +36,7 @@ where
     Const<N>: DimSub<U1> + DimMin<Const<N>, Output = Const<N>>,
     DefaultAllocator: Allocator<DimDiff<Const<N>, U1>>,
 {
-    check_model_matrices::<Mdl, N, NI>(file);
+    check_model_matrices_here::<Mdl, N, NI>(file);
     let model = Model::from_path(Path::new(file)).expect(file);
     let asm = Assembler::new(model).expect("assembler");
     let rt = asm.parameters(&[]).expect("runtime parameters");
@@ -71,7 +71,27 @@ where
 /// decompositions (LU receptance, symmetric eigen) need nalgebra's type
 /// numbers, which stop at 127: rail's build.rs calls only this for a model
 /// with more DOFs (the eight-coach train, 136).
+///
+/// It runs on a thread of its own with a 64 MiB stack: the fixed-size
+/// matrices live on the stack (136 x 136 is 148 kB each), and an optimised
+/// build keeps enough of them alive at once to overflow a test thread's
+/// default 2 MiB (`cargo test --release` aborted with a stack overflow).
 pub fn check_model_matrices<Mdl, const N: usize, const NI: usize>(file: &str)
+where
+    Mdl: RailModel<N, NI> + 'static,
+{
+    let owned = file.to_string();
+    let run = std::thread::Builder::new()
+        .name(format!("{file}: fixed-size matrices"))
+        .stack_size(64 << 20)
+        .spawn(move || check_model_matrices_here::<Mdl, N, NI>(&owned))
+        .expect("spawn the check's thread");
+    if let Err(panic) = run.join() {
+        std::panic::resume_unwind(panic);
+    }
+}
+
+fn check_model_matrices_here<Mdl, const N: usize, const NI: usize>(file: &str)
 where
     Mdl: RailModel<N, NI>,
 {
