@@ -271,7 +271,9 @@ where
         path_name,
     };
     let r = job::simulate(&spec, s, i)?;
-    let h = &r.history;
+    // The histories move into the result (45,000 samples per channel and
+    // input: a copy would be a tenth of a second's page faults).
+    let mut h = r.history;
     let n = h.len();
     let about = match r.nonlinear_stats {
         None => About::linear(asm),
@@ -290,10 +292,14 @@ where
             None => "linear: exact discretization of the state equation (rail_core::simulate::linear)",
             Some(_) => "nonlinear: Rosenbrock (ROS2/3) with creep saturation (rail_core::simulate::nonlinear)",
         });
-    if let Some(note) = &h.note {
-        about = about.note(note.clone());
+    if let Some(note) = h.note.take() {
+        about = about.note(note);
     }
-    let cut = |x: &Vec<f64>| x[..n.min(x.len())].to_vec();
+    let cut = |x: &mut Vec<f64>| {
+        let mut x = std::mem::take(x);
+        x.truncate(n);
+        x
+    };
     finish(
         "simulate",
         Simulation {
@@ -312,23 +318,23 @@ where
             t_s: (0..n).map(|k| k as f64 * h.step_s).collect(),
             inputs: (0..h.inputs.names.len())
                 .map(|k| InputRecord {
-                    name: h.inputs.names[k].clone(),
+                    name: std::mem::take(&mut h.inputs.names[k]),
                     lag_s: h.inputs.lags_s[k],
-                    u_m: cut(&h.inputs.u[k]),
-                    du_m_s: cut(&h.inputs.du[k]),
+                    u_m: cut(&mut h.inputs.u[k]),
+                    du_m_s: cut(&mut h.inputs.du[k]),
                 })
                 .collect(),
             channels: r
                 .channels
                 .iter()
-                .zip(&h.data)
+                .zip(h.data)
                 .map(|(c, d)| ChannelRecord {
                     output: c.channel.output.clone(),
                     quantity: c.channel.quantity.name().into(),
                     unit: c.channel.unit.into(),
                     rms: c.rms,
                     peak: c.peak,
-                    values: d.clone(),
+                    values: d,
                 })
                 .collect(),
             comfort: r

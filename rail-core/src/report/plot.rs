@@ -531,16 +531,30 @@ enum Swatch<'a> {
 /// plot becomes at most about 4,000 points.
 pub fn decimate(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
     let mut out = Vec::with_capacity(points.len().min(4096));
+    decimate_into(points, &mut out);
+    out
+}
+
+/// [`decimate`] appending to `out` (one pass per column, no allocation).
+fn decimate_into(points: &[(f64, f64)], out: &mut Vec<(f64, f64)>) {
     let mut k = 0;
     while k < points.len() {
-        let col = points[k].0.floor();
+        let col = floor(points[k].0);
+        // The first lowest and the last highest point of the column (the
+        // choices of `Iterator::min_by` and `max_by` on ties).
+        let (mut lo, mut hi) = (0, 0);
         let mut end = k + 1;
-        while end < points.len() && points[end].0.floor() == col {
+        while end < points.len() && floor(points[end].0) == col {
+            let y = points[end].1;
+            if y.total_cmp(&points[k + lo].1).is_lt() {
+                lo = end - k;
+            }
+            if !y.total_cmp(&points[k + hi].1).is_lt() {
+                hi = end - k;
+            }
             end += 1;
         }
         let run = &points[k..end];
-        let lo = (0..run.len()).min_by(|&a, &b| run[a].1.total_cmp(&run[b].1)).unwrap_or(0);
-        let hi = (0..run.len()).max_by(|&a, &b| run[a].1.total_cmp(&run[b].1)).unwrap_or(0);
         let mut idx = [0, lo, hi, run.len() - 1];
         idx.sort_unstable();
         let mut last = usize::MAX;
@@ -552,7 +566,57 @@ pub fn decimate(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
         }
         k = end;
     }
-    out
+}
+
+/// `x.floor()` for finite `x` without libm's call (the baseline x86-64
+/// target has no rounding instruction): below 2^52 in magnitude through
+/// the integer part, above it `x` is already an integer.
+#[inline]
+fn floor(x: f64) -> f64 {
+    if x.abs() < 4_503_599_627_370_496.0 {
+        let t = x as i64 as f64;
+        if t > x {
+            t - 1.0
+        } else {
+            t
+        }
+    } else {
+        x
+    }
+}
+
+/// Draws one unbroken run of a line series: decimated when it is long
+/// ([`decimate`]), points closer than 0.3 px to the last drawn one left
+/// out (the run's own last point always kept). `dec` and `kept` are
+/// scratch buffers reused across runs.
+fn draw_run(
+    s: &mut Svg,
+    run: &[(f64, f64)],
+    long: usize,
+    attrs: &str,
+    dec: &mut Vec<(f64, f64)>,
+    kept: &mut Vec<(f64, f64)>,
+) {
+    let run = if run.len() > long {
+        dec.clear();
+        decimate_into(run, dec);
+        &dec[..]
+    } else {
+        run
+    };
+    kept.clear();
+    for p in run {
+        match kept.last() {
+            Some(q) if (p.0 - q.0).abs() < 0.3 && (p.1 - q.1).abs() < 0.3 => {}
+            _ => kept.push(*p),
+        }
+    }
+    if let (Some(last), Some(q)) = (run.last().copied(), kept.last()) {
+        if *q != last {
+            kept.push(last);
+        }
+    }
+    s.polyline(kept, attrs);
 }
 
 impl Plot {
@@ -811,42 +875,42 @@ impl Plot {
 
         // Data, clipped to the plot area.
         s.open(&format!(r#"id="{id}-data" clip-path="url(#{id}-clip)""#));
+        let (mut run, mut dec, mut kept) = (Vec::new(), Vec::new(), Vec::new());
         for (i, ser) in self.series.iter().enumerate() {
             let color = escape(&self.color_of(i));
-            let pts: Vec<Option<(f64, f64)>> = ser
-                .points
-                .iter()
-                .map(|p| {
-                    let (a, b) = (px(p.0), py(p.1));
-                    (a.is_finite() && b.is_finite()).then_some((a, b))
-                })
-                .collect();
+            let at = |p: &(f64, f64)| {
+                let (a, b) = (px(p.0), py(p.1));
+                (a.is_finite() && b.is_finite()).then_some((a, b))
+            };
             if ser.line {
                 let attrs = format!(
                     r#"stroke="{color}" stroke-width="{}" stroke-linejoin="round" stroke-linecap="round"{}"#,
                     num(ser.width),
                     ser.dash.attr(ser.width)
                 );
-                for seg in pts.split(|p| p.is_none()) {
-                    let seg: Vec<(f64, f64)> = seg.iter().flatten().copied().collect();
-                    // A long record (a time history) is drawn as its min/max per
-                    // pixel column: what the eye can see, peaks kept exactly.
-                    let seg = if seg.len() > 4 * pw as usize { decimate(&seg) } else { seg };
-                    let mut kept: Vec<(f64, f64)> = Vec::with_capacity(seg.len());
-                    for p in &seg {
-                        match kept.last() {
-                            Some(q) if (p.0 - q.0).abs() < 0.3 && (p.1 - q.1).abs() < 0.3 => {}
-                            _ => kept.push(*p),
+                // A long record (a time history) is drawn as its min/max per
+                // pixel column: what the eye can see, peaks kept exactly.
+                // Runs are broken at points that cannot be placed.
+                let long = 4 * pw as usize;
+                run.clear();
+                for p in &ser.points {
+                    match at(p) {
+                        Some(q) => run.push(q),
+                        None => {
+                            draw_run(&mut s, &run, long, &attrs, &mut dec, &mut kept);
+                            run.clear();
                         }
                     }
-                    if let (Some(last), Some(q)) = (seg.last().copied(), kept.last()) {
-                        if *q != last {
-                            kept.push(last);
-                        }
-                    }
-                    s.polyline(&kept, &attrs);
                 }
+                draw_run(&mut s, &run, long, &attrs, &mut dec, &mut kept);
             }
+            // Markers and point labels need every point's place; a plain
+            // line (a long history) does not build it.
+            let pts: Vec<Option<(f64, f64)>> = if ser.marker != Marker::None || !ser.point_labels.is_empty() {
+                ser.points.iter().map(at).collect()
+            } else {
+                Vec::new()
+            };
             if ser.marker != Marker::None {
                 let r = if ser.line { 3.6 } else { 3.2 };
                 for p in pts.iter().flatten() {

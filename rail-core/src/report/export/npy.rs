@@ -74,58 +74,14 @@ fn write_npy(a: &Array, out: &mut Vec<u8>) {
     }
 }
 
-/// CRC-32 tables of the reflected IEEE polynomial 0xEDB88320 for
-/// slicing-by-8 (Kounavis & Berry, "A systematic approach to building high
-/// performance software-based CRC generators", ISCC 2005): `T[0]` is the
-/// byte-wise table, `T[k][i]` the CRC of byte `i` followed by `k` zero bytes.
-const CRC_TABLES: [[u32; 256]; 8] = {
-    let mut t = [[0u32; 256]; 8];
-    let mut i = 0;
-    while i < 256 {
-        let mut c = i as u32;
-        let mut k = 0;
-        while k < 8 {
-            c = if c & 1 != 0 { 0xEDB8_8320 ^ (c >> 1) } else { c >> 1 };
-            k += 1;
-        }
-        t[0][i] = c;
-        i += 1;
-    }
-    let mut k = 1;
-    while k < 8 {
-        let mut i = 0;
-        while i < 256 {
-            let c = t[k - 1][i];
-            t[k][i] = (c >> 8) ^ t[0][(c & 0xFF) as usize];
-            i += 1;
-        }
-        k += 1;
-    }
-    t
-};
-
-/// CRC-32 (ZIP, PNG, IEEE 802.3) of `data`; `crc32(b"123456789") == 0xCBF43926`.
-/// Eight bytes per step (slicing-by-8): a byte-wise loop's carried
-/// dependency made it a tenth of writing a large `.npz`.
+/// CRC-32 (ZIP, PNG, IEEE 802.3: the reflected polynomial 0xEDB88320) of
+/// `data`; `crc32(b"123456789") == 0xCBF43926`. `crc32fast` (already in
+/// the tree through resvg's PNG encoder) folds 64 bytes per step with
+/// carry-less multiplication where the CPU has it: the slicing-by-8 table
+/// loop it replaced was 12M of the 289M instructions of a 45,000-sample
+/// `rail simulate --npz`.
 pub fn crc32(data: &[u8]) -> u32 {
-    let t = &CRC_TABLES;
-    let mut c = !0u32;
-    let mut chunks = data.chunks_exact(8);
-    for b in &mut chunks {
-        let lo = c ^ u32::from_le_bytes([b[0], b[1], b[2], b[3]]);
-        c = t[7][(lo & 0xFF) as usize]
-            ^ t[6][((lo >> 8) & 0xFF) as usize]
-            ^ t[5][((lo >> 16) & 0xFF) as usize]
-            ^ t[4][(lo >> 24) as usize]
-            ^ t[3][b[4] as usize]
-            ^ t[2][b[5] as usize]
-            ^ t[1][b[6] as usize]
-            ^ t[0][b[7] as usize];
-    }
-    for &b in chunks.remainder() {
-        c = t[0][((c ^ b as u32) & 0xFF) as usize] ^ (c >> 8);
-    }
-    !c
+    crc32fast::hash(data)
 }
 
 /// MS-DOS date of 1980-01-01 (year 0 = 1980, month 1, day 1), time 00:00.
@@ -212,15 +168,23 @@ mod tests {
         assert_eq!(crc32(b""), 0);
     }
 
-    /// Slicing-by-8 equals the byte-wise definition at every length and
-    /// alignment (the tail of 0-7 bytes included).
+    /// The byte-wise definition (one shift-and-xor per bit) at every length
+    /// and alignment: the folded loop and its 0-63 byte tail.
     #[test]
-    fn crc32_by_eight_equals_the_bytewise_definition() {
-        let bytewise =
-            |d: &[u8]| !d.iter().fold(!0u32, |c, &b| CRC_TABLES[0][((c ^ b as u32) & 0xFF) as usize] ^ (c >> 8));
+    fn crc32_equals_the_bytewise_definition() {
+        let bytewise = |d: &[u8]| {
+            let mut c = !0u32;
+            for &b in d {
+                c ^= b as u32;
+                for _ in 0..8 {
+                    c = if c & 1 != 0 { 0xEDB8_8320 ^ (c >> 1) } else { c >> 1 };
+                }
+            }
+            !c
+        };
         let data: Vec<u8> = (0u32..1000).map(|i| (i.wrapping_mul(2_654_435_761) >> 13) as u8).collect();
         for start in 0..9 {
-            for len in [0, 1, 7, 8, 9, 15, 16, 17, 100, 991 - start] {
+            for len in [0, 1, 7, 8, 9, 15, 16, 17, 63, 64, 65, 100, 991 - start] {
                 let d = &data[start..start + len];
                 assert_eq!(crc32(d), bytewise(d), "start {start} len {len}");
             }

@@ -727,12 +727,140 @@ impl ser::SerializeSeq for SeqSer {
     type Ok = Node;
     type Error = ExportError;
     fn serialize_element<T: Serialize + ?Sized>(&mut self, value: &T) -> Result<(), ExportError> {
+        // While the sequence is all numbers, a number goes straight into
+        // the flat vector ([`RealSer`]: no `Node` built and matched per
+        // sample of a long history); anything else takes the general path.
+        if let SeqSer::Reals(xs) = self {
+            if let Ok(x) = value.serialize(RealSer) {
+                xs.push(x);
+                return Ok(());
+            }
+        }
         let n = value.serialize(NodeSer)?;
         self.push(n);
         Ok(())
     }
     fn end(self) -> Result<Node, ExportError> {
         Ok(self.node())
+    }
+}
+
+/// A value that is not a number, for [`RealSer`] (no message: the value
+/// is then serialized again by [`NodeSer`], whose errors are the real ones).
+#[derive(Debug)]
+struct NotReal;
+
+impl std::fmt::Display for NotReal {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("not a number")
+    }
+}
+
+impl std::error::Error for NotReal {}
+
+impl ser::Error for NotReal {
+    fn custom<T: std::fmt::Display>(_: T) -> Self {
+        NotReal
+    }
+}
+
+/// The number a value is, exactly when [`NodeSer`] makes it a
+/// `Node::Num` (numbers and bools, through `Some` and newtypes other than
+/// [`C64`]); `Err(NotReal)` for everything else.
+struct RealSer;
+
+macro_rules! real_from {
+    ($($m:ident: $t:ty),*) => {$(
+        fn $m(self, v: $t) -> Result<f64, NotReal> {
+            Ok(v as f64)
+        }
+    )*};
+}
+
+macro_rules! not_real {
+    ($($m:ident($($a:ty),*)),*) => {$(
+        fn $m(self, $(_: $a),*) -> Result<f64, NotReal> {
+            Err(NotReal)
+        }
+    )*};
+}
+
+impl ser::Serializer for RealSer {
+    type Ok = f64;
+    type Error = NotReal;
+    type SerializeSeq = ser::Impossible<f64, NotReal>;
+    type SerializeTuple = ser::Impossible<f64, NotReal>;
+    type SerializeTupleStruct = ser::Impossible<f64, NotReal>;
+    type SerializeTupleVariant = ser::Impossible<f64, NotReal>;
+    type SerializeMap = ser::Impossible<f64, NotReal>;
+    type SerializeStruct = ser::Impossible<f64, NotReal>;
+    type SerializeStructVariant = ser::Impossible<f64, NotReal>;
+
+    real_from!(serialize_i8: i8, serialize_i16: i16, serialize_i32: i32, serialize_i64: i64, serialize_u8: u8,
+        serialize_u16: u16, serialize_u32: u32, serialize_u64: u64, serialize_f32: f32, serialize_f64: f64);
+    not_real!(
+        serialize_char(char),
+        serialize_str(&str),
+        serialize_bytes(&[u8]),
+        serialize_none(),
+        serialize_unit(),
+        serialize_unit_struct(&'static str),
+        serialize_unit_variant(&'static str, u32, &'static str)
+    );
+
+    fn serialize_bool(self, v: bool) -> Result<f64, NotReal> {
+        Ok(if v { 1.0 } else { 0.0 })
+    }
+    fn serialize_some<T: Serialize + ?Sized>(self, value: &T) -> Result<f64, NotReal> {
+        value.serialize(self)
+    }
+    fn serialize_newtype_struct<T: Serialize + ?Sized>(self, name: &'static str, value: &T) -> Result<f64, NotReal> {
+        if name == COMPLEX {
+            return Err(NotReal);
+        }
+        value.serialize(self)
+    }
+    fn serialize_newtype_variant<T: Serialize + ?Sized>(
+        self,
+        _: &'static str,
+        _: u32,
+        _: &'static str,
+        _: &T,
+    ) -> Result<f64, NotReal> {
+        Err(NotReal)
+    }
+    fn serialize_seq(self, _: Option<usize>) -> Result<Self::SerializeSeq, NotReal> {
+        Err(NotReal)
+    }
+    fn serialize_tuple(self, _: usize) -> Result<Self::SerializeTuple, NotReal> {
+        Err(NotReal)
+    }
+    fn serialize_tuple_struct(self, _: &'static str, _: usize) -> Result<Self::SerializeTupleStruct, NotReal> {
+        Err(NotReal)
+    }
+    fn serialize_tuple_variant(
+        self,
+        _: &'static str,
+        _: u32,
+        _: &'static str,
+        _: usize,
+    ) -> Result<Self::SerializeTupleVariant, NotReal> {
+        Err(NotReal)
+    }
+    fn serialize_map(self, _: Option<usize>) -> Result<Self::SerializeMap, NotReal> {
+        Err(NotReal)
+    }
+    fn serialize_struct(self, _: &'static str, _: usize) -> Result<Self::SerializeStruct, NotReal> {
+        Err(NotReal)
+    }
+    fn serialize_struct_variant(
+        self,
+        _: &'static str,
+        _: u32,
+        _: &'static str,
+        _: usize,
+    ) -> Result<Self::SerializeStructVariant, NotReal> {
+        Err(NotReal)
     }
 }
 
