@@ -30,13 +30,27 @@ fn advances(bold_face: bool) -> &'static [Option<f32>] {
     static REGULAR: OnceLock<Vec<Option<f32>>> = OnceLock::new();
     static BOLD: OnceLock<Vec<Option<f32>>> = OnceLock::new();
     let (cell, bytes) = if bold_face { (&BOLD, bold()) } else { (&REGULAR, regular()) };
-    cell.get_or_init(|| {
-        let Ok(font) = FontRef::new(bytes) else { return Vec::new() };
-        let map = font.charmap();
-        let metrics = font.glyph_metrics(Size::new(1.0), LocationRef::default());
-        (0..0x2400u32).map(|c| map.map(c).and_then(|g| metrics.advance_width(g))).collect()
-    })
+    cell.get_or_init(|| advance_table(bytes))
 }
+
+/// The table of [`advances`] from the font's own list of mapped code points
+/// (a few thousand entries walked once: looking up each of the 9,216 code
+/// points was about 3M instructions, a tenth of `rail stability` on one coach).
+fn advance_table(bytes: &[u8]) -> Vec<Option<f32>> {
+    let Ok(font) = FontRef::new(bytes) else { return Vec::new() };
+    let metrics = font.glyph_metrics(Size::new(1.0), LocationRef::default());
+    let mut table = vec![None; TABLE_END as usize];
+    for (c, g) in font.charmap().mappings() {
+        if c < TABLE_END {
+            table[c as usize] = metrics.advance_width(g);
+        }
+    }
+    table
+}
+
+/// The code points with a tabulated advance: Latin, Greek, the general
+/// punctuation, letterlike symbols, arrows and mathematical operators.
+const TABLE_END: u32 = 0x2400;
 
 /// Width [px] of `text` set in DejaVu Sans at `size` px (sum of the
 /// advances, no kerning: an upper bound within a few per cent). Characters
@@ -60,5 +74,20 @@ mod tests {
         assert!((text_width("M M", 10.0, false) - (2.0 * 1767.0 + 651.0) / 2048.0 * 10.0).abs() < 1e-3);
         assert!(text_width("M", 10.0, true) > text_width("M", 10.0, false));
         assert!(!regular().is_empty() && !bold().is_empty());
+    }
+
+    /// The table from the font's mappings equals a lookup of every code
+    /// point through the character map, for both faces.
+    #[test]
+    fn the_table_is_every_code_points_lookup() {
+        for bytes in [regular(), bold()] {
+            let font = FontRef::new(bytes).expect("font");
+            let (map, metrics) = (font.charmap(), font.glyph_metrics(Size::new(1.0), LocationRef::default()));
+            let looked_up: Vec<Option<f32>> =
+                (0..TABLE_END).map(|c| map.map(c).and_then(|g| metrics.advance_width(g))).collect();
+            let table = advance_table(bytes);
+            assert_eq!(table, looked_up);
+            assert!(table.iter().filter(|a| a.is_some()).count() > 2000);
+        }
     }
 }
