@@ -312,6 +312,13 @@ impl TrackRecord {
         self.harmonics.iter().map(|&(m, c)| (m as f64 / l, c)).collect()
     }
 
+    /// The harmonics as `(m, c_m)`: index on the record's Fourier grid
+    /// (wavenumber `m / period`, `e^{2 pi i m / samples}` per sample) and
+    /// complex amplitude [m], so that `r(s) = Re sum c_m e^{2 pi i m s / L}`.
+    pub fn harmonic_indices(&self) -> &[(usize, Complex64)] {
+        &self.harmonics
+    }
+
     /// The variance of each harmonic's cell, `sigma_m^2` [m^2], in the order
     /// of [`Self::harmonics`] (the expected `|c_m|^2 / 2`).
     pub fn cell_variances(&self) -> &[f64] {
@@ -394,6 +401,17 @@ pub struct WheelsetInputs {
     pub du: Vec<Vec<f64>>,
 }
 
+/// The inputs a record drives, as `(input index, distance behind the
+/// leading input [m])`: the alignment inputs (and inputs of no stated
+/// channel); the others (gauge, vertical profile, cross-level) stay zero
+/// in [`WheelsetInputs`].
+pub fn driven_inputs(geometry: &InputGeometry) -> Vec<(usize, f64)> {
+    (0..geometry.behind.len())
+        .filter(|&i| geometry.channels.get(i).is_none_or(|c| *c == crate::model::TrackChannel::Alignment))
+        .map(|i| (i, geometry.behind[i]))
+        .collect()
+}
+
 impl WheelsetInputs {
     /// The track record delayed at each alignment input by its lag (the
     /// input geometry of `response`), sampled at `h = record step / v` for
@@ -410,17 +428,15 @@ impl WheelsetInputs {
         if !(speed_m_s.is_finite() && speed_m_s > 0.0) {
             return Err(SynthesisError::Spec(format!("speed {speed_m_s} m/s: expected a finite speed > 0")));
         }
-        let mut u = Vec::with_capacity(geometry.behind.len());
-        let mut du = Vec::with_capacity(geometry.behind.len());
-        for (i, d) in geometry.behind.iter().enumerate() {
-            if geometry.channels.get(i).is_some_and(|c| *c != crate::model::TrackChannel::Alignment) {
-                u.push(vec![0.0; count]);
-                du.push(vec![0.0; count]);
-                continue;
-            }
+        let n = geometry.behind.len();
+        let (mut u, mut du) = (vec![Vec::new(); n], vec![Vec::new(); n]);
+        for (i, d) in driven_inputs(geometry) {
             let (r, slope) = record.sample(-d, count)?;
-            u.push(r);
-            du.push(slope.into_iter().map(|s| s * speed_m_s).collect());
+            u[i] = r;
+            du[i] = slope.into_iter().map(|s| s * speed_m_s).collect();
+        }
+        for x in u.iter_mut().chain(du.iter_mut()).filter(|x| x.is_empty()) {
+            *x = vec![0.0; count];
         }
         Ok(WheelsetInputs {
             names: geometry.names.clone(),

@@ -332,6 +332,99 @@ where
     }
 }
 
+/// The largest `cond_1(V)` of `Phi`'s eigenvectors for which
+/// [`periodic_state_from_harmonics`] is used: its error grows as about
+/// `cond_1(V) eps`, so 1e6 keeps it below 1e-9 of the state (tested against
+/// the time-domain solve); above it the time-domain solve, whose accuracy
+/// does not depend on the eigenvectors, is taken.
+pub const SPECTRAL_MAX_CONDITION: f64 = 1e6;
+
+/// The periodic steady state at sample 0 for inputs that are sums of the
+/// harmonics of one record, without stepping through a period.
+///
+/// Input `i` is `u_i[k] = Re sum_m a_mi z_m^k` with `z_m = e^{2 pi i m / P}`
+/// (`P` samples per period) and `a_mi = c_m e^{-2 pi i m d_i / L}` (the record
+/// `r(s) = Re sum c_m e^{2 pi i m s / L}` seen `d_i` behind the leading
+/// input, `L` the period), as [`crate::inputs::synthesis::TrackRecord::sample`]
+/// gives it; `inputs` lists `(column of Gamma, d_i)` of the driven inputs
+/// (the others are zero). The periodic solution of `x_{k+1} = Phi x_k +
+/// Gamma_0 u_k + Gamma_1 u_{k+1}` is then `x_k = Re sum_m X_m z_m^k` with
+/// `(z_m I - Phi) X_m = (Gamma_0 + z_m Gamma_1) a_m`, and with `Phi = V
+/// diag(mu) V^-1`,
+///
+/// ```text
+/// x_0 = Re V sum_m diag(1 / (z_m - mu_j)) V^-1 (Gamma_0 + z_m Gamma_1) a_m
+/// ```
+///
+/// the same state as [`Stepper::periodic_state`]'s `(I - Phi^P)^-1 x_P` in
+/// exact arithmetic, for a few operations per harmonic instead of a pass
+/// over the period. `None` when `Phi` has no well-conditioned eigenvector
+/// basis (`cond_1(V)` above [`SPECTRAL_MAX_CONDITION`], or the decomposition
+/// fails) or a mode is not strictly inside the unit circle: the caller then
+/// takes the time-domain solve.
+pub fn periodic_state_from_harmonics(
+    disc: &Discrete,
+    harmonics: &[(usize, num_complex::Complex64)],
+    samples: usize,
+    period_m: f64,
+    inputs: &[(usize, f64)],
+) -> Option<Vec<f64>> {
+    use crate::linalg::eigen::{decompose, EigenOptions};
+    use num_complex::Complex64;
+    use std::f64::consts::TAU;
+    let ns = disc.phi.nrows();
+    let opts = EigenOptions { max_condition: SPECTRAL_MAX_CONDITION, ..EigenOptions::default() };
+    let d = decompose(&disc.phi, &opts).ok()?;
+    if samples == 0 || !d.values.iter().all(|mu| mu.norm() < 1.0) {
+        return None;
+    }
+    // V^-1 Gamma_0 and V^-1 Gamma_1 on the driven inputs' columns.
+    let project = |g: &DMatrix<f64>, col: usize| -> Vec<Complex64> {
+        (0..ns).map(|j| (0..ns).map(|l| d.inverse[(j, l)] * g[(l, col)]).sum()).collect()
+    };
+    let g0: Vec<Vec<Complex64>> = inputs.iter().map(|&(c, _)| project(&disc.gamma0, c)).collect();
+    let g1: Vec<Vec<Complex64>> = inputs.iter().map(|&(c, _)| project(&disc.gamma1, c)).collect();
+    // The phase factors `z_m` and `e^{-2 pi i m d_i / L}` of consecutive
+    // harmonics by one rotation each, from an exact `cis` every 32
+    // harmonics (the rotation's round-off stays below 1e-14 in between):
+    // five `sincos` per harmonic were two thirds of this loop.
+    let angles: Vec<f64> =
+        std::iter::once(TAU / samples as f64).chain(inputs.iter().map(|&(_, d)| -TAU * d / period_m)).collect();
+    let steps: Vec<Complex64> = angles.iter().map(|&a| Complex64::cis(a)).collect();
+    let mut phase = vec![Complex64::new(0.0, 0.0); angles.len()];
+    let mut last: Option<usize> = None;
+    let mut since_exact = 0;
+    let mut acc = vec![Complex64::new(0.0, 0.0); ns];
+    let mut b = vec![Complex64::new(0.0, 0.0); ns];
+    for &(m, c) in harmonics {
+        if last == Some(m.wrapping_sub(1)) && since_exact < 32 {
+            phase.iter_mut().zip(&steps).for_each(|(p, s)| *p *= s);
+            since_exact += 1;
+        } else {
+            // `m mod P` keeps the angle of z_m small; the inputs' angles are exact multiples.
+            phase[0] = Complex64::cis(angles[0] * (m % samples) as f64);
+            phase.iter_mut().zip(&angles).skip(1).for_each(|(p, a)| *p = Complex64::cis(a * m as f64));
+            since_exact = 0;
+        }
+        last = Some(m);
+        let z = phase[0];
+        // b = V^-1 (Gamma_0 + z Gamma_1) a_m, input by input.
+        b.iter_mut().for_each(|x| *x = Complex64::new(0.0, 0.0));
+        for ((rot, p0), p1) in phase[1..].iter().zip(&g0).zip(&g1) {
+            let a0 = c * rot;
+            let a1 = z * a0;
+            for ((bj, q0), q1) in b.iter_mut().zip(p0).zip(p1) {
+                *bj += q0 * a0 + q1 * a1;
+            }
+        }
+        for ((aj, bj), mu) in acc.iter_mut().zip(&b).zip(&d.values) {
+            *aj += bj / (z - mu);
+        }
+    }
+    let x0: Vec<f64> = (0..ns).map(|l| (0..ns).map(|j| d.vectors[(l, j)] * acc[j]).sum::<Complex64>().re).collect();
+    x0.iter().all(|x| x.is_finite()).then_some(x0)
+}
+
 /// `x_0 = (I - Phi^P)^-1 x_P` (outside the generic impl, whose allocator
 /// bounds would otherwise steer the inference of these dynamic types).
 fn solve_periodic(phi_p: DMatrix<f64>, rhs: DVector<f64>) -> Result<Vec<f64>, SimulationError> {

@@ -12,9 +12,11 @@
 //!
 //! A synthesized record is periodic ([`crate::inputs::synthesis`]), and so
 //! is the input at every wheelset. The simulation starts by default in the
-//! exact periodic steady state of the discrete system,
-//! `x_0 = (I - Phi^P)^-1 x_P`, `x_P` the state reached after one period `P`
-//! from rest ([`linear::Stepper::periodic_state`]): there is no transient
+//! exact periodic steady state of the discrete system, from the record's
+//! harmonics ([`linear::periodic_state_from_harmonics`]) or, when `Phi`'s
+//! eigenvectors are ill-conditioned, as `x_0 = (I - Phi^P)^-1 x_P`, `x_P`
+//! the state reached after one period `P` from rest
+//! ([`linear::Stepper::periodic_state`]): there is no transient
 //! to discard, even for the coach's bogie-roll mode with zeta = 2e-5, whose
 //! transient would outlast any practical record. The time average of a
 //! squared output over one period is then exactly the sum over the
@@ -194,7 +196,7 @@ where
     let inputs = WheelsetInputs::new(req.record, geometry, v, steps.max(period + 1))?;
     let (x0, start, note) = match req.start {
         Start::Rest => (vec![0.0; ss.nstate()], Start::Rest, None),
-        Start::Periodic => match stepper.periodic_state(&inputs.u, &inputs.du, period) {
+        Start::Periodic => match periodic_state(&stepper, &disc, req.record, geometry, &inputs, period) {
             Ok(x) => (x, Start::Periodic, None),
             Err(SimulationError::NoPeriodicState(m)) => {
                 (vec![0.0; ss.nstate()], Start::Rest, Some(format!("started at rest: {m}")))
@@ -207,6 +209,30 @@ where
     stepper.run(&x0, &inputs.u, &inputs.du, steps, Some(&mut out))?;
     let data = (0..nc).map(|c| (0..steps).map(|k| out[k * nc + c]).collect()).collect();
     Ok(TimeHistory { speed_m_s: v, step_s: h, channels: map.channels, data, inputs, start, note })
+}
+
+/// The periodic steady state at sample 0 (the record's period is the
+/// inputs' period): from the record's harmonics
+/// ([`linear::periodic_state_from_harmonics`]) when `Phi` has a
+/// well-conditioned eigenvector basis, else by the time-domain solve over
+/// one period ([`linear::Stepper::periodic_state`]).
+fn periodic_state<S: Dim, I: Dim>(
+    stepper: &Stepper<S, I>,
+    disc: &discretize::Discrete,
+    record: &TrackRecord,
+    geometry: &InputGeometry,
+    inputs: &WheelsetInputs,
+    period: usize,
+) -> Result<Vec<f64>, SimulationError>
+where
+    DefaultAllocator: Allocator<S, S>,
+{
+    let driven = crate::inputs::synthesis::driven_inputs(geometry);
+    let harmonics = record.harmonic_indices();
+    match linear::periodic_state_from_harmonics(disc, harmonics, record.samples, record.period_m(), &driven) {
+        Some(x) => Ok(x),
+        None => stepper.periodic_state(&inputs.u, &inputs.du, period),
+    }
 }
 
 #[cfg(test)]
@@ -287,6 +313,64 @@ mod tests {
             assert!((a - b).abs() <= 1e-12 * b.abs().max(1e-3));
         }
         assert!(simulate_linear_with(&sys, &geo, &req, Const::<30>, Const::<4>).is_err());
+    }
+
+    /// The periodic state from the record's harmonics equals the
+    /// time-domain solve `(I - Phi^P)^-1 x_P` over one period (the coach at
+    /// 60 km/h, below its critical speed; 16384 samples of 16.7 mm,
+    /// 0.02-0.5 cycles/m: 133 harmonics). Both are exact in exact
+    /// arithmetic; 1e-9 of the state's size bounds their round-off
+    /// (measured: 1.0e-11); a wrong sign of the lag showed as 1.4 and a
+    /// `Gamma_1` term without its `z_m` as 2e-3 of it (both tried). A `Phi`
+    /// with a mode on the unit
+    /// circle has no such state: `None`, so the caller solves in time.
+    #[test]
+    fn periodic_state_from_harmonics_equals_the_time_domain_solve() {
+        let (asm, p) = coach();
+        let v = 60.0 / 3.6;
+        let sys = asm.system_at(&p, v).expect("mats");
+        let geo = InputGeometry::from_model(&asm.model, &p).expect("geometry");
+        let spectrum = TrackSpectrum::by_name("erri-high-alignment").expect("spectrum");
+        let step = v * 1e-3;
+        let spec = SynthesisSpec {
+            band: (0.02, 0.5),
+            length_m: 16384.0 * step,
+            step_m: step,
+            amplitudes: Amplitudes::Deterministic,
+            seed: 11,
+        };
+        let record = TrackRecord::synthesize(&spectrum, &spec).expect("record");
+        let period = record.samples;
+        let ss = Plant::from_system(&sys).expect("plant");
+        let disc = first_order_hold(&ss, 1e-3).expect("disc");
+        let outputs = vec![Output::parse(&asm.model, &p, "c.y").expect("out")];
+        let map = OutputMap::new(&outputs, &ss).expect("map");
+        let stepper = Stepper::new(&disc, &map, Dyn(34), Dyn(4)).expect("stepper");
+        let inputs = WheelsetInputs::new(&record, &geo, v, period + 1).expect("inputs");
+        let time = stepper.periodic_state(&inputs.u, &inputs.du, period).expect("time domain");
+        let driven = crate::inputs::synthesis::driven_inputs(&geo);
+        assert_eq!(driven.len(), 4);
+        assert!(record.harmonic_indices().len() > 120);
+        let spectral = linear::periodic_state_from_harmonics(
+            &disc,
+            record.harmonic_indices(),
+            record.samples,
+            record.period_m(),
+            &driven,
+        )
+        .expect("a well-conditioned basis");
+        let size = time.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+        let err = time.iter().zip(&spectral).fold(0.0f64, |a, (x, y)| a.max((x - y).abs()));
+        assert!(size > 1e-3 && err <= 1e-9 * size, "max difference {err:e} of a state of size {size:e}");
+        let neutral = discretize::Discrete { phi: nalgebra::DMatrix::identity(34, 34), ..disc };
+        assert!(linear::periodic_state_from_harmonics(
+            &neutral,
+            record.harmonic_indices(),
+            record.samples,
+            record.period_m(),
+            &driven
+        )
+        .is_none());
     }
 }
 
