@@ -700,21 +700,38 @@ impl Plot {
                 && (self.x_scale == Scale::Linear || p.0 > 0.0)
                 && (self.y_scale == Scale::Linear || p.1 > 0.0)
         };
-        let xs = ranged().flat_map(|s| s.points.iter().filter(|p| visible(p)).map(|p| p.0));
-        let xr = match self.x_range {
-            Some(r) => r,
-            None => finite_range(
-                xs.chain(self.rules.iter().filter(|r| r.along == Along::X).map(|r| r.at))
-                    .chain(self.x_include.iter().copied()),
-                self.x_scale,
-            )
-            .ok_or_else(no_data)?,
-        };
-        let in_x = |x: f64| x >= xr.0.min(xr.1) && x <= xr.0.max(xr.1);
-        let ys = ranged().flat_map(|s| s.points.iter().filter(|p| visible(p) && in_x(p.0)).map(|p| p.1));
-        let yr = match self.y_range {
-            Some(r) => r,
-            None => finite_range(ys, self.y_scale).ok_or_else(no_data)?,
+        let (xr, yr) = match self.x_range {
+            Some(xr) => {
+                let in_x = |x: f64| x >= xr.0.min(xr.1) && x <= xr.0.max(xr.1);
+                let ys = ranged().flat_map(|s| s.points.iter().filter(|p| visible(p) && in_x(p.0)).map(|p| p.1));
+                let yr = match self.y_range {
+                    Some(r) => r,
+                    None => finite_range(ys, self.y_scale).ok_or_else(no_data)?,
+                };
+                (xr, yr)
+            }
+            // The x range spans every visible point, so each is inside it and
+            // one pass gives both ranges (a long history is read once).
+            None => {
+                let (mut lo, mut hi) = ((f64::INFINITY, f64::INFINITY), (f64::NEG_INFINITY, f64::NEG_INFINITY));
+                for p in ranged().flat_map(|s| s.points.iter()).filter(|p| visible(p)) {
+                    (lo.0, hi.0) = (lo.0.min(p.0), hi.0.max(p.0));
+                    (lo.1, hi.1) = (lo.1.min(p.1), hi.1.max(p.1));
+                }
+                let extra = self.rules.iter().filter(|r| r.along == Along::X).map(|r| r.at);
+                let xs = [lo.0, hi.0]
+                    .into_iter()
+                    .filter(|_| lo.0 <= hi.0)
+                    .chain(extra)
+                    .chain(self.x_include.iter().copied());
+                let xr = finite_range(xs, self.x_scale).ok_or_else(no_data)?;
+                let yr = match self.y_range {
+                    Some(r) => r,
+                    None => finite_range([lo.1, hi.1].into_iter().filter(|_| lo.1 <= hi.1), self.y_scale)
+                        .ok_or_else(no_data)?,
+                };
+                (xr, yr)
+            }
         };
         if ranged().all(|s| !s.points.iter().any(visible)) {
             return Err(no_data());
@@ -1322,6 +1339,25 @@ mod tests {
         let (lines, size) = fit_title(t, 876.0);
         assert!(lines.iter().all(|l| text_width(l, size, true) <= 876.0));
         assert_eq!(lines.join(" "), t);
+    }
+
+    /// The axes reach every visible point of the ranged series and no
+    /// further than the tick rounding needs, in x and y, whether the x
+    /// range is free or fixed (then y covers the points inside it only);
+    /// a point that cannot be drawn (NaN) sets no range.
+    #[test]
+    fn axes_span_the_visible_points() {
+        let pts: Vec<(f64, f64)> =
+            (0..=100).map(|k| (k as f64 * 0.1, (k as f64 * 0.3).sin() * 0.7 + 0.5)).chain([(f64::NAN, 9.0)]).collect();
+        let (ylo, yhi) = (-0.2, 1.2);
+        let plot = Plot::new("p", "x", "y").with(Series::line("s", pts.clone()));
+        let (x, y) = plot.axes().expect("axes");
+        assert!(x.lo <= 0.0 && x.hi >= 10.0 && x.hi - x.lo <= 12.0, "x {} .. {}", x.lo, x.hi);
+        assert!(y.lo <= ylo && y.hi >= yhi && y.hi - y.lo <= 2.0 * (yhi - ylo), "y {} .. {}", y.lo, y.hi);
+        let (x, y) = plot.x_range(0.0, 0.5).axes().expect("axes");
+        // sin(0.3 k) * 0.7 + 0.5 for x <= 0.5 (k <= 5): 0.5 at k = 0 to 1.198 at k = 5.
+        assert!(x.lo == 0.0 && x.hi == 0.5);
+        assert!(y.lo <= 0.5 && y.lo >= 0.0 && y.hi >= 1.19 && y.hi <= 1.5, "y {} .. {}", y.lo, y.hi);
     }
 
     /// A 45,000-sample record with one spike: the drawn line keeps the
