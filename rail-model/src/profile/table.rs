@@ -113,7 +113,7 @@ impl Default for TableOptions {
 /// One possible contact of one wheel (SI units; frames of
 /// [`super::geometry`]: track `Y` right, `Z` down from the plane of the
 /// tops of rail).
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TableContact {
     /// Contact point on the wheel profile, `u` [m] (side-local, field side +).
     pub wheel_u_m: f64,

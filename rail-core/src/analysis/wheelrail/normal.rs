@@ -60,7 +60,7 @@
 //! wheelset without its own roll and vertical DOFs cannot follow).
 
 /// One contact for the normal problem.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct NormalContact {
     /// `0` left, `1` right.
     pub side: usize,
@@ -116,7 +116,8 @@ impl NormalContact {
         self.force_with(n, self.angle_rad.sin_cos())
     }
 
-    fn force_with(&self, n: f64, (s, c): (f64, f64)) -> (f64, f64) {
+    /// [`NormalContact::force`] with the angle's `(sin, cos)` given.
+    pub fn force_with(&self, n: f64, (s, c): (f64, f64)) -> (f64, f64) {
         let sg = self.sign();
         let t = self.creep_y_n + self.creep_ratio * n;
         (-sg * n * s + t * c, -n * c - sg * t * s)
@@ -143,42 +144,78 @@ impl Default for NormalOptions {
     }
 }
 
+/// The most contacts one normal problem has: the contact table's two per
+/// wheel (rail-model `profile::table`).
+pub const MAX_CONTACTS: usize = 4;
+
 /// The solution of the normal problem.
 #[derive(Clone, Debug, PartialEq)]
 pub struct NormalSolution {
-    /// Normal force of each contact [N], in the order given.
-    pub normal_n: Vec<f64>,
+    /// Normal force of each contact [N], in the order given (the first
+    /// `len` entries).
+    normal: [f64; MAX_CONTACTS],
+    len: usize,
     /// The approach of each wheel `[left, right]` [m].
     pub approach_m: [f64; 2],
     /// A wheel lifted off its rail (`[left, right]`).
     pub lifted: [bool; 2],
 }
 
-/// Solves the normal problem (module docs) for the load `w` [N] (> 0).
+impl NormalSolution {
+    /// Normal force of each contact [N], in the order given.
+    pub fn normal_n(&self) -> &[f64] {
+        &self.normal[..self.len]
+    }
+}
+
+/// Solves the normal problem (module docs) for the load `w` [N] (> 0), at
+/// most [`MAX_CONTACTS`] contacts.
 pub fn solve(contacts: &[NormalContact], w: f64, opts: NormalOptions) -> NormalSolution {
-    // The contact angles are fixed during the solve: their sines and cosines once.
-    let trig: Vec<(f64, f64)> = contacts.iter().map(|c| c.angle_rad.sin_cos()).collect();
-    // Start: each wheel carrying W/2 on its first contact.
+    assert!(contacts.len() <= MAX_CONTACTS, "{} contacts: at most {MAX_CONTACTS}", contacts.len());
+    let mut trig = [(0.0, 0.0); MAX_CONTACTS];
+    for (t, c) in trig.iter_mut().zip(contacts) {
+        *t = c.angle_rad.sin_cos();
+    }
+    solve_with(contacts, &trig[..contacts.len()], w, opts, None)
+}
+
+/// [`solve`] with the contact angles' `(sin, cos)` given (the caller has
+/// them) and Newton's method started from the approaches `start` where
+/// both are positive (a nearby solution: the first normal problem's for the
+/// second of the same evaluation, `profile`), else from each wheel carrying
+/// `W/2` on its first contact. Either start converges to the same tolerance
+/// (`1e-10 W` on both equations), so the result is the same to that.
+pub fn solve_with(
+    contacts: &[NormalContact],
+    trig: &[(f64, f64)],
+    w: f64,
+    opts: NormalOptions,
+    start: Option<[f64; 2]>,
+) -> NormalSolution {
+    assert!(contacts.len() <= MAX_CONTACTS && trig.len() == contacts.len(), "{} contacts", contacts.len());
     let mut d = [0.0f64; 2];
-    for (s, ds) in d.iter_mut().enumerate() {
-        if let Some(c) =
-            contacts.iter().find(|c| c.side == s && c.gap_m == 0.0).or(contacts.iter().find(|c| c.side == s))
-        {
-            let cs = c.angle_rad.cos().max(1e-3);
-            *ds = c.gap_m + c.approach1 * (0.5 * w / cs).powf(2.0 / 3.0) / cs;
+    match start {
+        Some(s) if s[0] > 0.0 && s[1] > 0.0 => d = s,
+        _ => {
+            // Each wheel carrying W/2 on its first contact.
+            for (s, ds) in d.iter_mut().enumerate() {
+                if let Some(c) =
+                    contacts.iter().find(|c| c.side == s && c.gap_m == 0.0).or(contacts.iter().find(|c| c.side == s))
+                {
+                    let cs = c.angle_rad.cos().max(1e-3);
+                    *ds = c.gap_m + c.approach1 * (0.5 * w / cs).powf(2.0 / 3.0) / cs;
+                }
+            }
         }
     }
-    let side_vertical = |s: usize, d: f64| side_vertical(contacts, &trig, s, d);
-    let roll_moment = |d: [f64; 2]| roll_moment(contacts, &trig, d);
+    let side_vertical = |s: usize, d: f64| side_vertical(contacts, trig, s, d);
     let mut lifted = [false; 2];
     for _ in 0..30 {
         if opts.load_transfer && d.iter().any(|x| *x < 0.0) {
-            return solve_bracketed(contacts, &trig, w);
+            return solve_bracketed(contacts, trig, w);
         }
         if opts.load_transfer {
-            let (vl, dvl) = side_vertical(0, d[0]);
-            let (vr, dvr) = side_vertical(1, d[1]);
-            let (m, dm) = roll_moment(d);
+            let ([vl, vr], [dvl, dvr], m, dm) = balance(contacts, trig, d);
             let r = [vl + vr - w, m];
             if r[0].abs() <= 1e-10 * w && r[1].abs() <= 1e-10 * w {
                 break;
@@ -216,15 +253,37 @@ pub fn solve(contacts: &[NormalContact], w: f64, opts: NormalOptions) -> NormalS
         }
     }
     if opts.load_transfer && d.iter().any(|x| *x < 0.0) {
-        return solve_bracketed(contacts, &trig, w);
+        return solve_bracketed(contacts, trig, w);
     }
-    solution(contacts, &trig, d, lifted)
+    solution(contacts, trig, d, lifted)
 }
 
 /// The solution at the approaches `d`.
 fn solution(contacts: &[NormalContact], trig: &[(f64, f64)], d: [f64; 2], lifted: [bool; 2]) -> NormalSolution {
-    let normal_n = contacts.iter().zip(trig).map(|(c, &(_, cs))| c.normal_with(d[c.side], cs).0).collect();
-    NormalSolution { normal_n, approach_m: d, lifted }
+    let mut normal = [0.0; MAX_CONTACTS];
+    for ((n, c), &(_, cs)) in normal.iter_mut().zip(contacts).zip(trig) {
+        *n = c.normal_with(d[c.side], cs).0;
+    }
+    NormalSolution { normal, len: contacts.len(), approach_m: d, lifted }
+}
+
+/// Both equations at the approaches `d` in one pass over the contacts:
+/// each wheel's upward force and its slope ([`side_vertical`]), the roll
+/// moment and its slopes ([`roll_moment`]), with the same operations in
+/// the same order as those two.
+fn balance(contacts: &[NormalContact], trig: &[(f64, f64)], d: [f64; 2]) -> ([f64; 2], [f64; 2], f64, [f64; 2]) {
+    let (mut v, mut dv, mut m, mut dm) = ([0.0; 2], [0.0; 2], 0.0, [0.0; 2]);
+    for (c, &(sn, cs)) in contacts.iter().zip(trig) {
+        let s = c.side;
+        let (n, dn) = c.normal_with(d[s], cs);
+        v[s] += n * cs + c.sign() * (c.creep_y_n + c.creep_ratio * n) * sn;
+        dv[s] += dn * (cs + c.sign() * c.creep_ratio * sn);
+        let (fy, fz) = c.force_with(n, (sn, cs));
+        m += c.lever_y_m * fz - c.lever_z_m * fy;
+        let (dfy, dfz) = c.force_slope((sn, cs));
+        dm[s] += dn * (c.lever_y_m * dfz - c.lever_z_m * dfy);
+    }
+    (v, dv, m, dm)
 }
 
 /// The roll moment about the axle centre at the approaches `d` and its
@@ -379,7 +438,7 @@ mod tests {
         let c = [contact(0, 0.0, 0.05, -0.75), contact(1, 0.0, 0.05, 0.75)];
         for load_transfer in [false, true] {
             let s = solve(&c, 120e3, NormalOptions { load_transfer });
-            for n in &s.normal_n {
+            for n in s.normal_n() {
                 assert!((n * 0.05f64.cos() - 60e3).abs() < 1e-5, "{s:?}");
             }
         }
@@ -394,7 +453,7 @@ mod tests {
         let w = 120e3;
         let s = solve(&c, w, NormalOptions::default());
         let (mut fz, mut mx) = (0.0, 0.0);
-        for (k, n) in s.normal_n.iter().enumerate() {
+        for (k, n) in s.normal_n().iter().enumerate() {
             let (fy, f) = c[k].force(*n);
             fz += f;
             mx += c[k].lever_y_m * f - c[k].lever_z_m * fy;
@@ -402,11 +461,11 @@ mod tests {
         assert!((fz + w).abs() < 1e-6 * w && mx.abs() < 1e-6 * w, "{fz} {mx} {s:?}");
         // Both contacts of the right wheel carry load, the steeper one more
         // normal force per unit of vertical load.
-        assert!(s.normal_n[1] > 0.0 && s.normal_n[2] > 0.0, "{s:?}");
+        assert!(s.normal_n()[1] > 0.0 && s.normal_n()[2] > 0.0, "{s:?}");
         // A second contact still 1 mm clear carries nothing.
         c[2].gap_m = 1e-3;
         let s = solve(&c, w, NormalOptions::default());
-        assert_eq!(s.normal_n[2], 0.0);
+        assert_eq!(s.normal_n()[2], 0.0);
     }
 
     /// A flange (right wheel, 1.1 rad) whose lateral force tips the
@@ -430,7 +489,7 @@ mod tests {
             c[1].creep_y_n = -5e3 * k as f64;
             let s = solve(&c, w, NormalOptions::default());
             let (mut fz, mut mx) = (0.0, 0.0);
-            for (j, n) in s.normal_n.iter().enumerate() {
+            for (j, n) in s.normal_n().iter().enumerate() {
                 let (fy, f) = c[j].force(*n);
                 fz += f;
                 mx += c[j].lever_y_m * f - c[j].lever_z_m * fy;
@@ -438,8 +497,8 @@ mod tests {
             assert!((fz + w).abs() < 1e-9 * w, "creep {}: vertical {fz} against {w} ({s:?})", c[1].creep_y_n);
             if s.lifted[0] {
                 lifted += 1;
-                assert_eq!(s.normal_n[0], 0.0, "{s:?}");
-                assert!(!s.lifted[1] && s.normal_n[1] > 0.0, "{s:?}");
+                assert_eq!(s.normal_n()[0], 0.0, "{s:?}");
+                assert!(!s.lifted[1] && s.normal_n()[1] > 0.0, "{s:?}");
             } else {
                 loaded += 1;
                 assert!(mx.abs() < 1e-9 * w, "creep {}: roll moment {mx} ({s:?})", c[1].creep_y_n);
@@ -461,7 +520,7 @@ mod tests {
         let newton = solve(&c, w, NormalOptions::default());
         assert!(!newton.lifted[0] && !newton.lifted[1], "{newton:?}");
         let bracketed = solve_bracketed(&c, &trig, w);
-        for (a, b) in newton.normal_n.iter().zip(&bracketed.normal_n) {
+        for (a, b) in newton.normal_n().iter().zip(bracketed.normal_n()) {
             assert!((a - b).abs() < 1e-6 * w, "{newton:?} {bracketed:?}");
         }
     }

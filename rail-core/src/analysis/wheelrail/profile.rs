@@ -184,9 +184,12 @@ impl ProfileWheelRail {
 }
 
 /// One contact while the forces are formed.
+#[derive(Clone, Copy, Default)]
 struct Work {
     side: usize,
     c: TableContact,
+    /// `(sin, cos)` of the contact angle.
+    trig: (f64, f64),
     lever: (f64, f64),
     creepage: [f64; 3],
     psi_rel: f64,
@@ -236,27 +239,43 @@ impl WheelRail for ProfileWheelRail {
                 hi * 1e3
             ))
         };
+        // One lookup per distinct shift: on a track without gauge
+        // deviation the mean and both rails' shifts are the same.
+        let lookup = |y: f64| self.table.at(y).ok_or_else(|| out(y));
         let ym = m.y - rails.alignment_m();
-        let mean = self.table.at(ym).ok_or_else(|| out(ym))?;
+        let ys = [m.y - rails.lateral_m[0], m.y - rails.lateral_m[1]];
+        let mean = lookup(ym)?;
+        let left = if ys[0] == ym { mean } else { lookup(ys[0])? };
+        let right = if ys[1] == ys[0] {
+            left
+        } else if ys[1] == ym {
+            mean
+        } else {
+            lookup(ys[1])?
+        };
         let (phi, dphi) = (mean.roll_rad, mean.roll_slope_rad_m * m.dy);
         let r0 = self.r0();
         // The wheel speed's radius (module docs).
         let rm = if self.options.free_wheel_speed {
-            let r: Vec<f64> = mean.contacts.iter().filter_map(|s| s[0]).map(|c| c.rolling_radius_m).collect();
-            if r.is_empty() {
+            let (sum, count) = mean
+                .contacts
+                .iter()
+                .filter_map(|s| s[0])
+                .fold((0.0, 0usize), |(s, k), c| (s + c.rolling_radius_m, k + 1));
+            if count == 0 {
                 r0
             } else {
-                r.iter().sum::<f64>() / r.len() as f64
+                sum / count as f64
             }
         } else {
             r0
         };
         let kappa = track.curvature_1_m;
-        let mut work: Vec<Work> = Vec::with_capacity(4);
-        for side in 0..2 {
+        let mut work = [Work::default(); normal::MAX_CONTACTS];
+        let mut len = 0;
+        for (side, st) in [left, right].iter().enumerate() {
             let sg = if side == 0 { -1.0 } else { 1.0 };
-            let ys = m.y - rails.lateral_m[side];
-            let st = self.table.at(ys).ok_or_else(|| out(ys))?;
+            let ys = ys[side];
             let psi_rel = m.yaw - rails.lateral_rate_m_s[side] / v;
             for c in st.contacts[side].iter().flatten() {
                 let ly = c.track_y_m - ys;
@@ -266,21 +285,25 @@ impl WheelRail for ProfileWheelRail {
                 let roll_rate = if self.options.roll_rate_creepage { dphi * lz / v } else { 0.0 };
                 let eta = (m.dy / v - m.yaw * lz / r0 - roll_rate) / cd;
                 let spin = -sg * sd / r0 + (m.dyaw / v + kappa - phi / r0) * cd;
-                work.push(Work {
+                work[len] = Work {
                     side,
                     c: *c,
+                    trig: (sd, cd),
                     lever: (ly, lz),
                     creepage: [xi, eta, spin],
                     psi_rel,
                     lateral_offset: rails.lateral_m[side],
-                });
+                };
+                len += 1;
             }
         }
+        let work = &work[..len];
         let material = self.table.material;
         let g = material.shear_modulus_pa();
-        let mut nc: Vec<NormalContact> = work
-            .iter()
-            .map(|w| NormalContact {
+        let mut nc = [NormalContact::default(); normal::MAX_CONTACTS];
+        let mut trig = [(0.0, 0.0); normal::MAX_CONTACTS];
+        for ((c, t), w) in nc.iter_mut().zip(trig.iter_mut()).zip(work) {
+            *c = NormalContact {
                 side: w.side,
                 gap_m: w.c.gap_m,
                 angle_rad: w.c.contact_angle_rad,
@@ -290,14 +313,16 @@ impl WheelRail for ProfileWheelRail {
                 lever_z_m: w.lever.1,
                 creep_y_n: 0.0,
                 creep_ratio: 0.0,
-            })
-            .collect();
+            };
+            *t = w.trig;
+        }
+        let (nc, trig) = (&mut nc[..len], &trig[..len]);
         let nopts = NormalOptions { load_transfer: self.options.load_transfer };
-        let mut creep = vec![[0.0f64; 2]; work.len()];
-        let mut sol = normal::solve(&nc, self.axle_load_n, nopts);
+        let mut creep = [[0.0f64; 2]; normal::MAX_CONTACTS];
+        let mut sol = normal::solve_with(nc, trig, self.axle_load_n, nopts, None);
         for pass in 0..2 {
             for (k, w) in work.iter().enumerate() {
-                let n = sol.normal_n[k];
+                let n = sol.normal_n()[k];
                 let (a, b) = w.c.semi_axes(n);
                 let input = CreepInput {
                     creepage: w.creepage,
@@ -314,14 +339,14 @@ impl WheelRail for ProfileWheelRail {
                 // The lateral creep forces held, or in proportion to the
                 // normal forces (module docs).
                 for (k, c) in nc.iter_mut().enumerate() {
-                    let n = sol.normal_n[k];
+                    let n = sol.normal_n()[k];
                     if self.options.proportional_creep {
                         c.creep_ratio = if n > 0.0 { creep[k][1] / n } else { 0.0 };
                     } else {
                         c.creep_y_n = creep[k][1];
                     }
                 }
-                sol = normal::solve(&nc, self.axle_load_n, nopts);
+                sol = normal::solve_with(nc, trig, self.axle_load_n, nopts, None);
             }
         }
         // The forces on the wheelset take the law's second creep forces.
@@ -329,11 +354,11 @@ impl WheelRail for ProfileWheelRail {
             c.creep_y_n = t[1];
             c.creep_ratio = 0.0;
         }
-        let mut f = WheelsetForces::default();
+        let mut f = WheelsetForces { contacts: Vec::with_capacity(len), ..WheelsetForces::default() };
         for (k, w) in work.iter().enumerate() {
-            let n = sol.normal_n[k];
+            let n = sol.normal_n()[k];
             let [tx, ty] = creep[k];
-            let (fy, fz) = nc[k].force(n);
+            let (fy, fz) = nc[k].force_with(n, w.trig);
             let sg = if w.side == 0 { -1.0 } else { 1.0 };
             let (ly, lz) = w.lever;
             let x = -(ly - sg * lz * w.c.contact_angle_rad.tan()) * w.psi_rel;
