@@ -93,49 +93,70 @@ impl Fastsim {
             TractionBound::Parabolic => 2.0 * c.normal_n / (PI * a * b),
             TractionBound::Elliptic => 1.5 * c.normal_n / (PI * a * b),
         };
+        // The strips are independent: LANES of them marched together, so
+        // that the chains of one strip's elements (each traction from the
+        // previous, through a root and a division where it slips) overlap
+        // instead of waiting on each other. Each strip's operations and the
+        // order of the sums over strips are those of one strip at a time.
         let (mut fx, mut fy) = (0.0, 0.0);
-        for j in 0..ny {
-            let y = -b + (j as f64 + 0.5) * dy;
-            let rj = 1.0 - (y / b) * (y / b);
-            if rj <= 0.0 {
-                continue;
+        for j0 in (0..ny).step_by(LANES) {
+            let lanes = LANES.min(ny - j0);
+            let mut y = [0.0; LANES];
+            let mut rj = [0.0; LANES];
+            let mut aj = [0.0; LANES];
+            let mut dx = [0.0; LANES];
+            let mut wx = [0.0; LANES];
+            for i in 0..lanes {
+                y[i] = -b + ((j0 + i) as f64 + 0.5) * dy;
+                rj[i] = 1.0 - (y[i] / b) * (y[i] / b);
+                // A strip outside the ellipse (none at midpoints, but for
+                // round-off) stays at zero traction and is left out below.
+                aj[i] = a * rj[i].max(0.0).sqrt();
+                dx[i] = 2.0 * aj[i] / nx as f64;
+                wx[i] = xi / l[0] - phi * y[i] / l[2];
             }
-            let aj = a * rj.sqrt();
-            let dx = 2.0 * aj / nx as f64;
-            let wx = xi / l[0] - phi * y / l[2];
-            let (mut px, mut py) = (0.0, 0.0);
-            let (mut sx, mut sy) = (0.0, 0.0);
+            let (mut px, mut py) = ([0.0; LANES], [0.0; LANES]);
+            let (mut sx, mut sy) = ([0.0; LANES], [0.0; LANES]);
             for k in 0..nx {
-                let xk = aj - (k as f64 + 0.5) * dx;
-                // From the previous point (the leading edge for k = 0) to x_k.
-                let (h, xm) = if k == 0 { (0.5 * dx, aj - 0.25 * dx) } else { (dx, xk + 0.5 * dx) };
-                px -= wx * h;
-                py -= (eta / l[1] + phi * xm / l[2]) * h;
-                let r = (rj - (xk / a) * (xk / a)).max(0.0);
-                let bound = c.mu
-                    * p0
-                    * match self.bound {
-                        TractionBound::Parabolic => r,
-                        TractionBound::Elliptic => r.sqrt(),
-                    };
-                // Squares, not hypot: libm's hypot was half the CPU of a coach
-                // run (perf, helper's nonlinear bench); tractions of ~1e9 Pa
-                // square far from overflow. The root only where it slips.
-                let p2 = px * px + py * py;
-                if p2 > bound * bound {
-                    let s = bound / p2.sqrt();
-                    px *= s;
-                    py *= s;
+                for i in 0..LANES {
+                    let xk = aj[i] - (k as f64 + 0.5) * dx[i];
+                    // From the previous point (the leading edge for k = 0) to x_k.
+                    let (h, xm) = if k == 0 { (0.5 * dx[i], aj[i] - 0.25 * dx[i]) } else { (dx[i], xk + 0.5 * dx[i]) };
+                    px[i] -= wx[i] * h;
+                    py[i] -= (eta / l[1] + phi * xm / l[2]) * h;
+                    let r = (rj[i] - (xk / a) * (xk / a)).max(0.0);
+                    let bound = c.mu
+                        * p0
+                        * match self.bound {
+                            TractionBound::Parabolic => r,
+                            TractionBound::Elliptic => r.sqrt(),
+                        };
+                    // Squares, not hypot: libm's hypot was half the CPU of a coach
+                    // run (perf, helper's nonlinear bench); tractions of ~1e9 Pa
+                    // square far from overflow. The root only where it slips.
+                    let p2 = px[i] * px[i] + py[i] * py[i];
+                    if p2 > bound * bound {
+                        let s = bound / p2.sqrt();
+                        px[i] *= s;
+                        py[i] *= s;
+                    }
+                    sx[i] += px[i];
+                    sy[i] += py[i];
                 }
-                sx += px;
-                sy += py;
             }
-            fx += sx * dx * dy;
-            fy += sy * dx * dy;
+            for i in 0..lanes {
+                if rj[i] > 0.0 {
+                    fx += sx[i] * dx[i] * dy;
+                    fy += sy[i] * dx[i] * dy;
+                }
+            }
         }
         [fx, fy]
     }
 }
+
+/// Strips marched together by [`Fastsim::forces_with`].
+const LANES: usize = 4;
 
 #[cfg(test)]
 mod tests {
