@@ -154,6 +154,8 @@ pub struct NormalSolution {
     /// Normal force of each contact [N], in the order given (the first
     /// `len` entries).
     normal: [f64; MAX_CONTACTS],
+    /// `N^(1/3)` of each contact (the Hertz semi-axes' factor).
+    cbrt: [f64; MAX_CONTACTS],
     len: usize,
     /// The approach of each wheel `[left, right]` [m].
     pub approach_m: [f64; 2],
@@ -165,6 +167,12 @@ impl NormalSolution {
     /// Normal force of each contact [N], in the order given.
     pub fn normal_n(&self) -> &[f64] {
         &self.normal[..self.len]
+    }
+
+    /// `N^(1/3)` of each contact [N^(1/3)], in the order given: the factor
+    /// of the Hertz semi-axes `a = a1 N^(1/3)`.
+    pub fn normal_cbrt(&self) -> &[f64] {
+        &self.cbrt[..self.len]
     }
 }
 
@@ -183,8 +191,12 @@ pub fn solve(contacts: &[NormalContact], w: f64, opts: NormalOptions) -> NormalS
 /// them) and Newton's method started from the approaches `start` where
 /// both are positive (a nearby solution: the first normal problem's for the
 /// second of the same evaluation, `profile`), else from each wheel carrying
-/// `W/2` on its first contact. Either start converges to the same tolerance
-/// (`1e-10 W` on both equations), so the result is the same to that.
+/// `W/2` on its first contact. Either start converges to the same tolerance,
+/// so the result is the same to that: Newton stops where both equations
+/// are within `1e-10 W`, or after a step below `1e-5` of each approach
+/// (quadratic convergence on `N ~ d^(3/2)` leaves a relative error of
+/// about `(dd/d)^2 / 4` in `d`, `4e-11 W` in the load: the same tolerance
+/// one evaluation of the equations earlier).
 pub fn solve_with(
     contacts: &[NormalContact],
     trig: &[(f64, f64)],
@@ -209,13 +221,18 @@ pub fn solve_with(
         }
     }
     let side_vertical = |s: usize, d: f64| side_vertical(contacts, trig, s, d);
+    let mut terms = [Terms::default(); MAX_CONTACTS];
+    for ((t, c), &cs) in terms.iter_mut().zip(contacts).zip(trig) {
+        *t = Terms::of(c, cs);
+    }
+    let terms = &terms[..contacts.len()];
     let mut lifted = [false; 2];
     for _ in 0..30 {
         if opts.load_transfer && d.iter().any(|x| *x < 0.0) {
             return solve_bracketed(contacts, trig, w);
         }
         if opts.load_transfer {
-            let ([vl, vr], [dvl, dvr], m, dm) = balance(contacts, trig, d);
+            let ([vl, vr], [dvl, dvr], m, dm) = balance(terms, d);
             let r = [vl + vr - w, m];
             if r[0].abs() <= 1e-10 * w && r[1].abs() <= 1e-10 * w {
                 break;
@@ -229,6 +246,9 @@ pub fn solve_with(
             let dd1 = (-r[1] * dvl + r[0] * dm[0]) / det;
             d[0] += dd0;
             d[1] += dd1;
+            if dd0.abs() <= 1e-5 * d[0] && dd1.abs() <= 1e-5 * d[1] {
+                break;
+            }
         } else {
             let mut done = true;
             for (s, ds) in d.iter_mut().enumerate() {
@@ -261,27 +281,68 @@ pub fn solve_with(
 /// The solution at the approaches `d`.
 fn solution(contacts: &[NormalContact], trig: &[(f64, f64)], d: [f64; 2], lifted: [bool; 2]) -> NormalSolution {
     let mut normal = [0.0; MAX_CONTACTS];
-    for ((n, c), &(_, cs)) in normal.iter_mut().zip(contacts).zip(trig) {
+    let mut cbrt = [0.0; MAX_CONTACTS];
+    for (((n, r), c), &(_, cs)) in normal.iter_mut().zip(cbrt.iter_mut()).zip(contacts).zip(trig) {
         *n = c.normal_with(d[c.side], cs).0;
+        // N = w x^(3/2): N^(1/3) = sqrt(x) at full share, without a cube root.
+        *r = if *n > 0.0 && c.share == 1.0 { ((d[c.side] - c.gap_m) * cs / c.approach1).sqrt() } else { n.cbrt() };
     }
-    NormalSolution { normal, len: contacts.len(), approach_m: d, lifted }
+    NormalSolution { normal, cbrt, len: contacts.len(), approach_m: d, lifted }
+}
+
+/// One contact's part of the two equations, constant during a solve:
+/// with `x = (d - g) k`, `k = cos(delta) / delta1`, the normal force is
+/// `N = w x^(3/2)` (`x > 0`) and the contact adds `C N + D` to its
+/// wheel's upward force ([`side_vertical`]) and `A N + B` to the roll
+/// moment ([`roll_moment`]): the lateral tangential force `T_y = T + r N`
+/// makes both affine in `N`.
+#[derive(Clone, Copy, Debug, Default)]
+struct Terms {
+    side: usize,
+    gap: f64,
+    k: f64,
+    share: f64,
+    /// `(C, D)`.
+    up: (f64, f64),
+    /// `(A, B)`.
+    roll: (f64, f64),
+}
+
+impl Terms {
+    fn of(c: &NormalContact, (sn, cs): (f64, f64)) -> Terms {
+        let sg = c.sign();
+        let (dfy, dfz) = c.force_slope((sn, cs));
+        let (fy0, fz0) = c.force_with(0.0, (sn, cs));
+        Terms {
+            side: c.side,
+            gap: c.gap_m,
+            // A contact without a Hertz approach carries nothing (`normal_with`).
+            k: if c.approach1 > 0.0 { cs / c.approach1 } else { 0.0 },
+            share: c.share,
+            up: (cs + sg * c.creep_ratio * sn, sg * c.creep_y_n * sn),
+            roll: (c.lever_y_m * dfz - c.lever_z_m * dfy, c.lever_y_m * fz0 - c.lever_z_m * fy0),
+        }
+    }
 }
 
 /// Both equations at the approaches `d` in one pass over the contacts:
-/// each wheel's upward force and its slope ([`side_vertical`]), the roll
-/// moment and its slopes ([`roll_moment`]), with the same operations in
-/// the same order as those two.
-fn balance(contacts: &[NormalContact], trig: &[(f64, f64)], d: [f64; 2]) -> ([f64; 2], [f64; 2], f64, [f64; 2]) {
+/// each wheel's upward force and its slope, the roll moment and its slopes
+/// ([`Terms`]).
+fn balance(terms: &[Terms], d: [f64; 2]) -> ([f64; 2], [f64; 2], f64, [f64; 2]) {
     let (mut v, mut dv, mut m, mut dm) = ([0.0; 2], [0.0; 2], 0.0, [0.0; 2]);
-    for (c, &(sn, cs)) in contacts.iter().zip(trig) {
-        let s = c.side;
-        let (n, dn) = c.normal_with(d[s], cs);
-        v[s] += n * cs + c.sign() * (c.creep_y_n + c.creep_ratio * n) * sn;
-        dv[s] += dn * (cs + c.sign() * c.creep_ratio * sn);
-        let (fy, fz) = c.force_with(n, (sn, cs));
-        m += c.lever_y_m * fz - c.lever_z_m * fy;
-        let (dfy, dfz) = c.force_slope((sn, cs));
-        dm[s] += dn * (c.lever_y_m * dfz - c.lever_z_m * dfy);
+    for t in terms {
+        let s = t.side;
+        let x = (d[s] - t.gap) * t.k;
+        let (n, dn) = if x > 0.0 {
+            let r = x.sqrt();
+            (t.share * x * r, t.share * 1.5 * r * t.k)
+        } else {
+            (0.0, 0.0)
+        };
+        v[s] += t.up.0 * n + t.up.1;
+        dv[s] += t.up.0 * dn;
+        m += t.roll.0 * n + t.roll.1;
+        dm[s] += t.roll.0 * dn;
     }
     (v, dv, m, dm)
 }
@@ -522,6 +583,33 @@ mod tests {
         let bracketed = solve_bracketed(&c, &trig, w);
         for (a, b) in newton.normal_n().iter().zip(bracketed.normal_n()) {
             assert!((a - b).abs() < 1e-6 * w, "{newton:?} {bracketed:?}");
+        }
+    }
+
+    /// A start near the solution (the second normal problem's, from the
+    /// first's approaches) gives the same normal forces as the cold start
+    /// to the solve's tolerance, on a flange with two-point contact and a
+    /// creep force in proportion to the normal force; and `normal_cbrt` is
+    /// the cube root of each normal force (taken from the approach for a
+    /// contact at full share, by the cube root for a fading one).
+    #[test]
+    fn a_nearby_start_gives_the_same_solution() {
+        let w = 120e3;
+        let mut c = vec![contact(0, 0.0, 0.02, -0.75), contact(1, 0.0, 0.05, 0.74), contact(1, 2e-5, 1.2, 0.72)];
+        c[2].creep_ratio = -0.25;
+        c[1].share = 0.6;
+        let trig: Vec<(f64, f64)> = c.iter().map(|c| c.angle_rad.sin_cos()).collect();
+        let cold = solve_with(&c, &trig, w, NormalOptions::default(), None);
+        assert!(cold.normal_n().iter().all(|n| *n > 0.0), "{cold:?}");
+        for f in [0.9, 0.999, 1.0, 1.01, 1.3] {
+            let start = [cold.approach_m[0] * f, cold.approach_m[1] / f];
+            let warm = solve_with(&c, &trig, w, NormalOptions::default(), Some(start));
+            for (a, b) in cold.normal_n().iter().zip(warm.normal_n()) {
+                assert!((a - b).abs() < 1e-9 * w, "start x {f}: {cold:?} {warm:?}");
+            }
+        }
+        for (n, r) in cold.normal_n().iter().zip(cold.normal_cbrt()) {
+            assert!((r / n.cbrt() - 1.0).abs() < 1e-12, "{n} {r}");
         }
     }
 }

@@ -322,8 +322,8 @@ impl WheelRail for ProfileWheelRail {
         let mut sol = normal::solve_with(nc, trig, self.axle_load_n, nopts, None);
         for pass in 0..2 {
             for (k, w) in work.iter().enumerate() {
-                let n = sol.normal_n()[k];
-                let (a, b) = w.c.semi_axes(n);
+                let (n, n3) = (sol.normal_n()[k], sol.normal_cbrt()[k]);
+                let (a, b) = (w.c.a1 * n3, w.c.b1 * n3);
                 let input = CreepInput {
                     creepage: w.creepage,
                     a_m: a,
@@ -346,7 +346,7 @@ impl WheelRail for ProfileWheelRail {
                         c.creep_y_n = creep[k][1];
                     }
                 }
-                sol = normal::solve_with(nc, trig, self.axle_load_n, nopts, None);
+                sol = normal::solve_with(nc, trig, self.axle_load_n, nopts, Some(sol.approach_m));
             }
         }
         // The forces on the wheelset take the law's second creep forces.
@@ -361,7 +361,7 @@ impl WheelRail for ProfileWheelRail {
             let (fy, fz) = nc[k].force_with(n, w.trig);
             let sg = if w.side == 0 { -1.0 } else { 1.0 };
             let (ly, lz) = w.lever;
-            let x = -(ly - sg * lz * w.c.contact_angle_rad.tan()) * w.psi_rel;
+            let x = -(ly - sg * lz * w.trig.0 / w.trig.1) * w.psi_rel;
             f.force_y_n += fy;
             f.force_z_n += fz;
             f.moment_z_n_m += x * fy - ly * tx;
