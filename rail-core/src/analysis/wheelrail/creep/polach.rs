@@ -59,22 +59,28 @@ impl Polach {
         let [sx, sy, psi] = c.creepage;
         let [c11, c22, c23] = c.kalker;
         let syc = if (sy + psi * a).abs() > sy.abs() { sy + psi * a } else { sy };
-        let sc = sx.hypot(syc);
+        // Roots of sums of squares, not hypot, and x sqrt(x) for x^(3/2):
+        // libm's hypot and pow were a third of this law's cost (callgrind,
+        // the nonlinear bench); creepages of at most ~1 square far from
+        // overflow or underflow to matter.
+        let sc = (sx * sx + syc * syc).sqrt();
         if sc == 0.0 {
             return [0.0, 0.0];
         }
-        let s = sx.hypot(sy);
-        let cjj = if s > 0.0 { ((c11 * sx / s).powi(2) + (c22 * sy / s).powi(2)).sqrt() } else { c22 };
-        let eps = PI * g * a * b * cjj * sc / (4.0 * q * mu);
+        let s2 = sx * sx + sy * sy;
+        let cjj = if s2 > 0.0 { (((c11 * sx).powi(2) + (c22 * sy).powi(2)) / s2).sqrt() } else { c22 };
+        let qmu = q * mu;
+        let eps = PI * g * a * b * cjj * sc / (4.0 * qmu);
         let ka = self.k_a * eps;
-        let f = 2.0 * q * mu / PI * (ka / (1.0 + ka * ka) + (self.k_s * eps).atan());
+        let f = 2.0 * qmu / PI * (ka / (1.0 + ka * ka) + (self.k_s * eps).atan());
         let ks = 1.0 + 6.3 * (1.0 - (-a / b).exp());
-        let eps_psi = 8.0 / 3.0 * g * b * (a * b).sqrt() / (q * mu) * c23 * sc / ks;
+        let eps_psi = 8.0 / 3.0 * g * b * (a * b).sqrt() / qmu * c23 * sc / ks;
         let e2 = eps_psi * eps_psi;
         let delta = (e2 - 1.0) / (e2 + 1.0);
-        let km = eps_psi * (delta.powi(3) / 3.0 - delta * delta / 2.0 + 1.0 / 6.0)
-            - (1.0 - delta * delta).max(0.0).powf(1.5) / 3.0;
-        let fys = 9.0 / 16.0 * a * q * mu * ks * km * psi / sc;
+        let d2 = delta * delta;
+        let t = (1.0 - d2).max(0.0);
+        let km = eps_psi * (d2 * delta / 3.0 - d2 / 2.0 + 1.0 / 6.0) - t * t.sqrt() / 3.0;
+        let fys = 9.0 / 16.0 * a * qmu * ks * km * psi / sc;
         [-f * sx / sc, -f * sy / sc + fys]
     }
 }
