@@ -165,6 +165,24 @@ fn coach_peer(seconds: f64, integ: &Rosenbrock23, disturbance_m: f64) -> Result<
         "c_other": matrix(&c_o), "start": x0, "wheelsets": ws}))
 }
 
+/// The leading wheelset's frequency [Hz] over the last half of the run (at
+/// most 10 s): upward crossings of the mean of `y` (linear between the 1
+/// kHz samples), the number of whole periods between the first and the
+/// last over the time between them; `None` with fewer than two.
+fn lead_frequency_hz(series: &[Vec<f64>], y: usize, duration: f64) -> Option<f64> {
+    let n = ((0.5 * duration).min(10.0) * RATE_HZ) as usize;
+    let tail = &series[series.len().saturating_sub(n)..];
+    let t0 = (series.len() - tail.len()) as f64 / RATE_HZ;
+    let mean = tail.iter().map(|s| s[y]).sum::<f64>() / tail.len().max(1) as f64;
+    let ups: Vec<f64> = tail
+        .windows(2)
+        .enumerate()
+        .filter(|(_, w)| w[0][y] < mean && w[1][y] >= mean)
+        .map(|(k, w)| t0 + (k as f64 + (mean - w[0][y]) / (w[1][y] - w[0][y])) / RATE_HZ)
+        .collect();
+    (ups.len() >= 2).then(|| (ups.len() - 1) as f64 / (ups[ups.len() - 1] - ups[0]))
+}
+
 fn matrix(m: &rail_core::nalgebra::DMatrix<f64>) -> Value {
     json!((0..m.nrows()).map(|i| (0..m.ncols()).map(|j| m[(i, j)]).collect::<Vec<f64>>()).collect::<Vec<_>>())
 }
@@ -309,15 +327,18 @@ fn main() -> Result<()> {
             let (series, stats) = res.ok_or_else(|| anyhow!("no run"))??;
             let y = series.iter().rev().take(2000).map(|s| s[cw.y]);
             let (lo, hi) = y.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| (a.min(y), b.max(y)));
+            let freq = lead_frequency_hz(&series, cw.y, duration);
             let name = cw.law.name();
             println!(
                 "emu17_s1002 ({name}) {duration} s at 100 km/h, 1 kHz output: {best_cpu:.3} s CPU (best of {best_of}, \
-                 {:.1} s in all), {stats}",
-                cpu_seconds() - c0
+                 {:.1} s in all), {stats}, lead amplitude {:.3} mm, {:?} Hz",
+                cpu_seconds() - c0,
+                0.5 * (hi - lo) * 1e3,
+                freq
             );
             rows.push(json!({"model": cv.model, "law": name, "speed_m_s": v, "duration_s": duration,
                 "cpu_s": best_cpu, "stats": stats, "samples": series.len(),
-                "lead_amplitude_last_2s_m": 0.5 * (hi - lo)}));
+                "lead_amplitude_last_2s_m": 0.5 * (hi - lo), "lead_frequency_hz": freq}));
         }
     }
     doc["coach"] = json!(rows);
