@@ -368,9 +368,13 @@ impl WholeTrackOde<'_> {
         let (q, qd) = x.split_at(n);
         let s = Unpacked { u, nb: self.veh.bodies.len() };
         let (mut f, full) = suspension_and_inertia(self.veh, &s, self.v, q, qd);
-        for (i, fi) in f.iter_mut().enumerate() {
-            for j in 0..n {
-                *fi -= self.k_other[(i, j)] * q[j] + self.c_other[(i, j)] * qd[j];
+        // Column by column (the matrices are column-major): each f_i still
+        // takes its terms in the order of j.
+        let (k, c) = (self.k_other.as_slice(), self.c_other.as_slice());
+        for (j, (kj, cj)) in k.chunks_exact(n).zip(c.chunks_exact(n)).enumerate() {
+            let (qj, qdj) = (q[j], qd[j]);
+            for ((fi, kij), cij) in f.iter_mut().zip(kj).zip(cj) {
+                *fi -= kij * qj + cij * qdj;
             }
         }
         let st = self.add_wheel_rail(x, u, &full, None, &mut f);
