@@ -294,6 +294,8 @@ def bench_nonlinear(rail, note):
         rows.append({"case": f"emu17_s1002 ({law}), {c['duration_s']:g} s at 100 km/h", "rail_cpu_s": round(c["cpu_s"], 3),
                      "rail_steps": c["stats"]["steps"], "rail_rejected": c["stats"]["rejected"],
                      "amplitude_rail_mm": round(c["lead_amplitude_last_2s_m"] * 1e3, 3),
+                     "frequency_rail_hz": None if c.get("lead_frequency_hz") is None
+                     else round(c["lead_frequency_hz"], 3),
                      "target": "<= 2 s per 100 s"})
     fc = res["force_check"]
     write("nonlinear", "cargo run --release --example nonlinear_cpu_time (in process) vs "

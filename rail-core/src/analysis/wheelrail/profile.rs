@@ -32,8 +32,10 @@
 //! track plane change the normal forces, so the two are solved in two
 //! passes: the normal problem without creep forces, the law's `T_y,i` at
 //! those normal forces, then the normal problem again with those creep
-//! forces, and the law once more at the new normal forces; the forces on
-//! the wheelset take the law's second creep forces.
+//! forces (Newton started from the first's solution, which changes the
+//! result only within the solve's tolerance), and the law once more at the
+//! new normal forces; the forces on the wheelset take the law's second
+//! creep forces.
 //!
 //! **The second normal problem on a flank.** Holding the creep force
 //! there (plain substitution) makes the fixed point oscillate: on a flank,
