@@ -333,10 +333,14 @@ where
 }
 
 /// The largest `cond_1(V)` of `Phi`'s eigenvectors for which
-/// [`periodic_state_from_harmonics`] is used: its error grows as about
-/// `cond_1(V) eps`, so 1e6 keeps it below 1e-9 of the state (tested against
-/// the time-domain solve); above it the time-domain solve, whose accuracy
-/// does not depend on the eigenvectors, is taken.
+/// [`periodic_state_from_harmonics`] is used. Its round-off grows about as
+/// `cond_1(V) eps`, times the amplification of a lightly damped mode near
+/// a harmonic (`1 / |z_m - mu_j|`, which the time-domain solve shares): 1e6
+/// is an estimate that keeps the first factor at 1e-10. The test measures
+/// 1.0e-11 of the state on the paper coach, whose basis has `cond_1(V)` of
+/// about 2e3 and a bogie-roll mode with zeta = 2e-5. Above the limit the
+/// time-domain solve, whose accuracy does not depend on the eigenvectors,
+/// is taken.
 pub const SPECTRAL_MAX_CONDITION: f64 = 1e6;
 
 /// The periodic steady state at sample 0 for inputs that are sums of the
