@@ -1341,6 +1341,20 @@ mod tests {
         assert_eq!(lines.join(" "), t);
     }
 
+    /// The decimation's `floor` equals `f64::floor` on both sides of zero,
+    /// at integers and half-integers, next to them, and beyond 2^52.
+    #[test]
+    fn floor_equals_the_library_floor() {
+        let mut xs = vec![0.0, -0.0, 0.3, -0.3, 1.0, -1.0, 4.5e15, -4.5e15, 1e300, -1e300, f64::MIN_POSITIVE];
+        for k in -50..50 {
+            let x = k as f64 * 0.5;
+            xs.extend([x, x.next_up(), x.next_down(), x + 1e-9, x - 1e-9, 2f64.powi(52) + x, -(2f64.powi(52)) + x]);
+        }
+        for x in xs {
+            assert_eq!(floor(x), x.floor(), "floor({x:e})");
+        }
+    }
+
     /// The axes reach every visible point of the ranged series and no
     /// further than the tick rounding needs, in x and y, whether the x
     /// range is free or fixed (then y covers the points inside it only);
