@@ -254,24 +254,36 @@ mod tests {
     /// `-w_m^2`). The only difference is the hold: `(w h)^2 / 12 = 2e-5` of
     /// the highest harmonic, so the tolerance is 1e-4 of the RMS. The
     /// fixed-size stepper gives the same numbers to 1e-12.
-    #[test]
-    fn periodic_state_matches_the_frequency_response() {
+    /// The paper coach at `kmh` on 16384 samples (h = 1 ms) of the ERRI
+    /// high-level alignment in the wavenumber `band` [cycles/m], with
+    /// deterministic amplitudes: `(asm, p, v [m/s], system, geometry, record)`.
+    fn coach_on_record(
+        kmh: f64,
+        band: (f64, f64),
+        seed: u64,
+    ) -> (crate::assemble::Assembler, Vec<f64>, f64, System, InputGeometry, TrackRecord) {
         let (asm, p) = coach();
-        let v = 30.0 / 3.6;
+        let v = kmh / 3.6;
         let sys = asm.system_at(&p, v).expect("mats");
         let geo = InputGeometry::from_model(&asm.model, &p).expect("geometry");
         let spectrum = TrackSpectrum::by_name("erri-high-alignment").expect("spectrum");
         let spec = SynthesisSpec {
-            band: (0.05, 0.3),
+            band,
             // 16384 samples: the period any FFT length allows, kept from
             // the radix-2 days so that the expected values stay those measured.
             length_m: 16384.0 * v * 1e-3,
             step_m: v * 1e-3,
             amplitudes: Amplitudes::Deterministic,
-            seed: 4,
+            seed,
         };
         let record = TrackRecord::synthesize(&spectrum, &spec).expect("record");
         assert_eq!(record.samples, 16384);
+        (asm, p, v, sys, geo, record)
+    }
+
+    #[test]
+    fn periodic_state_matches_the_frequency_response() {
+        let (asm, p, v, sys, geo, record) = coach_on_record(30.0, (0.05, 0.3), 4);
         let outputs = vec![
             Output::parse(&asm.model, &p, "c.y").expect("out"),
             Output::parse(&asm.model, &p, "c.y@8.763,0,-1.2871").expect("out"),
@@ -326,20 +338,7 @@ mod tests {
     /// circle has no such state: `None`, so the caller solves in time.
     #[test]
     fn periodic_state_from_harmonics_equals_the_time_domain_solve() {
-        let (asm, p) = coach();
-        let v = 60.0 / 3.6;
-        let sys = asm.system_at(&p, v).expect("mats");
-        let geo = InputGeometry::from_model(&asm.model, &p).expect("geometry");
-        let spectrum = TrackSpectrum::by_name("erri-high-alignment").expect("spectrum");
-        let step = v * 1e-3;
-        let spec = SynthesisSpec {
-            band: (0.02, 0.5),
-            length_m: 16384.0 * step,
-            step_m: step,
-            amplitudes: Amplitudes::Deterministic,
-            seed: 11,
-        };
-        let record = TrackRecord::synthesize(&spectrum, &spec).expect("record");
+        let (asm, p, v, sys, geo, record) = coach_on_record(60.0, (0.02, 0.5), 11);
         let period = record.samples;
         let ss = Plant::from_system(&sys).expect("plant");
         let disc = first_order_hold(&ss, 1e-3).expect("disc");
