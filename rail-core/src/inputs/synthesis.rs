@@ -428,15 +428,21 @@ impl WheelsetInputs {
         if !(speed_m_s.is_finite() && speed_m_s > 0.0) {
             return Err(SynthesisError::Spec(format!("speed {speed_m_s} m/s: expected a finite speed > 0")));
         }
+        let driven = driven_inputs(geometry);
         let n = geometry.behind.len();
-        let (mut u, mut du) = (vec![Vec::new(); n], vec![Vec::new(); n]);
-        for (i, d) in driven_inputs(geometry) {
-            let (r, slope) = record.sample(-d, count)?;
-            u[i] = r;
-            du[i] = slope.into_iter().map(|s| s * speed_m_s).collect();
-        }
-        for x in u.iter_mut().chain(du.iter_mut()).filter(|x| x.is_empty()) {
-            *x = vec![0.0; count];
+        let (mut u, mut du) = (Vec::with_capacity(n), Vec::with_capacity(n));
+        for i in 0..n {
+            match driven.iter().find(|(j, _)| *j == i) {
+                Some(&(_, d)) => {
+                    let (r, slope) = record.sample(-d, count)?;
+                    u.push(r);
+                    du.push(slope.into_iter().map(|s| s * speed_m_s).collect());
+                }
+                None => {
+                    u.push(vec![0.0; count]);
+                    du.push(vec![0.0; count]);
+                }
+            }
         }
         Ok(WheelsetInputs {
             names: geometry.names.clone(),
