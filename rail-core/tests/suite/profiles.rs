@@ -369,6 +369,48 @@ fn the_contact_table_interpolates_within_its_stated_error_and_keeps_jumps() {
 }
 
 #[test]
+fn a_second_contact_fades_over_at_least_one_grid_step_next_to_a_jump() {
+    // The table fades a second contact that is on one sample of a cell only
+    // (or changes branch) linearly across that cell (rail-model
+    // profile/table.rs). Next to a contact-point jump the cell would end at
+    // the first grid sample past the jump, wherever the jump falls in the
+    // grid: on this pair with the default 0.02 mm grid 9.6 um after the
+    // jump at -6.250 mm (1.8 um after the 6.238 mm jump of the coach
+    // emu17_s1002's track), where the flange-root contact carries most of
+    // the wheel's load. Every such cell spans at least one step (and less
+    // than two: one sample dropped).
+    let g = manchester();
+    let opts = TableOptions::default();
+    let t = WheelsetTable::build(&g, &opts, "s1002/uic60").unwrap();
+    let h = opts.step_mm * 1e-3;
+    let s = t.states();
+    let differ = |a: &TableState, b: &TableState| {
+        a.contacts.iter().zip(&b.contacts).any(|(p, q)| match (p[1], q[1]) {
+            (Some(p), Some(q)) => (p.wheel_u_m - q.wheel_u_m).abs() >= 1e-3,
+            (None, None) => false,
+            _ => true,
+        })
+    };
+    let mut faded = 0;
+    for k in 1..s.len() - 2 {
+        if s[k + 1].y_m - s[k].y_m >= 1e-10 {
+            continue;
+        }
+        // The jump pair (k, k + 1) and the cells either side of it.
+        for (a, b) in [(k - 1, k), (k + 1, k + 2)] {
+            if differ(&s[a], &s[b]) {
+                faded += 1;
+                let w = s[b].y_m - s[a].y_m;
+                assert!(w >= h * (1.0 - 1e-9) && w < 2.0 * h, "jump at {} mm: fade over {w} m", s[k].y_m * 1e3);
+            }
+        }
+    }
+    // Four such cells on this pair (counted when written): the fade is
+    // there to be checked, not vacuous.
+    assert_eq!(faded, 4, "fading cells next to jumps");
+}
+
+#[test]
 fn frictionless_profile_contact_gives_the_gravitational_stiffness_of_the_table() {
     // Virtual work on the rigid wheelset that follows the rails: with no
     // tangential force (mu -> 0) the normal forces do no work on a shift dy

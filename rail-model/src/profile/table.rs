@@ -43,7 +43,10 @@
 //! contact is taken with [`TableContact::share`] falling linearly to 0
 //! across the cell (to 0 at its middle, and the other branch's rising from
 //! there, for a change of branch), so that the force law, which scales
-//! that contact's Hertz load by its share, stays continuous. Without it the
+//! that contact's Hertz load by its share, stays continuous. Next to a
+//! contact-point jump the cell is made at least one grid step wide (the grid
+//! sample nearer the jump than a step is dropped), so that the fade's width
+//! does not depend on where the jump falls in the grid. Without it the
 //! multi-Hertz model's load steps by the vanishing contact's (2 kN per
 //! wheel on the coach near the centre) and Newton's method in the curving
 //! equilibrium stalls at the step. This is a regularisation over one cell
@@ -313,8 +316,10 @@ impl WheelsetTable {
                 rows[k].y_m = rows[k - 1].y_m + 1e-13;
             }
         }
+        let rows = widen_fades_at_jumps(rows, opts.step_mm * 1e-3);
         // Slopes per segment (roll rate, vertical velocity); a jump interval
         // takes the slope of the segment before it (the position is continuous).
+        let mut rows = rows;
         let n = rows.len();
         for k in 0..n {
             let (a, b) = if k + 1 < n { (k, k + 1) } else { (k - 1, k) };
@@ -491,6 +496,50 @@ impl WheelsetTable {
     pub fn is_empty(&self) -> bool {
         self.y.is_empty()
     }
+}
+
+/// `true` when a second contact is on one of the two states only, or on
+/// different branches (the cases [`WheelsetTable::at`] fades across a cell).
+fn second_contacts_differ(a: &TableState, b: &TableState) -> bool {
+    a.contacts.iter().zip(&b.contacts).any(|(p, q)| match (p[1], q[1]) {
+        (Some(p), Some(q)) => (p.wheel_u_m - q.wheel_u_m).abs() >= 1e-3,
+        (None, None) => false,
+        _ => true,
+    })
+}
+
+/// A second contact that [`WheelsetTable::at`] fades in or out over the
+/// cell next to a contact-point jump fades over at least one grid step
+/// (`step` [m]): the grid sample nearer the jump than a step is dropped, so
+/// that cell spans between one and two steps. Without it the fade's width is
+/// wherever the jump falls in the grid: on S1002/UIC60 the flange-root
+/// contact that carries 124 kN just after the 6.238 mm jump (the coach's
+/// wheelset, 100 km/h) vanished within 1.8 um, a step of 170 kN in the
+/// lateral force that the integrator met as a discontinuity.
+fn widen_fades_at_jumps(rows: Vec<TableState>, step: f64) -> Vec<TableState> {
+    let n = rows.len();
+    let is_jump = |k: usize| k + 1 < n && rows[k + 1].y_m - rows[k].y_m < 1e-10;
+    let mut keep = vec![true; n];
+    for k in (0..n).filter(|&k| is_jump(k)) {
+        // After the jump: the pair's second state k + 1 and the next sample.
+        let j = k + 2;
+        if j + 1 < n
+            && !is_jump(j)
+            && rows[j].y_m - rows[k + 1].y_m < step * (1.0 - 1e-9)
+            && second_contacts_differ(&rows[k + 1], &rows[j])
+        {
+            keep[j] = false;
+        }
+        // Before it: the sample before the pair's first state k.
+        if k >= 2
+            && !is_jump(k - 2)
+            && rows[k].y_m - rows[k - 1].y_m < step * (1.0 - 1e-9)
+            && second_contacts_differ(&rows[k - 1], &rows[k])
+        {
+            keep[k - 1] = false;
+        }
+    }
+    rows.into_iter().zip(keep).filter_map(|(r, k)| k.then_some(r)).collect()
 }
 
 /// One row of the table from a state of the sweep (mm -> m).
