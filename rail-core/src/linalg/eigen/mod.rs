@@ -86,7 +86,9 @@
 //! (FMA where the CPU has it, as every nalgebra product in rail).
 
 mod balance;
+mod deflation;
 mod hessenberg;
+mod multishift;
 mod newton;
 mod schur;
 mod selected;
@@ -298,7 +300,7 @@ type RealVectors = (Vec<Complex64>, Vec<f64>, Vec<bool>);
 #[inline(always)]
 fn real_vectors(mut t: Vec<f64>, n: usize, opts: &EigenOptions) -> Result<RealVectors, schur::NotConverged> {
     let mut z = hessenberg::reduce(&mut t, n, true).unwrap_or_default();
-    let values = schur::francis_qr(&mut t, n, Some(&mut z), true, opts.iterations_per_eigenvalue)?;
+    let values = multishift::multishift_qr(&mut t, n, Some(&mut z), true, opts.iterations_per_eigenvalue)?;
     let x = vectors::schur_vectors(&t, n, &values);
     let vr = vectors::back_transform(&z, &x, &t, n);
     let pair_first: Vec<bool> = (0..n).map(|k| k + 1 < n && vectors::second_of_pair(&t, n, k + 1)).collect();

@@ -51,8 +51,8 @@ pub const DEFAULT_ITERATIONS_PER_EIGENVALUE: usize = 30;
 const EXCEPTIONAL_INTERVAL: usize = 10;
 
 /// Wilkinson's exceptional-shift coefficients (EISPACK hqr, dlahqr).
-const EXCEPTIONAL_DIAGONAL: f64 = 0.75;
-const EXCEPTIONAL_OFF_DIAGONAL: f64 = -0.4375;
+pub(crate) const EXCEPTIONAL_DIAGONAL: f64 = 0.75;
+pub(crate) const EXCEPTIONAL_OFF_DIAGONAL: f64 = -0.4375;
 
 /// The QR iteration did not converge within the iteration cap; `index` is
 /// the row of the active block's bottom (0-based) still not deflated.
@@ -179,6 +179,43 @@ pub(crate) fn standardize(mut a: f64, mut b: f64, mut c: f64, mut d: f64) -> Sta
     Standard2x2 { a, b, c, d, cs, sn }
 }
 
+/// Whether the subdiagonal `h_{k,k-1}` of the n x n column-major Hessenberg
+/// `h` may be set to zero: below `smlnum`, or below `ulp (|h_{k-1,k-1}| +
+/// |h_kk|)` (neighbouring subdiagonals when both are zero) and passing the
+/// Ahues-Tisseur test (LAWN 122; module documentation).
+#[inline(always)]
+pub(crate) fn negligible(h: &[f64], n: usize, k: usize, smlnum: f64) -> bool {
+    let at = |i: usize, j: usize| i + j * n;
+    let ulp = f64::EPSILON;
+    let hkk1 = h[at(k, k - 1)].abs();
+    if hkk1 <= smlnum {
+        return true;
+    }
+    let mut tst = h[at(k - 1, k - 1)].abs() + h[at(k, k)].abs();
+    if tst == 0.0 {
+        if k >= 2 {
+            tst += h[at(k - 1, k - 2)].abs();
+        }
+        if k + 1 < n {
+            tst += h[at(k + 1, k)].abs();
+        }
+    }
+    if hkk1 <= ulp * tst {
+        let hk1k = h[at(k - 1, k)].abs();
+        let ab = hkk1.max(hk1k);
+        let ba = hkk1.min(hk1k);
+        let hkk = h[at(k, k)].abs();
+        let diff = (h[at(k - 1, k - 1)] - h[at(k, k)]).abs();
+        let aa = hkk.max(diff);
+        let bb = hkk.min(diff);
+        let s = aa + ab;
+        if ba * (ab / s) <= smlnum.max(ulp * (bb * (aa / s))) {
+            return true;
+        }
+    }
+    false
+}
+
 /// Francis double-shift QR on the n x n upper Hessenberg `h` (column-major).
 ///
 /// With `want_t`, `h` is overwritten by the full quasi-triangular Schur form
@@ -235,32 +272,8 @@ pub(crate) fn francis_qr(
             // A single small subdiagonal splits the block.
             let mut k = iu;
             while k > l {
-                let hkk1 = h[at(k, k - 1)].abs();
-                if hkk1 <= smlnum {
+                if negligible(h, n, k, smlnum) {
                     break;
-                }
-                let mut tst = h[at(k - 1, k - 1)].abs() + h[at(k, k)].abs();
-                if tst == 0.0 {
-                    if k >= 2 {
-                        tst += h[at(k - 1, k - 2)].abs();
-                    }
-                    if k + 1 < n {
-                        tst += h[at(k + 1, k)].abs();
-                    }
-                }
-                if hkk1 <= ulp * tst {
-                    // Ahues & Tisseur (LAWN 122).
-                    let hk1k = h[at(k - 1, k)].abs();
-                    let ab = hkk1.max(hk1k);
-                    let ba = hkk1.min(hk1k);
-                    let hkk = h[at(k, k)].abs();
-                    let diff = (h[at(k - 1, k - 1)] - h[at(k, k)]).abs();
-                    let aa = hkk.max(diff);
-                    let bb = hkk.min(diff);
-                    let s = aa + ab;
-                    if ba * (ab / s) <= smlnum.max(ulp * (bb * (aa / s))) {
-                        break;
-                    }
                 }
                 k -= 1;
             }
@@ -438,7 +451,7 @@ pub(crate) fn francis_qr(
 /// `u = [1, v2, v3]`, `t = [t1, t1 v2, t1 v3]`.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn apply3(a: &mut [f64], n: usize, k: usize, r0: usize, r1: usize, t: [f64; 3], v2: f64, v3: f64) {
+pub(crate) fn apply3(a: &mut [f64], n: usize, k: usize, r0: usize, r1: usize, t: [f64; 3], v2: f64, v3: f64) {
     let (left, right) = a.split_at_mut((k + 1) * n);
     let c0 = &mut left[k * n + r0..k * n + r1];
     let (c1, c2) = right.split_at_mut(n);
@@ -454,7 +467,7 @@ fn apply3(a: &mut [f64], n: usize, k: usize, r0: usize, r1: usize, t: [f64; 3], 
 /// Columns k, k+1 (rows r0..r1) times the reflector `I - t1 u u^T`, `u = [1, v2]`.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn apply2(a: &mut [f64], n: usize, k: usize, r0: usize, r1: usize, t1: f64, t2: f64, v2: f64) {
+pub(crate) fn apply2(a: &mut [f64], n: usize, k: usize, r0: usize, r1: usize, t1: f64, t2: f64, v2: f64) {
     let (left, right) = a.split_at_mut((k + 1) * n);
     let c0 = &mut left[k * n + r0..k * n + r1];
     let c1 = &mut right[r0..r1];
@@ -468,7 +481,7 @@ fn apply2(a: &mut [f64], n: usize, k: usize, r0: usize, r1: usize, t1: f64, t2: 
 /// Columns k, k+1 (rows r0..r1): `[x y] <- [x y] [cs -sn; sn cs]`, i.e.
 /// `x' = cs x + sn y`, `y' = cs y - sn x`.
 #[inline(always)]
-fn rotate_columns(a: &mut [f64], n: usize, k: usize, r0: usize, r1: usize, cs: f64, sn: f64) {
+pub(crate) fn rotate_columns(a: &mut [f64], n: usize, k: usize, r0: usize, r1: usize, cs: f64, sn: f64) {
     let (left, right) = a.split_at_mut((k + 1) * n);
     let c0 = &mut left[k * n + r0..k * n + r1];
     let c1 = &mut right[r0..r1];
