@@ -48,15 +48,14 @@ use num_complex::Complex64;
 
 /// Order from which [`multishift_qr`] uses the multishift QR; below it
 /// the double-shift QR of [`super::schur`]. LAPACK's iparmq puts this
-/// switch at NMIN = 75; measured here (release build, this machine, one
-/// run each, QR with Schur vectors after the same Hessenberg reduction,
-/// `eigen` on the trains of benches/make_train.py at 100 km/h) the
-/// multishift QR is slower on the trains up to 544 states (136: 12.4 ms
-/// against 6.3 ms, 272: 69 against 55 ms, 544: 283 against 276 ms) and
-/// faster from 816 (816 against 865 ms); on dense random matrices it wins
-/// from about 200 (300: 71 against 85 ms, 500: 226 against 391 ms). The
-/// trains are the matrices that matter, so the switch sits between 544
-/// and 816.
+/// switch at NMIN = 75; measured here (release build, this machine, best
+/// of 3 in one process, 24 Dec 2026) it sits higher. The whole `eigen`
+/// (balancing to residuals) on the trains of benches/make_train.py at 100
+/// km/h, multishift against double-shift: 136 states 12.4 against 6.3 ms,
+/// 272: 69 against 55 ms, 544: 283 against 276 ms, 816: 816 against 865
+/// ms. The QR with Schur vectors alone on dense random matrices: 300: 71
+/// against 85 ms, 500: 226 against 391 ms. The trains are the matrices
+/// that matter, so the switch sits between 544 and 816.
 pub(crate) const MULTISHIFT_FROM: usize = 600;
 
 /// Orders below which the algorithm itself hands over to the double-shift
