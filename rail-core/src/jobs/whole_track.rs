@@ -39,5 +39,14 @@ pub fn run(job: &WholeTrackJob) -> Result<WholeTrack, JobError> {
     if lifted > 0 {
         about.warnings.push(format!("{lifted} wheel samples with the wheel lifted (Q <= 0; Y/Q set to 0 there)"));
     }
+    let above: usize = run.wheels.iter().map(|w| w.above_nadal).sum();
+    if above > 0 {
+        let largest = run.wheels.iter().flat_map(|w| w.y_over_q.iter().copied()).fold(0.0f64, f64::max);
+        about.warnings.push(format!(
+            "{above} wheel samples with Y/Q above Nadal's limit (the flange angle's, with the contact's friction; largest Y/Q {largest:.2}): \
+             a wheel would climb its flange there, but the model keeps it on a rigid rail (the wheelsets have no vertical or roll DOF), \
+             so the wheel forces and safety indices past that point are not credible (docs/simulation.md, \"Forces past the tread-flange jump\")"
+        ));
+    }
     finish("simulate --track", WholeTrack { about, run })
 }

@@ -614,3 +614,34 @@ fn a_wheel_lifts_on_the_flank_and_the_forces_say_so() {
     // On the tread nothing lifts.
     assert_eq!(at(2e-3).lifted, [false, false]);
 }
+
+#[test]
+fn the_whole_track_run_takes_nadals_limit_from_the_contacts_flank_and_friction() {
+    // `simulate::whole_track` counts the samples with Y/Q above
+    // `nadal_limit_of` the wheelset's contact (and `rail simulate` warns):
+    // for the profile contact, Nadal's (tan g - mu)/(1 + mu tan g) at the
+    // table's steepest contact angle with the law's friction. S1002/UIC60:
+    // the flank's 70.2 deg (the table's largest angle, 1.2246 rad when
+    // written) and mu = 0.3 give 1.350; the lifted wheel's sample above is
+    // beyond it.
+    use rail_core::simulate::whole_track::nadal_limit_of;
+    use rail_core::wheelrail::creep::CreepLaw;
+    use rail_core::wheelrail::profile::{ContactModelOptions, ProfileWheelRail};
+    use rail_core::wheelrail::WheelRail;
+    let t = std::sync::Arc::new(WheelsetTable::build(&manchester(), &TableOptions::default(), "m").unwrap());
+    let wr = ProfileWheelRail::new(
+        t.clone(),
+        CreepLaw::parse("polach").unwrap(),
+        0.3,
+        120e3,
+        ContactModelOptions::default(),
+    )
+    .unwrap();
+    let g = wr.flange_angle_rad().unwrap();
+    assert!((g.to_degrees() - 70.2).abs() < 0.1, "flank {} deg", g.to_degrees());
+    let lim = nadal_limit_of(&wr).unwrap();
+    let want = (g.tan() - 0.3) / (1.0 + 0.3 * g.tan());
+    assert!((lim - want).abs() < 1e-12 && (lim - 1.350).abs() < 0.005, "Nadal {lim}");
+    let f = polach_forces_at_shift(t, 120e3)(6.5e-3);
+    assert!(f.guiding_force_n(Side::Right) / f.wheel_load_n(Side::Right) > lim);
+}

@@ -27,7 +27,7 @@ use super::linear::{OutputMap, Quantity, Stepper};
 use super::nonlinear::{ForceState, InputSignal, OdeSystem, Rosenbrock23};
 use super::SimulationError;
 use crate::analysis::curving::vehicle::Vehicle;
-use crate::analysis::wheelrail::{RailPositions, TrackLocal, WheelsetForces, LEFT, RIGHT};
+use crate::analysis::wheelrail::{RailPositions, TrackLocal, WheelRail, WheelsetForces, LEFT, RIGHT};
 use crate::assemble::Assembler;
 use crate::inputs::geometry::DesignPoint;
 use crate::inputs::track_file::{ChannelRecords, Track};
@@ -178,6 +178,21 @@ pub struct WheelHistory {
     pub lifted: usize,
     /// Samples in flange contact.
     pub flange_samples: usize,
+    /// Samples with Y/Q above Nadal's limit of the wheelset's contact
+    /// ([`nadal_limit_of`]): where a wheel would climb its flange. The
+    /// model keeps it on the rail (a rigid track, no vertical or roll DOF
+    /// of the wheelset), so its forces there are not credible
+    /// (docs/simulation.md, "Forces past the tread-flange jump"). 0 for a
+    /// contact without a flange angle or a friction coefficient.
+    pub above_nadal: usize,
+}
+
+/// Nadal's limit of Y/Q for a wheelset's contact
+/// ([`crate::analysis::curving::nadal_limit`] at its flange angle, with the
+/// friction its creep forces saturate at); `None` when the contact model
+/// has no flange or no friction coefficient.
+pub fn nadal_limit_of(law: &dyn WheelRail) -> Option<f64> {
+    Some(crate::analysis::curving::nadal_limit(law.flange_angle_rad()?, law.friction()?))
 }
 
 /// One output channel's history.
@@ -675,11 +690,13 @@ pub fn run(job: &WholeTrackJob) -> Result<WholeTrackRun, SimulationError> {
                 y_over_q: Vec::with_capacity(steps),
                 lifted: 0,
                 flange_samples: 0,
+                above_nadal: 0,
             });
         }
     }
     let mut sum_y: Vec<(String, Vec<f64>)> =
         veh.wheelsets.iter().map(|w| (w.name.clone(), Vec::with_capacity(steps))).collect();
+    let nadal: Vec<Option<f64>> = veh.wheelsets.iter().map(|w| nadal_limit_of(w.law.as_ref())).collect();
     for (k, x) in states.iter().enumerate() {
         let u = &samples.data[k];
         let s = Unpacked { u, nb };
@@ -697,6 +714,9 @@ pub fn run(job: &WholeTrackJob) -> Result<WholeTrackRun, SimulationError> {
                 wh.q_n.push(qq);
                 if qq > 0.0 {
                     wh.y_over_q.push(y / qq);
+                    if nadal[wi].is_some_and(|lim| y / qq > lim) {
+                        wh.above_nadal += 1;
+                    }
                 } else {
                     wh.lifted += 1;
                     wh.y_over_q.push(0.0);

@@ -203,6 +203,11 @@ impl WheelRail for ProfileWheelRail {
         format!("profiles {}, {}, mu = {}", self.label, self.law.name(), self.mu)
     }
 
+    /// The friction coefficient of the creep law's saturation.
+    fn friction(&self) -> Option<f64> {
+        Some(self.mu)
+    }
+
     /// The largest contact angle of the table (the flange flank's, where
     /// the table reaches flange contact).
     fn flange_angle_rad(&self) -> Option<f64> {
