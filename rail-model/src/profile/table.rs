@@ -316,10 +316,9 @@ impl WheelsetTable {
                 rows[k].y_m = rows[k - 1].y_m + 1e-13;
             }
         }
-        let rows = widen_fades_at_jumps(rows, opts.step_mm * 1e-3);
+        let mut rows = widen_fades_at_jumps(rows, opts.step_mm * 1e-3);
         // Slopes per segment (roll rate, vertical velocity); a jump interval
         // takes the slope of the segment before it (the position is continuous).
-        let mut rows = rows;
         let n = rows.len();
         for k in 0..n {
             let (a, b) = if k + 1 < n { (k, k + 1) } else { (k - 1, k) };
