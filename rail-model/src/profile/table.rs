@@ -164,6 +164,13 @@ impl TableContact {
         (self.a1 * c, self.b1 * c)
     }
 
+    /// Two samples' contacts are on the same branch of the profile (wheel
+    /// points within 1 mm), so [`WheelsetTable::at`] interpolates between
+    /// them rather than fading one out and the other in.
+    fn same_branch(&self, o: &TableContact) -> bool {
+        (self.wheel_u_m - o.wheel_u_m).abs() < 1e-3
+    }
+
     fn faded(mut self, share: f64) -> TableContact {
         self.share *= share;
         self
@@ -462,7 +469,7 @@ impl WheelsetTable {
                 c[0] = Some(p.lerp(&q, t));
             }
             c[1] = match (pa[1], pb[1]) {
-                (Some(p), Some(q)) if (p.wheel_u_m - q.wheel_u_m).abs() < 1e-3 => Some(p.lerp(&q, t)),
+                (Some(p), Some(q)) if p.same_branch(&q) => Some(p.lerp(&q, t)),
                 // A change of branch: the old one out by the middle, the new one in from there.
                 (Some(p), Some(q)) => Some(if t < 0.5 { p.faded(1.0 - 2.0 * t) } else { q.faded(2.0 * t - 1.0) }),
                 (Some(p), None) => Some(p.faded(1.0 - t)),
@@ -501,7 +508,7 @@ impl WheelsetTable {
 /// different branches (the cases [`WheelsetTable::at`] fades across a cell).
 fn second_contacts_differ(a: &TableState, b: &TableState) -> bool {
     a.contacts.iter().zip(&b.contacts).any(|(p, q)| match (p[1], q[1]) {
-        (Some(p), Some(q)) => (p.wheel_u_m - q.wheel_u_m).abs() >= 1e-3,
+        (Some(p), Some(q)) => !p.same_branch(&q),
         (None, None) => false,
         _ => true,
     })

@@ -713,8 +713,9 @@ pub fn run(job: &WholeTrackJob) -> Result<WholeTrackRun, SimulationError> {
                 wh.y_n.push(y);
                 wh.q_n.push(qq);
                 if qq > 0.0 {
-                    wh.y_over_q.push(y / qq);
-                    if nadal[wi].is_some_and(|lim| y / qq > lim) {
+                    let yq = y / qq;
+                    wh.y_over_q.push(yq);
+                    if nadal[wi].is_some_and(|lim| yq > lim) {
                         wh.above_nadal += 1;
                     }
                 } else {
