@@ -315,28 +315,69 @@ fn simulate_on_a_laterally_flexible_track() {
     let base = ["simulate", "models/wheelset_s1002.toml", "--nonlinear", "--speed", "200km/h", "--length", "100m"];
     let flexible = ["--rail-mass", "58.2kg", "--rail-stiffness", "32.2MN/m", "--rail-damping", "80.5kN*s/m"];
     let run = |extra: &[&str]| json(&[&base[..], extra, &["--json", "--out", dir]].concat());
-    // The largest value over the samples past the first 10 m.
-    let largest = |v: &serde_json::Value, key: &str| {
+    // The largest value, and the 99.85th percentile (EN 14363's), of a
+    // wheel quantity over both wheels' samples past the first 10 m.
+    let past_10m = |v: &serde_json::Value, key: &str| {
         let dist: Vec<f64> = v["distance_m"].as_array().expect("distance").iter().filter_map(|x| x.as_f64()).collect();
         let from = dist.iter().position(|s| *s >= 10.0).expect("10 m");
-        v["wheels"]
+        let mut all: Vec<f64> = v["wheels"]
             .as_array()
             .expect("wheels")
             .iter()
             .flat_map(|w| {
-                w[key].as_array().expect(key).iter().skip(from).filter_map(|x| x.as_f64()).collect::<Vec<_>>()
+                w[key]
+                    .as_array()
+                    .expect(key)
+                    .iter()
+                    .skip(from)
+                    .filter_map(|x| x.as_f64())
+                    .map(f64::abs)
+                    .collect::<Vec<_>>()
             })
-            .fold(0.0f64, f64::max)
+            .collect();
+        all.sort_by(f64::total_cmp);
+        all
+    };
+    let largest = |v: &serde_json::Value, key: &str| past_10m(v, key).last().copied().unwrap_or(0.0);
+    let p9985 = |v: &serde_json::Value, key: &str| {
+        let all = past_10m(v, key);
+        all[(0.9985 * all.len() as f64) as usize]
     };
     let (rigid, soft) = (run(&[]), run(&flexible));
     assert_eq!(rigid["track_support"], "rigid rails");
     assert!(soft["track_support"]
         .as_str()
         .is_some_and(|s| s.contains("laterally flexible") && s.contains("32.20 MN/m")));
-    let (y0, y1) = (largest(&rigid, "y_n"), largest(&soft, "y_n"));
-    let (q0, q1) = (largest(&rigid, "y_over_q"), largest(&soft, "y_over_q"));
-    assert!(y0 > 300e3 && y1 < 0.4 * y0, "largest Y: rigid {y0} N, flexible {y1} N");
-    assert!(q0 > 2.4 && q1 < 0.5 * q0, "largest Y/Q: rigid {q0}, flexible {q1}");
+    // Measured (24 Dec, the run started on its rails): on rigid rails a few
+    // flange impacts of the quasi-static normal problem, largest Y 370 kN,
+    // 99.85 % of Y 206 kN and of Y/Q 1.60; on the flexible track 71 kN and
+    // 0.80. The largest values are single samples of an impact (the rail
+    // head's mass is struck: 244 kN once, flexible), so the comparison
+    // takes the percentiles, with margins of about 1.4 on each side.
+    let (y0, y1) = (p9985(&rigid, "y_n"), p9985(&soft, "y_n"));
+    let (q0, q1) = (p9985(&rigid, "y_over_q"), p9985(&soft, "y_over_q"));
+    assert!(largest(&rigid, "y_n") > 300e3, "largest Y, rigid: {} N", largest(&rigid, "y_n"));
+    assert!(y0 > 150e3 && y1 < 0.5 * y0, "99.85 % of Y: rigid {y0} N, flexible {y1} N");
+    assert!(q0 > 1.2 && q1 < 0.6 * q0, "99.85 % of Y/Q: rigid {q0}, flexible {q1}");
+    let y1 = largest(&soft, "y_n");
+    // The run starts on its rails: the wheelset at the alignment's first
+    // value (-6.68 mm for this seed; the run started from y = 0 struck the
+    // flange with about 200 kN at t = 0), so the first sample's forces are
+    // those of the rails' motion alone (measured 1.3 kN).
+    let first_y = rigid["channels"].as_array().and_then(|c| c.iter().find(|c| c["channel"] == "w.y_displacement"));
+    let y_start = first_y.and_then(|c| c["values"][0].as_f64()).expect("w.y_displacement");
+    let record = std::fs::read_to_string(out.join("track_record.csv")).expect("track record");
+    let a0: f64 = record
+        .lines()
+        .find(|l| l.starts_with("0e0,"))
+        .and_then(|l| l.split(',').nth(1))
+        .and_then(|x| x.parse().ok())
+        .expect("the alignment at 0 m");
+    assert!(a0.abs() > 1e-3 && (y_start - a0).abs() < 1e-12, "start {y_start} m, alignment {a0} m");
+    for w in rigid["wheels"].as_array().expect("wheels") {
+        let y = w["y_n"][0].as_f64().expect("Y");
+        assert!(y.abs() < 5e3, "first sample's Y {y} N");
+    }
     // The right rail head gives way outwards (+y) under the flange, by
     // more than a millimetre but less than the static deflection of the
     // largest force (an impact: the rail's mass and damper carry part of
@@ -353,7 +394,7 @@ fn simulate_on_a_laterally_flexible_track() {
     // A massless rail head (`--rail-mass 0kg`, first order): the same
     // deflection within 10 % (the rail's mode is far above the cycle's
     // 7 Hz), and no rail inertia in the flange impacts, so a lower largest
-    // guiding force (measured: 1.65 against 1.67 mm, 73 against 102 kN).
+    // guiding force (measured: 1.78 against 1.71 mm, 76 against 244 kN).
     let light: Vec<&str> = flexible.iter().map(|a| if *a == "58.2kg" { "0kg" } else { a }).collect();
     let none = run(&light);
     let right0 = none["wheels"].as_array().and_then(|w| w.iter().find(|w| w["side"] == "right")).expect("right");

@@ -479,6 +479,30 @@ impl Vehicle {
         2 * self.n + self.rail_support.map_or(0, |r| r.states_per_wheelset() * self.wheelsets.len())
     }
 
+    /// The state `x = [q; q'; 0]` ([`Vehicle::nstate`] long) of the vehicle
+    /// riding on the rails' lateral line: body `b` displaced by
+    /// `line[b] = [y, psi, y', psi']` (the rails' centre under its cg, its
+    /// heading and their rates [m, rad, m/s, rad/s]) in its lateral and yaw
+    /// DOFs where it has them; the rail states at rest. A run started here
+    /// from an irregular track has every wheelset centred on its rails and
+    /// moving with them: no creepage, no wheel-rail force jump at t = 0
+    /// (started from `x = 0` the wheelsets sit off their rails by the
+    /// irregularity's first value, a lateral impact on the first samples).
+    pub fn riding_on(&self, line: &[[f64; 4]]) -> Vec<f64> {
+        let mut x = vec![0.0; self.nstate()];
+        for (info, l) in self.bodies.iter().zip(line) {
+            if let Some(i) = info.dofs[Y] {
+                x[i] = l[0];
+                x[self.n + i] = l[2];
+            }
+            if let Some(i) = info.dofs[YAW] {
+                x[i] = l[1];
+                x[self.n + i] = l[3];
+            }
+        }
+        x
+    }
+
     /// Where wheelset `k`'s rail states start in the state vector, if the
     /// track is flexible: `[y_left, y_right, y_left', y_right']`, each rail
     /// head's lateral deflection [m] and its rate [m/s]; a massless rail

@@ -6,7 +6,9 @@
 //!
 //! The leading wheelset starts at the track's distance 0 and the run ends
 //! when the last one has left the track. Body `i` is at distance
-//! `s_i(t) = v t - (x_lead - x_i)`.
+//! `s_i(t) = v t - (x_lead - x_i)`. Every body starts on the rails' lateral
+//! line under it (the alignment, its slope and their rates at `s_i(0)`:
+//! [`Vehicle::riding_on`]), so the wheelsets start centred on their rails.
 //!
 //! * **Linear** (the default): the model's linear equations with two sets of
 //!   inputs, its track inputs (the irregularities of each wheelset's rails,
@@ -635,6 +637,17 @@ pub fn run(job: &WholeTrackJob) -> Result<WholeTrackRun, SimulationError> {
         }
         rails.push(list);
     }
+    // The start: every body on the rails' lateral line under it (no force
+    // jump at t = 0, [`Vehicle::riding_on`]); its heading's rate by the
+    // difference of the line's slope over one sample.
+    let mut line = vec![[0.0; 4]; nb];
+    if let Some(r) = records.get(TrackChannel::Alignment) {
+        for (b, l) in line.iter_mut().enumerate() {
+            let (a, slope) = r.sample(-behind(b), 2)?;
+            *l = [a[0], slope[0], v * slope[0], v * v * (slope[1] - slope[0]) / ds];
+        }
+    }
+    let x0 = veh.riding_on(&line);
     // The packed samples: design, track motion and rate per body, rails per wheelset.
     let motion_at = |s0: f64, out: &mut [f64]| {
         for b in 0..nb {
@@ -708,11 +721,11 @@ pub fn run(job: &WholeTrackJob) -> Result<WholeTrackRun, SimulationError> {
         Integration::Linear => {
             crate::response::check_stable(&crate::response::state_eigenvalues(&sys)?, v)
                 .map_err(SimulationError::Unstable)?;
-            linear_states(job, veh, &sys, &samples, &model_inputs, &user, steps)?
+            linear_states(job, &sys, &samples, &model_inputs, &user, steps, &x0[..2 * n])?
         }
         Integration::Nonlinear(integ) => {
             let ode = WholeTrackOde::new(veh, v)?;
-            let st = nonlinear_states(&ode, &samples, &integ, steps, h)?;
+            let st = nonlinear_states(&ode, &samples, &integ, steps, h, &x0)?;
             (st, None, format!("nonlinear (Rosenbrock23, rtol {}, atol {})", integ.rtol, integ.atol))
         }
     };
@@ -868,7 +881,7 @@ pub fn run(job: &WholeTrackJob) -> Result<WholeTrackRun, SimulationError> {
     }
     let notes = vec![
         "section statistics in the style of EN 14363 (percentiles of Y, Q, Y/Q and Sum Y, raw and 2 m sliding means, over each curve body with every wheelset on it); not a certification: the standard's test conditions, zones and evaluation rules are not reproduced".to_string(),
-        format!("the leading wheelset starts at s = 0 at rest; the run ends when the last wheelset leaves the track ({:.1} m)", length),
+        format!("the leading wheelset starts at s = 0, every body on the rails' lateral line under it and moving with it; the run ends when the last wheelset leaves the track ({:.1} m)", length),
     ];
     Ok(WholeTrackRun {
         track: job.track.name.clone(),
@@ -899,13 +912,14 @@ type LinearStates = (Vec<Vec<f64>>, Option<Vec<Vec<f64>>>, String);
 
 fn linear_states(
     job: &WholeTrackJob,
-    veh: &Vehicle,
     sys: &System,
     samples: &Samples,
     inputs: &[(Vec<f64>, Vec<f64>)],
     user: &[Output],
     steps: usize,
+    x0: &[f64],
 ) -> Result<LinearStates, SimulationError> {
+    let veh = job.vehicle;
     let model = &job.asm.model;
     let n = model.ndof();
     let ni = model.ninput();
@@ -957,7 +971,7 @@ fn linear_states(
     }
     let nc = stepper.nchannel();
     let mut out = vec![0.0; steps * nc];
-    stepper.run(&vec![0.0; 2 * n], &u, &du, steps, Some(&mut out))?;
+    stepper.run(x0, &u, &du, steps, Some(&mut out))?;
     let nu = user.len();
     let col = |c: usize| (0..steps).map(|k| out[k * nc + c]).collect::<Vec<f64>>();
     let mut states = vec![vec![0.0; 2 * n]; steps];
@@ -980,8 +994,8 @@ fn nonlinear_states(
     integ: &Rosenbrock23,
     steps: usize,
     h: f64,
+    x0: &[f64],
 ) -> Result<Vec<Vec<f64>>, SimulationError> {
-    let ns = ode.nstate();
     let mut states: Vec<Vec<f64>> = Vec::with_capacity(steps);
     let mut prev: Option<(f64, Vec<f64>, Vec<f64>)> = None;
     let mut obs = |t: f64, x: &[f64], dx: &[f64], _f: ForceState| {
@@ -1005,7 +1019,7 @@ fn nonlinear_states(
         prev = Some((t, x.to_vec(), dx.to_vec()));
     };
     let t_end = (steps - 1) as f64 * h;
-    integ.integrate(ode, samples, (0.0, &vec![0.0; ns]), t_end, h, &mut obs)?;
+    integ.integrate(ode, samples, (0.0, x0), t_end, h, &mut obs)?;
     if states.len() < steps {
         return Err(SimulationError::Spec(format!(
             "the integration stopped after {} of {steps} samples",
