@@ -348,22 +348,21 @@ fn simulate_on_a_laterally_flexible_track() {
     assert!(soft["track_support"]
         .as_str()
         .is_some_and(|s| s.contains("laterally flexible") && s.contains("32.20 MN/m")));
-    // Measured (24 Dec, the run started on its rails): on rigid rails a few
-    // flange impacts of the quasi-static normal problem, largest Y 370 kN,
-    // 99.85 % of Y 206 kN and of Y/Q 1.60; on the flexible track 71 kN and
-    // 0.80. The largest values are single samples of an impact (the rail
-    // head's mass is struck: 244 kN once, flexible), so the comparison
-    // takes the percentiles, with margins of about 1.4 on each side.
+    // Measured (25 Dec, the run started on its rails): on rigid rails a few
+    // flange impacts of the quasi-static normal problem, largest Y 272 kN,
+    // 99.85 % of Y 188 kN and of Y/Q 1.47; on the flexible track 62 kN and
+    // 0.74. The largest values are single samples of an impact, so the
+    // comparison takes the percentiles, with margins of 1.2-1.5.
     let (y0, y1) = (p9985(&rigid, "y_n"), p9985(&soft, "y_n"));
     let (q0, q1) = (p9985(&rigid, "y_over_q"), p9985(&soft, "y_over_q"));
-    assert!(largest(&rigid, "y_n") > 300e3, "largest Y, rigid: {} N", largest(&rigid, "y_n"));
+    assert!(largest(&rigid, "y_n") > 200e3, "largest Y, rigid: {} N", largest(&rigid, "y_n"));
     assert!(y0 > 150e3 && y1 < 0.5 * y0, "99.85 % of Y: rigid {y0} N, flexible {y1} N");
     assert!(q0 > 1.2 && q1 < 0.6 * q0, "99.85 % of Y/Q: rigid {q0}, flexible {q1}");
     let y1 = largest(&soft, "y_n");
     // The run starts on its rails: the wheelset at the alignment's first
     // value (-6.68 mm for this seed; the run started from y = 0 struck the
-    // flange with about 200 kN at t = 0), so the first sample's forces are
-    // those of the rails' motion alone (measured 1.3 kN).
+    // flange with about 200 kN at t = 0) and moving with the rails, so the
+    // first sample's forces are small (measured 0.3 and 0.6 kN).
     let first_y = rigid["channels"].as_array().and_then(|c| c.iter().find(|c| c["channel"] == "w.y_displacement"));
     let y_start = first_y.and_then(|c| c["values"][0].as_f64()).expect("w.y_displacement");
     let record = std::fs::read_to_string(out.join("track_record.csv")).expect("track record");
@@ -378,6 +377,47 @@ fn simulate_on_a_laterally_flexible_track() {
         let y = w["y_n"][0].as_f64().expect("Y");
         assert!(y.abs() < 5e3, "first sample's Y {y} N");
     }
+    // ... moving with them: lateral rate v a' and yaw rate v a'' at t = 0,
+    // against the record's differences (one period, periodic; samples 55.6
+    // mm apart): a' over the first sample, a'' at half a sample (the start
+    // takes it over the first sample) as the mean of the central second
+    // differences at 0 and 1 sample. Measured: 0.5 % and 1 %.
+    let start = json(&[
+        "simulate",
+        "models/wheelset_s1002.toml",
+        "--nonlinear",
+        "--speed",
+        "200km/h",
+        "--length",
+        "20m",
+        "--output",
+        "w.y",
+        "--output",
+        "w.yaw",
+        "--json",
+        "--out",
+        dir,
+    ]);
+    let first = |name: &str| {
+        start["channels"]
+            .as_array()
+            .and_then(|c| c.iter().find(|c| c["channel"] == name))
+            .and_then(|c| c["values"][0].as_f64())
+            .unwrap_or_else(|| panic!("{name}"))
+    };
+    let record = std::fs::read_to_string(out.join("track_record.csv")).expect("track record");
+    let a: Vec<f64> = record
+        .lines()
+        .filter(|l| l.starts_with(|c: char| c.is_ascii_digit()))
+        .filter_map(|l| l.split(',').nth(1).and_then(|x| x.parse().ok()))
+        .collect();
+    let (v, ds) = (200.0 / 3.6, 200.0 / 3.6 / 1000.0);
+    let last = a[a.len() - 1];
+    let slope = (a[1] - a[0]) / ds;
+    let curvature = 0.5 * ((a[1] - 2.0 * a[0] + last) + (a[2] - 2.0 * a[1] + a[0])) / (ds * ds);
+    let (dy, dpsi) = (first("w.y_velocity"), first("w.yaw_velocity"));
+    assert!((dy / (v * slope) - 1.0).abs() < 0.02, "y' {dy} m/s, v a' {} m/s", v * slope);
+    assert!((dpsi / (v * curvature) - 1.0).abs() < 0.05, "psi' {dpsi} rad/s, v a'' {} rad/s", v * curvature);
     // The right rail head gives way outwards (+y) under the flange, by
     // more than a millimetre but less than the static deflection of the
     // largest force (an impact: the rail's mass and damper carry part of
@@ -393,8 +433,8 @@ fn simulate_on_a_laterally_flexible_track() {
     assert!(text.contains("largest rail deflection: "), "{text}");
     // A massless rail head (`--rail-mass 0kg`, first order): the same
     // deflection within 10 % (the rail's mode is far above the cycle's
-    // 7 Hz), and no rail inertia in the flange impacts, so a lower largest
-    // guiding force (measured: 1.78 against 1.71 mm, 76 against 244 kN).
+    // 7 Hz), and the largest guiding force within 15 % (measured: 1.43
+    // against 1.49 mm, 76 against 79 kN).
     let light: Vec<&str> = flexible.iter().map(|a| if *a == "58.2kg" { "0kg" } else { a }).collect();
     let none = run(&light);
     let right0 = none["wheels"].as_array().and_then(|w| w.iter().find(|w| w["side"] == "right")).expect("right");
@@ -405,7 +445,7 @@ fn simulate_on_a_laterally_flexible_track() {
         .filter_map(|x| x.as_f64())
         .fold(f64::NEG_INFINITY, f64::max);
     assert!((d0 / d_max - 1.0).abs() < 0.1, "massless {d0} m, with mass {d_max} m");
-    assert!(largest(&none, "y_n") < y1, "massless {} N, with mass {y1} N", largest(&none, "y_n"));
+    assert!((largest(&none, "y_n") / y1 - 1.0).abs() < 0.15, "massless {} N, with mass {y1} N", largest(&none, "y_n"));
     fails_with(&[&base[..], &["--rail-mass", "58.2kg", "--out", dir]].concat(), "together");
     fails_with(
         &[&base[..], &["--rail-mass=-1kg", "--rail-stiffness", "32.2MN/m", "--rail-damping", "80kN*s/m"]].concat(),
@@ -428,4 +468,53 @@ fn simulate_on_a_laterally_flexible_track() {
         "need --method continuation",
     );
     let _ = std::fs::remove_dir_all(&out);
+}
+
+/// `models/emu17_lv_s1002.toml`: the 31-dof coach on S1002/UIC60 whose
+/// wheelsets have their own bounce and roll DOFs, so the nonlinear run takes
+/// each contact's normal force from the wheelset's states (Hertz, the
+/// contact table's approaches) instead of the quasi-static normal problem
+/// (analysis/wheelrail/profile.rs; the static equivalence of the two is the
+/// suite's `profiles::a_wheelset_with_its_own_vertical_and_roll_dofs...`).
+/// Over 30 m at 100 km/h (measured, 25 Dec): every wheel's mean Q is W/2 =
+/// 63.74 kN within 0.7 % (the DOFs' equations are about the static
+/// equilibrium: were the rails' reaction of W missing the wheelsets would
+/// fall through their rails, with a sign wrong they would diverge), the
+/// first sample carries W/2 (the run starts at that equilibrium), and Q
+/// rings about it with a standard deviation of 14-17 kN: the Hertz bounce
+/// and roll modes of a wheelset on a vertically rigid track have only the
+/// primary dampers (docs/simulation.md, "A wheelset with vertical and roll
+/// DOFs"), and the run says so.
+#[test]
+fn simulate_wheelsets_standing_on_their_hertz_contacts() {
+    let out = tmp("simulate-hertz-standing");
+    let v = json(&[
+        "simulate",
+        "models/emu17_lv_s1002.toml",
+        "--nonlinear",
+        "--speed",
+        "100km/h",
+        "--length",
+        "30m",
+        "--json",
+        "--out",
+        out.to_str().expect("dir"),
+    ]);
+    let half = 0.5 * 13000.0 * 9.80665;
+    let wheels = v["wheels"].as_array().expect("wheels");
+    assert_eq!(wheels.len(), 8);
+    for w in wheels {
+        let q: Vec<f64> = w["q_n"].as_array().expect("Q").iter().filter_map(|x| x.as_f64()).collect();
+        let mean = q.iter().sum::<f64>() / q.len() as f64;
+        let sd = (q.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / q.len() as f64).sqrt();
+        let name = format!("{} {}", w["wheelset"], w["side"]);
+        assert!((mean / half - 1.0).abs() < 0.015, "{name}: mean Q {mean} N");
+        assert!((q[0] / half - 1.0).abs() < 0.005, "{name}: first Q {} N", q[0]);
+        assert!(sd > 0.05 * half && sd < 0.5 * half, "{name}: Q's standard deviation {sd} N");
+    }
+    let warnings = v["warnings"].as_array().expect("warnings");
+    assert!(
+        warnings.iter().any(|w| w.as_str().is_some_and(|s| s.contains("w1, w2, w3, w4 stand on their Hertz contacts"))),
+        "{warnings:?}"
+    );
 }

@@ -40,10 +40,32 @@ pub fn run(job: &WholeTrackJob) -> Result<WholeTrack, JobError> {
     if lifted > 0 {
         about.warnings.push(format!("{lifted} wheel samples with the wheel lifted (Q <= 0; Y/Q set to 0 there)"));
     }
+    // Wheelsets standing on their Hertz contacts with their own bounce or
+    // roll DOF (analysis/wheelrail/profile.rs, "A wheelset with vertical and
+    // roll DOFs").
+    let standing: Vec<&str> = job
+        .vehicle
+        .wheelsets
+        .iter()
+        .filter(|w| (w.z.is_some() || w.roll.is_some()) && w.law.hertz_standing())
+        .map(|w| w.name.as_str())
+        .collect();
+    if matches!(job.integration, Integration::Nonlinear(_)) && !standing.is_empty() {
+        about.warnings.push(format!(
+            "wheelsets {} stand on their Hertz contacts with their own vertical and roll DOFs: on this vertically \
+             rigid track their bounce and roll modes (a few hundred Hz) are damped only by the suspension, so Q rings \
+             about its static value and a wheel may lift for a few milliseconds; compare the Q peaks and lifted samples \
+             with a run at --rtol 1e-6 --atol 1e-9 (docs/simulation.md, \"A wheelset with vertical and roll DOFs\")",
+            standing.join(", ")
+        ));
+    }
     let above: usize = run.wheels.iter().map(|w| w.above_nadal).sum();
     if above > 0 {
         let largest = run.wheels.iter().flat_map(|w| w.y_over_q.iter().copied()).fold(0.0f64, f64::max);
-        let rail = if job.vehicle.rail_support.is_some() {
+        let rail = if !standing.is_empty() {
+            "follows the climb with the wheelsets' own vertical and roll DOFs only as far as the contact table reaches \
+             and on a vertically rigid track"
+        } else if job.vehicle.rail_support.is_some() {
             "keeps it on its rail (the rail moves laterally, but the wheelsets have no vertical or roll DOF to climb)"
         } else {
             "keeps it on a rigid rail (the wheelsets have no vertical or roll DOF; --rail-mass, --rail-stiffness and --rail-damping make the track laterally flexible)"

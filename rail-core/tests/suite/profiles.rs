@@ -645,3 +645,130 @@ fn the_whole_track_run_takes_nadals_limit_from_the_contacts_flank_and_friction()
     let f = polach_forces_at_shift(t, 120e3)(6.5e-3);
     assert!(f.guiding_force_n(Side::Right) / f.wheel_load_n(Side::Right) > lim);
 }
+
+#[test]
+fn a_wheelset_with_its_own_vertical_and_roll_dofs_at_rest_on_its_contacts_gives_the_normal_problems_forces() {
+    // The same contact posed two ways (analysis/wheelrail/profile.rs, "A
+    // wheelset with vertical and roll DOFs"): held on its rails by the
+    // quasi-static normal problem (vertical and roll equilibrium solved for
+    // the wheels' approaches), and free in z and roll, the approaches then
+    // from the states. At the states (z, roll) where the free wheelset's
+    // vertical force and roll moment vanish, the two describe the same
+    // equilibrium, so they must give the same normal, lateral and yaw
+    // forces. Found here by Newton on (z, roll) with a difference Jacobian.
+    // S1002/UIC60, Polach, mu = 0.3, W = 100 kN, 30 m/s, with yaw and
+    // lateral velocity (creep forces in the vertical balance), on the tread
+    // (one contact per wheel) and in two-point contact on the flange root.
+    // Tolerance 1e-3 of W plus the normal problem's own residual (its two
+    // passes leave the vertical balance and the roll moment short by up to
+    // 200 N and 350 N m here, with Polach's law: module docs), which the
+    // free wheelset's equilibrium satisfies exactly. Measured: within 20 N
+    // on the tread, 80 N at 5 mm, 400 N at 6.22 mm (tolerance 714 N there).
+    // The free wheelset's departure from the rigid contact is tens of
+    // microns: its approaches change with the contact's curvatures.
+    use rail_core::analysis::wheelrail::creep::CreepLaw;
+    use rail_core::analysis::wheelrail::profile::{ContactModelOptions, ProfileWheelRail};
+    use rail_core::analysis::wheelrail::{RailPositions, TrackLocal, WheelRail, WheelsetMotion};
+    let g = manchester();
+    let table = std::sync::Arc::new(WheelsetTable::build(&g, &TableOptions::default(), "s1002/uic60").unwrap());
+    let w = 100e3;
+    let law = CreepLaw::parse("polach").unwrap();
+    let c = ProfileWheelRail::new(table.clone(), law, 0.3, w, ContactModelOptions::default()).unwrap();
+    let (rails, track, v) = (RailPositions::default(), TrackLocal::default(), 30.0);
+    for (y_mm, contacts) in [(1.0, 2), (-3.0, 2), (6.0, 2), (4.5, 3), (5.0, 3), (6.22, 3)] {
+        let held = WheelsetMotion { y: y_mm * 1e-3, dy: 0.01, yaw: 1e-3, dyaw: 0.0, ..WheelsetMotion::default() };
+        let rigid = c.forces(&held, &rails, &track, v).unwrap();
+        assert_eq!(rigid.contacts.len(), contacts, "y {y_mm} mm");
+        // The normal problem's own residual: its vertical balance and roll
+        // moment (over the half spacing, a load transfer) are not exactly
+        // zero after its two passes.
+        let imbalance = rigid.contacts.iter().map(|p| -p.force_track_n[2]).sum::<f64>() - w;
+        let tol = 1e-3 * w + imbalance.abs() + rigid.moment_x_n_m.abs() / table.half_spacing_m;
+        let at = |s: [f64; 2]| {
+            let m = WheelsetMotion { z: Some((s[0], 0.0)), roll: Some((s[1], 0.0)), ..held };
+            c.forces(&m, &rails, &track, v).unwrap()
+        };
+        let residual = |f: &rail_core::analysis::wheelrail::WheelsetForces| [f.force_z_n, f.moment_x_n_m];
+        // Newton from the rigid contact's axle height and roll (relative to
+        // the centred wheelset's: the DOFs' zero).
+        let (st, st0) = (table.at(y_mm * 1e-3).unwrap(), table.at(0.0).unwrap());
+        let rigid_state = [st.axle_z_m - st0.axle_z_m, st.roll_rad - st0.roll_rad];
+        let mut s = rigid_state;
+        for _ in 0..30 {
+            let r = residual(&at(s));
+            if r[0].abs() < 1e-6 * w && r[1].abs() < 1e-6 * w {
+                break;
+            }
+            let h = [1e-9, 1e-9];
+            let mut jac = [[0.0; 2]; 2];
+            for k in 0..2 {
+                let mut p = s;
+                p[k] += h[k];
+                let rp = residual(&at(p));
+                jac[0][k] = (rp[0] - r[0]) / h[k];
+                jac[1][k] = (rp[1] - r[1]) / h[k];
+            }
+            let det = jac[0][0] * jac[1][1] - jac[0][1] * jac[1][0];
+            s[0] -= (jac[1][1] * r[0] - jac[0][1] * r[1]) / det;
+            s[1] -= (jac[0][0] * r[1] - jac[1][0] * r[0]) / det;
+        }
+        let free = at(s);
+        let r = residual(&free);
+        assert!(r[0].abs() < 1e-6 * w && r[1].abs() < 1e-6 * w, "y {y_mm} mm: not at rest, residual {r:?}");
+        // A departure of microns and microradians from the rigid contact:
+        // the approaches' change with the load transfer.
+        let (dz, droll) = (s[0] - rigid_state[0], s[1] - rigid_state[1]);
+        assert!(dz.abs() < 1e-4 && droll.abs() < 1e-4, "y {y_mm} mm: departure {dz} m, {droll} rad");
+        assert!(
+            (free.force_y_n - rigid.force_y_n).abs() < tol,
+            "y {y_mm} mm: F_y {} vs {}",
+            free.force_y_n,
+            rigid.force_y_n
+        );
+        assert!(
+            (free.moment_z_n_m - rigid.moment_z_n_m).abs() < tol,
+            "y {y_mm} mm: M_z {} vs {}",
+            free.moment_z_n_m,
+            rigid.moment_z_n_m
+        );
+        for (a, b) in free.contacts.iter().zip(&rigid.contacts) {
+            assert!(
+                (a.normal_force_n - b.normal_force_n).abs() < tol,
+                "y {y_mm} mm: N {} vs {}",
+                a.normal_force_n,
+                b.normal_force_n
+            );
+        }
+        // The free wheelset's vertical force is about its static
+        // equilibrium: the rails carry W.
+        let q: f64 = free.contacts.iter().map(|p| -p.force_track_n[2]).sum();
+        assert!((q - w).abs() < 1e-5 * w, "y {y_mm} mm: the rails carry {q} N");
+    }
+    // Centred, z = 0 and roll = 0 is the static equilibrium under W (the
+    // static approaches are the normal problem's without creep forces): the
+    // roll moment vanishes by symmetry, and the vertical force is only the
+    // vertical part of the lateral creep forces of the contact angles' spin
+    // (measured -125 N, 1.25e-3 of W: a settlement of about 0.1 um).
+    let centred = WheelsetMotion { z: Some((0.0, 0.0)), roll: Some((0.0, 0.0)), ..WheelsetMotion::default() };
+    let f = c.forces(&centred, &rails, &track, v).unwrap();
+    assert!(
+        f.force_z_n.abs() < 2e-3 * w && f.moment_x_n_m.abs() < 1e-6 * w,
+        "{} N, {} N m",
+        f.force_z_n,
+        f.moment_x_n_m
+    );
+    for (dz, dr) in [(1e-6, 0.0), (0.0, 1e-6)] {
+        let m = WheelsetMotion { z: Some((dz, 0.0)), roll: Some((dr, 0.0)), ..WheelsetMotion::default() };
+        let g = c.forces(&m, &rails, &track, v).unwrap();
+        eprintln!(
+            "probe dz {dz} dr {dr}: dFz {} dMx {} dFy {}",
+            g.force_z_n - f.force_z_n,
+            g.moment_x_n_m - f.moment_x_n_m,
+            g.force_y_n - f.force_y_n
+        );
+    }
+    // Raised by more than the static approach, a wheel lifts off.
+    let up = WheelsetMotion { z: Some((-1e-3, 0.0)), roll: Some((0.0, 0.0)), ..WheelsetMotion::default() };
+    let f = c.forces(&up, &rails, &track, v).unwrap();
+    assert_eq!((f.lifted, f.force_z_n), ([true, true], w));
+}

@@ -405,3 +405,36 @@ fn coach_on_profiles_converges_across_the_vanishing_tread_contact_and_in_flange_
         assert!(y >= max_y.0 && y < max_y.1, "R {radius}: largest wheelset shift {y} m");
     }
 }
+
+#[test]
+fn riding_on_the_rails_centres_the_wheelsets_and_unloads_the_suspension() {
+    // emu17: the wheelsets take their rails' lateral line and heading with
+    // the rates; every other DOF sits where the suspension exerts no force
+    // on it (K_susp x vanishes on those rows, displacements and rates), so
+    // the only forces at t = 0 are those on the wheelsets themselves.
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/emu17.toml");
+    let asm = Assembler::new(crate::model::Model::from_path(&path).expect("model")).expect("asm");
+    let p = asm.parameters(&[]).expect("params");
+    let veh = Vehicle::linear(&asm, &p, None).expect("vehicle");
+    let n = veh.n;
+    let line: Vec<[f64; 4]> =
+        (0..veh.bodies.len()).map(|b| [1e-3 * (b as f64 - 2.0), 2e-4 * b as f64, 0.03, -0.01 * b as f64]).collect();
+    let x = veh.riding_on(&line);
+    assert_eq!(x.len(), veh.nstate());
+    let mut wheel_dofs = Vec::new();
+    for w in &veh.wheelsets {
+        let l = line[w.body];
+        assert_eq!([x[w.y], x[w.yaw], x[n + w.y], x[n + w.yaw]], l, "{}", w.name);
+        wheel_dofs.extend([w.y, w.yaw]);
+    }
+    let scale = veh.k_susp.iter().fold(0.0f64, |m, k| m.max(k.abs())) * 1e-3;
+    for offset in [0, n] {
+        for i in (0..n).filter(|i| !wheel_dofs.contains(i)) {
+            let f: f64 = (0..n).map(|j| veh.k_susp[(i, j)] * x[offset + j]).sum();
+            assert!(f.abs() < 1e-9 * scale, "{}: {f} (offset {offset})", veh.dof_names[i]);
+        }
+    }
+    // Not the trivial solution: the car body follows the wheelsets.
+    let car_y = veh.bodies.iter().position(|b| b.name == "c").and_then(|b| veh.bodies[b].dofs[1]).expect("c.y");
+    assert!(x[car_y].abs() > 1e-4, "car body at {} m", x[car_y]);
+}

@@ -480,24 +480,60 @@ impl Vehicle {
     }
 
     /// The state `x = [q; q'; 0]` ([`Vehicle::nstate`] long) of the vehicle
-    /// riding on the rails' lateral line: body `b` displaced by
-    /// `line[b] = [y, psi, y', psi']` (the rails' centre under its cg, its
-    /// heading and their rates [m, rad, m/s, rad/s]) in its lateral and yaw
-    /// DOFs where it has them; the rail states at rest. A run started here
-    /// from an irregular track has every wheelset centred on its rails and
-    /// moving with them: no creepage, no wheel-rail force jump at t = 0
-    /// (started from `x = 0` the wheelsets sit off their rails by the
-    /// irregularity's first value, a lateral impact on the first samples).
+    /// riding on the rails' lateral line: with `line[b] = [y, psi, y',
+    /// psi']` the rails' centre under body `b`, its heading and their rates
+    /// [m, rad, m/s, rad/s], every wheelset displaced and yawed by its own
+    /// (centred on its rails, moving with them: no creepage), and the other
+    /// DOFs where the suspension carries no force with the wheelsets held
+    /// there, `K_ff q_f = -K_fw q_w` (and the same for the rates); the rail
+    /// states at rest. A run started here from an irregular track has no
+    /// force jump at t = 0: started from `x = 0` the wheelsets sit off their
+    /// rails by the irregularity's first value. (Each body on its own line,
+    /// heading included, would not do: a car body yawed by the slope under
+    /// its centre puts its bogie pivots millimetres off the line at +-7 m.)
+    /// Where `K_ff` is singular (a DOF the suspension does not hold) the
+    /// other bodies take their lines' lateral values and rates, unyawed.
     pub fn riding_on(&self, line: &[[f64; 4]]) -> Vec<f64> {
+        let n = self.n;
         let mut x = vec![0.0; self.nstate()];
-        for (info, l) in self.bodies.iter().zip(line) {
-            if let Some(i) = info.dofs[Y] {
-                x[i] = l[0];
-                x[self.n + i] = l[2];
+        let mut held = vec![false; n];
+        for w in &self.wheelsets {
+            let l = line.get(w.body).copied().unwrap_or_default();
+            for (dof, value, rate) in [(w.y, l[0], l[2]), (w.yaw, l[1], l[3])] {
+                x[dof] = value;
+                x[n + dof] = rate;
+                held[dof] = true;
             }
-            if let Some(i) = info.dofs[YAW] {
-                x[i] = l[1];
-                x[self.n + i] = l[3];
+            for dof in [w.z, w.roll].into_iter().flatten() {
+                held[dof] = true;
+            }
+        }
+        let free: Vec<usize> = (0..n).filter(|i| !held[*i]).collect();
+        if free.is_empty() {
+            return x;
+        }
+        let kff = DMatrix::from_fn(free.len(), free.len(), |r, c| self.k_susp[(free[r], free[c])]);
+        let rhs = |offset: usize| {
+            nalgebra::DVector::from_fn(free.len(), |r, _| {
+                -(0..n).filter(|j| held[*j]).map(|j| self.k_susp[(free[r], j)] * x[offset + j]).sum::<f64>()
+            })
+        };
+        let lu = kff.lu();
+        let solved = lu.solve(&rhs(0)).zip(lu.solve(&rhs(n)));
+        match solved {
+            Some((q, qd)) if q.iter().chain(qd.iter()).all(|v| v.is_finite()) => {
+                for (r, &i) in free.iter().enumerate() {
+                    x[i] = q[r];
+                    x[n + i] = qd[r];
+                }
+            }
+            _ => {
+                for (info, l) in self.bodies.iter().zip(line) {
+                    if let Some(i) = info.dofs[Y].filter(|i| !held[*i]) {
+                        x[i] = l[0];
+                        x[n + i] = l[2];
+                    }
+                }
             }
         }
         x

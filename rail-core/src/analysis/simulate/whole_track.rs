@@ -644,7 +644,7 @@ pub fn run(job: &WholeTrackJob) -> Result<WholeTrackRun, SimulationError> {
     if let Some(r) = records.get(TrackChannel::Alignment) {
         for (b, l) in line.iter_mut().enumerate() {
             let (a, slope) = r.sample(-behind(b), 2)?;
-            *l = [a[0], slope[0], v * slope[0], v * v * (slope[1] - slope[0]) / ds];
+            *l = [a[0], slope[0], v * slope[0], v * (slope[1] - slope[0]) / ds];
         }
     }
     let x0 = veh.riding_on(&line);

@@ -428,6 +428,14 @@ pub trait WheelRail: Send + Sync {
     fn friction(&self) -> Option<f64> {
         None
     }
+
+    /// Whether a wheelset with its own vertical or roll DOF stands on this
+    /// law's Hertz contacts: the normal forces from its states, with no
+    /// contact damping (the profile contact); the linear element's vertical
+    /// springs have their damper.
+    fn hertz_standing(&self) -> bool {
+        false
+    }
 }
 
 #[cfg(test)]

@@ -6,7 +6,9 @@
 //!
 //! The wheelset carries the load `W` [N] (down, at the axle centre: the
 //! wheelset's weight and the static suspension load) and has no vertical or
-//! roll freedom of its own in the models: its height and roll are those of
+//! roll freedom of its own in the models (one that has takes its normal
+//! forces from its states instead: [`super::profile`], "A wheelset with
+//! vertical and roll DOFs"): its height and roll are those of
 //! the rigid contact (the table), and the contact forces must balance
 //! `W` and have no roll moment about the axle centre (the primary
 //! suspension acts at the axle and is symmetric). Each wheel `s` (sign `s
@@ -109,6 +111,21 @@ impl NormalContact {
         let x = p / self.approach1;
         let n = x * x.sqrt();
         (self.share * n, self.share * 1.5 * x.sqrt() * c / self.approach1)
+    }
+
+    /// `(N, N^(1/3))` [N, N^(1/3)] at the wheel's approach `d` [m], with
+    /// `c = cos(delta)`: Hertz, `N = w (max(p, 0) / delta1)^(3/2)` with
+    /// `p = (d - g) cos(delta)` (module docs), for a wheelset whose
+    /// vertical and roll DOFs give the approach.
+    pub fn hertz(&self, d: f64, c: f64) -> (f64, f64) {
+        let p = (d - self.gap_m) * c;
+        if !(p > 0.0 && self.approach1 > 0.0) {
+            return (0.0, 0.0);
+        }
+        let x = p / self.approach1;
+        let n = self.share * x * x.sqrt();
+        let cbrt = if self.share == 1.0 { x.sqrt() } else { n.cbrt() };
+        (n, cbrt)
     }
 
     /// `(F_y, F_z)` [N] of the rail on the wheel for normal force `n` (module docs).

@@ -25,7 +25,8 @@
 //! zero, hence `1/cos delta`; the spin is the wheel's angular velocity
 //! about the contact normal, the linear element's `phi_R,L` of
 //! docs/theory-contact.md section 7.2 without its small-angle steps). The
-//! normal forces come from [`super::normal`], the tangential forces
+//! normal forces come from [`super::normal`] (or, for a wheelset with its
+//! own vertical and roll DOFs, from its states: below), the tangential forces
 //! `[T_x, T_y]` from the creep law with the contact's Hertz ellipse at its
 //! normal force (`a = a1 N^(1/3)`, `b = b1 N^(1/3)`) and Kalker's
 //! coefficients from the table. The creep forces' components normal to the
@@ -88,6 +89,35 @@
 //! The gravitational stiffness and the flange force are the lateral
 //! components of the normal forces: nothing else is added.
 //!
+//! # A wheelset with vertical and roll DOFs
+//!
+//! Where the model gives the wheelset its own `z` (down) and `roll` (right
+//! side down) DOFs, the normal problem is not solved: the states press each
+//! contact in. With the table's rigid contact at the shift (axle height
+//! `Z(y)`, roll `phi(y)`) and the states about the centred wheelset's static
+//! equilibrium, contact `i` of wheel `s` at lever `l_y,i` has the approach
+//!
+//! ```text
+//! d_i = d0_s + (z - (Z(y) - Z(0))) + l_y,i (phi - (phi(y) - phi(0))) - u_z,s
+//! ```
+//!
+//! (`d0_s` the wheel's approach of the centred wheelset at rest under `W`,
+//! the normal problem without creep forces; `u_z,s` the rail's vertical
+//! position) and `N_i` from it by Hertz ([`super::normal::NormalContact::hertz`]).
+//! The creep forces follow once at those `N_i`, and the lateral creepage
+//! takes the contact point's own velocity in the contact plane, `((y' - v
+//! psi l_z / r0 - l_z phi') cos delta - s sin delta (z' + l_y phi' - u_z,s')) /
+//! v`, since no rigid constraint makes its normal slip zero (with the rigid
+//! constraint's vertical velocity it is the form above). The vertical
+//! force on the wheelset is the contacts' plus `W` (the model's equations
+//! are about the static equilibrium, where the rails carry `W`), the roll
+//! moment the contacts'. A missing one of the two DOFs follows the rigid
+//! contact. The contact points, angles, radii and curvatures stay the
+//! table's at the shift: the departure from the rigid contact is of the
+//! order of the Hertz approach (tens of microns, microradians), within
+//! which they barely move. At the states where the free wheelset is at rest
+//! on its contacts the forces are the normal problem's (suite test).
+//!
 //! # Options
 //!
 //! [`ContactModelOptions::roll_rate_creepage`] and
@@ -99,7 +129,7 @@
 use super::creep::{CreepInput, CreepLaw};
 use super::normal::{self, NormalContact, NormalOptions};
 use super::{ContactPoint, RailPositions, TrackLocal, WheelRail, WheelRailError, WheelsetForces, WheelsetMotion};
-use rail_model::profile::{Side, TableContact, WheelsetTable};
+use rail_model::profile::{Side, TableContact, TableState, WheelsetTable};
 use std::sync::Arc;
 
 /// What the profile contact includes (module docs).
@@ -157,6 +187,15 @@ pub struct ProfileWheelRail {
     pub axle_load_n: f64,
     /// What is included.
     pub options: ContactModelOptions,
+    /// The wheels' approaches `[d_L, d_R]` [m] of the centred wheelset at
+    /// rest under `W` (the normal problem without creep forces): the
+    /// static equilibrium `z = 0, roll = 0` of a wheelset with its own
+    /// vertical and roll DOFs (module docs, "A wheelset with vertical and
+    /// roll DOFs").
+    static_approach_m: [f64; 2],
+    /// The rigid contact's axle height and roll at zero shift [m, rad]
+    /// (the references of those DOFs).
+    centre: (f64, f64),
     /// Table source for the name.
     label: String,
 }
@@ -177,11 +216,72 @@ impl ProfileWheelRail {
             return Err(WheelRailError::OutOfRange(format!("axle load W = {axle_load_n} N: expected > 0")));
         }
         let label = table.source.clone();
-        Ok(ProfileWheelRail { table, law, mu, axle_load_n, options, label })
+        let centred = table.at(0.0).ok_or_else(|| {
+            WheelRailError::OutOfRange(format!(
+                "contact table {label}: the centred wheelset (zero shift) is outside it"
+            ))
+        })?;
+        let mut nc = [NormalContact::default(); normal::MAX_CONTACTS];
+        let mut len = 0;
+        for (side, contacts) in centred.contacts.iter().enumerate() {
+            for c in contacts.iter().flatten() {
+                nc[len] = normal_contact(side, c, 0.0, centred.axle_z_m);
+                len += 1;
+            }
+        }
+        let nopts = NormalOptions { load_transfer: options.load_transfer };
+        let sol = normal::solve(&nc[..len], axle_load_n, nopts);
+        if sol.lifted.iter().any(|l| *l) || !sol.approach_m.iter().all(|d| d.is_finite() && *d > 0.0) {
+            return Err(WheelRailError::OutOfRange(format!(
+                "contact table {label}: the centred wheelset does not stand on both rails under W = {axle_load_n} N"
+            )));
+        }
+        Ok(ProfileWheelRail {
+            table,
+            law,
+            mu,
+            axle_load_n,
+            options,
+            static_approach_m: sol.approach_m,
+            centre: (centred.axle_z_m, centred.roll_rad),
+            label,
+        })
+    }
+
+    /// With the wheelset's own vertical or roll DOF (either, or both),
+    /// its departure `(dz, droll)` [m, rad] from the rigid contact at the
+    /// table state `st`: `dz = z - (Z(y) - Z(0))`, `droll = phi - (phi(y) -
+    /// phi(0))` (module docs); a missing DOF follows the rigid contact (0).
+    /// `None` without either DOF: the normal problem then holds the
+    /// wheelset on its rails.
+    fn elastic_departure(&self, m: &WheelsetMotion, st: &TableState) -> Option<(f64, f64)> {
+        if m.z.is_none() && m.roll.is_none() {
+            return None;
+        }
+        let dz = m.z.map_or(0.0, |(z, _)| z - (st.axle_z_m - self.centre.0));
+        let droll = m.roll.map_or(0.0, |(r, _)| r - (st.roll_rad - self.centre.1));
+        Some((dz, droll))
     }
 
     fn r0(&self) -> f64 {
         0.5 * (self.table.nominal_radius_m[0] + self.table.nominal_radius_m[1])
+    }
+}
+
+/// The normal problem's view of table contact `c` of wheel `side` on a
+/// wheelset shifted by `ys` [m] relative to that rail, axle at `axle_z`
+/// [m, down]: the lever from the axle centre (module docs), no creep force.
+fn normal_contact(side: usize, c: &TableContact, ys: f64, axle_z: f64) -> NormalContact {
+    NormalContact {
+        side,
+        gap_m: c.gap_m,
+        angle_rad: c.contact_angle_rad,
+        approach1: c.approach1,
+        share: c.share,
+        lever_y_m: c.track_y_m - ys,
+        lever_z_m: c.track_z_m - axle_z,
+        creep_y_n: 0.0,
+        creep_ratio: 0.0,
     }
 }
 
@@ -196,6 +296,8 @@ struct Work {
     creepage: [f64; 3],
     psi_rel: f64,
     lateral_offset: f64,
+    /// The axle height of the wheel's table state [m] (the lever's origin).
+    axle_z: f64,
 }
 
 impl WheelRail for ProfileWheelRail {
@@ -206,6 +308,10 @@ impl WheelRail for ProfileWheelRail {
     /// The friction coefficient of the creep law's saturation.
     fn friction(&self) -> Option<f64> {
         Some(self.mu)
+    }
+
+    fn hertz_standing(&self) -> bool {
+        true
     }
 
     /// The largest contact angle of the table (the flange flank's, where
@@ -260,7 +366,15 @@ impl WheelRail for ProfileWheelRail {
         } else {
             lookup(ys[1])?
         };
-        let (phi, dphi) = (mean.roll_rad, mean.roll_slope_rad_m * m.dy);
+        let (phi, dphi) = match m.roll {
+            // The roll DOF's state is about the centred wheelset's roll.
+            Some((r, dr)) => (r + self.centre.1, dr),
+            None => (mean.roll_rad, mean.roll_slope_rad_m * m.dy),
+        };
+        // With its own vertical or roll DOF the wheelset's vertical
+        // velocity (the axle's, and the rigid contact's without the DOF).
+        let free = self.elastic_departure(m, &mean).is_some();
+        let dz = m.z.map_or(mean.axle_z_slope * m.dy, |(_, dz)| dz);
         let r0 = self.r0();
         // The wheel speed's radius (module docs).
         let rm = if self.options.free_wheel_speed {
@@ -289,8 +403,16 @@ impl WheelRail for ProfileWheelRail {
                 let lz = c.track_z_m - st.axle_z_m;
                 let (sd, cd) = c.contact_angle_rad.sin_cos();
                 let xi = (rm - c.rolling_radius_m) / rm - ly * (m.dyaw + v * kappa) / v;
-                let roll_rate = if self.options.roll_rate_creepage { dphi * lz / v } else { 0.0 };
-                let eta = (m.dy / v - m.yaw * lz / r0 - roll_rate) / cd;
+                let roll_rate = if self.options.roll_rate_creepage || free { dphi * lz / v } else { 0.0 };
+                let lateral = m.dy / v - m.yaw * lz / r0 - roll_rate;
+                let eta = if free {
+                    // The contact point's slip in the contact plane from
+                    // its lateral and vertical velocities (no rigid
+                    // constraint to make the normal slip zero).
+                    lateral * cd - sg * sd * (dz + ly * dphi - rails.vertical_rate_m_s[side]) / v
+                } else {
+                    lateral / cd
+                };
                 let spin = -sg * sd / r0 + (m.dyaw / v + kappa - phi / r0) * cd;
                 work[len] = Work {
                     side,
@@ -300,6 +422,7 @@ impl WheelRail for ProfileWheelRail {
                     creepage: [xi, eta, spin],
                     psi_rel,
                     lateral_offset: rails.lateral_m[side],
+                    axle_z: st.axle_z_m,
                 };
                 len += 1;
             }
@@ -310,52 +433,60 @@ impl WheelRail for ProfileWheelRail {
         let mut nc = [NormalContact::default(); normal::MAX_CONTACTS];
         let mut trig = [(0.0, 0.0); normal::MAX_CONTACTS];
         for ((c, t), w) in nc.iter_mut().zip(trig.iter_mut()).zip(work) {
-            *c = NormalContact {
-                side: w.side,
-                gap_m: w.c.gap_m,
-                angle_rad: w.c.contact_angle_rad,
-                approach1: w.c.approach1,
-                share: w.c.share,
-                lever_y_m: w.lever.0,
-                lever_z_m: w.lever.1,
-                creep_y_n: 0.0,
-                creep_ratio: 0.0,
-            };
+            *c = normal_contact(w.side, &w.c, ys[w.side], w.axle_z);
             *t = w.trig;
         }
         let (nc, trig) = (&mut nc[..len], &trig[..len]);
-        let nopts = NormalOptions { load_transfer: self.options.load_transfer };
+        let creep_at = |w: &Work, n: f64, n3: f64| {
+            self.law.forces(&CreepInput {
+                creepage: w.creepage,
+                a_m: w.c.a1 * n3,
+                b_m: w.c.b1 * n3,
+                normal_n: n,
+                mu: self.mu,
+                shear_modulus_pa: g,
+                kalker: w.c.kalker,
+            })
+        };
         let mut creep = [[0.0f64; 2]; normal::MAX_CONTACTS];
-        let mut sol = normal::solve_with(nc, trig, self.axle_load_n, nopts, None);
-        for pass in 0..2 {
-            for (k, w) in work.iter().enumerate() {
-                let (n, n3) = (sol.normal_n()[k], sol.normal_cbrt()[k]);
-                let (a, b) = (w.c.a1 * n3, w.c.b1 * n3);
-                let input = CreepInput {
-                    creepage: w.creepage,
-                    a_m: a,
-                    b_m: b,
-                    normal_n: n,
-                    mu: self.mu,
-                    shear_modulus_pa: g,
-                    kalker: w.c.kalker,
-                };
-                creep[k] = self.law.forces(&input);
+        let mut normal_n = [0.0f64; normal::MAX_CONTACTS];
+        let lifted = if let Some((dz, droll)) = self.elastic_departure(m, &mean) {
+            // The wheelset's own vertical and roll DOFs: each contact's
+            // approach from the states, its normal force from Hertz, the
+            // creep forces once (module docs).
+            let mut loaded = [false; 2];
+            for (k, (c, w)) in nc.iter().zip(work).enumerate() {
+                let d = self.static_approach_m[c.side] + dz + c.lever_y_m * droll - rails.vertical_m[c.side];
+                let (n, n3) = c.hertz(d, w.trig.1);
+                normal_n[k] = n;
+                creep[k] = creep_at(w, n, n3);
+                loaded[c.side] |= n > 0.0;
             }
-            if pass == 0 {
-                // The lateral creep forces held, or in proportion to the
-                // normal forces (module docs).
-                for (k, c) in nc.iter_mut().enumerate() {
-                    let n = sol.normal_n()[k];
-                    if self.options.proportional_creep {
-                        c.creep_ratio = if n > 0.0 { creep[k][1] / n } else { 0.0 };
-                    } else {
-                        c.creep_y_n = creep[k][1];
-                    }
+            [!loaded[0], !loaded[1]]
+        } else {
+            let nopts = NormalOptions { load_transfer: self.options.load_transfer };
+            let mut sol = normal::solve_with(nc, trig, self.axle_load_n, nopts, None);
+            for pass in 0..2 {
+                for (k, w) in work.iter().enumerate() {
+                    creep[k] = creep_at(w, sol.normal_n()[k], sol.normal_cbrt()[k]);
                 }
-                sol = normal::solve_with(nc, trig, self.axle_load_n, nopts, Some(sol.approach_m));
+                if pass == 0 {
+                    // The lateral creep forces held, or in proportion to the
+                    // normal forces (module docs).
+                    for (k, c) in nc.iter_mut().enumerate() {
+                        let n = sol.normal_n()[k];
+                        if self.options.proportional_creep {
+                            c.creep_ratio = if n > 0.0 { creep[k][1] / n } else { 0.0 };
+                        } else {
+                            c.creep_y_n = creep[k][1];
+                        }
+                    }
+                    sol = normal::solve_with(nc, trig, self.axle_load_n, nopts, Some(sol.approach_m));
+                }
             }
-        }
+            normal_n[..len].copy_from_slice(sol.normal_n());
+            sol.lifted
+        };
         // The forces on the wheelset take the law's second creep forces.
         for (c, t) in nc.iter_mut().zip(&creep) {
             c.creep_y_n = t[1];
@@ -363,7 +494,7 @@ impl WheelRail for ProfileWheelRail {
         }
         let mut f = WheelsetForces { contacts: Vec::with_capacity(len), ..WheelsetForces::default() };
         for (k, w) in work.iter().enumerate() {
-            let n = sol.normal_n()[k];
+            let n = normal_n[k];
             let [tx, ty] = creep[k];
             let (fy, fz) = nc[k].force_with(n, w.trig);
             let sg = if w.side == 0 { -1.0 } else { 1.0 };
@@ -386,10 +517,16 @@ impl WheelRail for ProfileWheelRail {
                 wear_number_n: (tx * xi).abs() + (ty * eta).abs(),
             });
         }
+        if m.z.is_some() {
+            // The DOF's equation is about the static equilibrium, where the
+            // rails carry W (the model's matrices leave out W and its
+            // reaction).
+            f.force_z_n += self.axle_load_n;
+        }
         if !(f.force_y_n.is_finite() && f.moment_z_n_m.is_finite() && f.force_z_n.is_finite()) {
             return Err(WheelRailError::NotFinite("contact force"));
         }
-        f.lifted = sol.lifted;
+        f.lifted = lifted;
         Ok(f)
     }
 }
