@@ -102,6 +102,9 @@ pub fn run(a: &HuntingArgs) -> anyhow::Result<()> {
         None | Some("ramp") => {}
         Some(m) => anyhow::bail!("--method {m}: expected ramp or continuation"),
     }
+    if a.contact.vertical_support()?.is_some() {
+        anyhow::bail!("--rail-vertical-stiffness and --rail-vertical-damping are for rail simulate --nonlinear only (the hunting runs take the rails as vertically rigid)");
+    }
     if a.contact.rail_support()?.is_some() {
         anyhow::bail!("--rail-mass, --rail-stiffness and --rail-damping need --method continuation (the ramp runs the linear contact expressions on rigid rails)");
     }
@@ -166,6 +169,9 @@ pub fn run(a: &HuntingArgs) -> anyhow::Result<()> {
 
 /// The continuation request of the arguments.
 fn continuation_request(a: &HuntingArgs) -> anyhow::Result<ContinuationRequest> {
+    if a.contact.vertical_support()?.is_some() {
+        anyhow::bail!("--rail-vertical-stiffness and --rail-vertical-damping are for rail simulate --nonlinear only (the hunting runs take the rails as vertically rigid)");
+    }
     let hi = parse_speed(&a.from).map_err(|e| anyhow::anyhow!("--from: {e}"))?;
     let lo = parse_speed(&a.to).map_err(|e| anyhow::anyhow!("--to: {e}"))?;
     let step = parse_speed(&a.step).map_err(|e| anyhow::anyhow!("--step: {e}"))?;

@@ -69,6 +69,16 @@ pub struct ContactArgs {
     /// Lateral damping of each rail head to the ground (80.5kN*s/m).
     #[arg(long, value_parser = newton_seconds_per_metre)]
     pub(crate) rail_damping: Option<f64>,
+    /// Vertically flexible track under wheelsets with their own vertical
+    /// and roll DOFs on profiles (a whole-track `--nonlinear` run): the
+    /// track's vertical stiffness under each wheel (64.2MN/m), with
+    /// --rail-vertical-damping (docs/simulation.md, "Vertical track
+    /// flexibility").
+    #[arg(long, value_parser = super::common::newtons_per_metre)]
+    pub(crate) rail_vertical_stiffness: Option<f64>,
+    /// The track's vertical damping under each wheel (202kN*s/m).
+    #[arg(long, value_parser = newton_seconds_per_metre)]
+    pub(crate) rail_vertical_damping: Option<f64>,
 }
 
 fn kilograms(s: &str) -> Result<f64, String> {
@@ -84,6 +94,12 @@ impl ContactArgs {
     pub(crate) fn rail_support(&self) -> anyhow::Result<Option<rail_core::wheelrail::RailSupport>> {
         rail_core::wheelrail::RailSupport::from_parts(self.rail_mass, self.rail_stiffness, self.rail_damping)
             .map_err(|e| anyhow::anyhow!("--rail-mass, --rail-stiffness, --rail-damping: {e}"))
+    }
+
+    /// The vertically flexible track, if asked for: both values or none.
+    pub(crate) fn vertical_support(&self) -> anyhow::Result<Option<rail_core::wheelrail::VerticalSupport>> {
+        rail_core::wheelrail::VerticalSupport::from_parts(self.rail_vertical_stiffness, self.rail_vertical_damping)
+            .map_err(|e| anyhow::anyhow!("--rail-vertical-stiffness, --rail-vertical-damping: {e}"))
     }
 
     /// The library's contact options.
@@ -250,6 +266,10 @@ impl SimulateArgs {
         if rail_support.is_some() && nonlinear.is_none() {
             anyhow::bail!("--rail-mass, --rail-stiffness and --rail-damping need --nonlinear (the linear runs take the rails as rigid)");
         }
+        let vertical_support = self.contact.vertical_support()?;
+        if vertical_support.is_some() && nonlinear.is_none() {
+            anyhow::bail!("--rail-vertical-stiffness and --rail-vertical-damping need --nonlinear (the linear runs take the rails as rigid)");
+        }
         Ok(super::whole_track::Common {
             speed_m_s: v,
             rate_hz: self.rate,
@@ -259,6 +279,7 @@ impl SimulateArgs {
             seed: self.seed,
             nonlinear,
             rail_support,
+            vertical_support,
             json: self.json,
             export: &self.export,
         })
@@ -317,9 +338,9 @@ pub fn run(a: &SimulateArgs) -> anyhow::Result<()> {
             &a.whole_track_common(v)?,
         );
     }
-    if a.contact.rail_support()?.is_some() {
+    if a.contact.rail_support()?.is_some() || a.contact.vertical_support()?.is_some() {
         anyhow::bail!(
-            "--rail-mass, --rail-stiffness and --rail-damping need the wheelsets' wheel-rail laws: a model whose wheelsets name profiles, or --track/--curve"
+            "--rail-mass, --rail-stiffness, --rail-damping, --rail-vertical-stiffness and --rail-vertical-damping need the wheelsets' wheel-rail laws: a model whose wheelsets name profiles, or --track/--curve"
         );
     }
     let req = Request {

@@ -66,6 +66,8 @@ pub(crate) struct Common<'a> {
     pub(crate) nonlinear: Option<(Option<f64>, Option<LinearFlange>, Rosenbrock23)>,
     /// A laterally flexible track (nonlinear runs only).
     pub(crate) rail_support: Option<rail_core::wheelrail::RailSupport>,
+    /// The vertically flexible track, if any.
+    pub(crate) vertical_support: Option<rail_core::wheelrail::VerticalSupport>,
     pub(crate) json: bool,
     pub(crate) export: &'a ExportArgs,
 }
@@ -79,7 +81,8 @@ fn vehicle(asm: &Assembler, p: &[f64], c: &Common) -> anyhow::Result<(Integratio
         Some((mu, flange, integ)) => (Integration::Nonlinear(*integ), laws_of(model, p, *mu, *flange)),
     };
     let v = Vehicle::new(asm, p, veh.map_err(anyhow::Error::msg)?).map_err(anyhow::Error::msg)?;
-    Ok((integration, v.with_rail_support(c.rail_support).map_err(anyhow::Error::msg)?))
+    let v = v.with_rail_support(c.rail_support).map_err(anyhow::Error::msg)?;
+    Ok((integration, v.with_vertical_support(c.vertical_support).map_err(anyhow::Error::msg)?))
 }
 
 /// `rail simulate --nonlinear` of a model whose wheelsets name profiles,

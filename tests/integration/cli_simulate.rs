@@ -517,4 +517,55 @@ fn simulate_wheelsets_standing_on_their_hertz_contacts() {
         warnings.iter().any(|w| w.as_str().is_some_and(|s| s.contains("w1, w2, w3, w4 stand on their Hertz contacts"))),
         "{warnings:?}"
     );
+    // On a vertically flexible track (docs/simulation.md, "Vertical track
+    // flexibility": 64.2 MN/m and 202 kN s/m per wheel) the ringing is gone:
+    // measured Q standard deviations 3.0-5.1 kN, no lifted sample, the
+    // means still W/2; no warning of ringing.
+    let flexible = json(&[
+        "simulate",
+        "models/emu17_lv_s1002.toml",
+        "--nonlinear",
+        "--speed",
+        "100km/h",
+        "--length",
+        "30m",
+        "--rail-vertical-stiffness",
+        "64.2MN/m",
+        "--rail-vertical-damping",
+        "202kN*s/m",
+        "--json",
+        "--out",
+        out.to_str().expect("dir"),
+    ]);
+    assert!(flexible["track_support"]
+        .as_str()
+        .is_some_and(|s| s.contains("vertically flexible track, per wheel k_v = 64.2 MN/m")));
+    for w in flexible["wheels"].as_array().expect("wheels") {
+        let q: Vec<f64> = w["q_n"].as_array().expect("Q").iter().filter_map(|x| x.as_f64()).collect();
+        let mean = q.iter().sum::<f64>() / q.len() as f64;
+        let sd = (q.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / q.len() as f64).sqrt();
+        let name = format!("{} {}", w["wheelset"], w["side"]);
+        assert!((mean / half - 1.0).abs() < 0.015, "{name}: mean Q {mean} N");
+        assert!(sd < 0.12 * half, "{name}: Q's standard deviation {sd} N");
+        assert_eq!(w["lifted"], 0, "{name}");
+    }
+    let warnings = flexible["warnings"].as_array().expect("warnings");
+    assert!(!warnings.iter().any(|w| w.as_str().is_some_and(|s| s.contains("stand on their Hertz"))), "{warnings:?}");
+    // The options go together, need wheelsets standing on their Hertz
+    // contacts and a whole-track nonlinear run.
+    let dir = out.to_str().expect("dir");
+    let vertical = ["--rail-vertical-stiffness", "64.2MN/m", "--rail-vertical-damping", "202kN*s/m"];
+    let base = ["--nonlinear", "--speed", "100km/h", "--length", "10m", "--out", dir];
+    fails_with(
+        &[&["simulate", "models/emu17_s1002.toml"][..], &base, &vertical].concat(),
+        "needs wheelsets that stand on their Hertz contacts",
+    );
+    fails_with(
+        &[&["simulate", "models/emu17_lv_s1002.toml"][..], &base, &vertical[..2]].concat(),
+        "give both or neither",
+    );
+    fails_with(
+        &[&["hunting", "models/emu17_lv_s1002.toml", "--from", "200km/h", "--to", "100km/h"][..], &vertical].concat(),
+        "for rail simulate --nonlinear only",
+    );
 }

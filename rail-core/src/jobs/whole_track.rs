@@ -50,12 +50,16 @@ pub fn run(job: &WholeTrackJob) -> Result<WholeTrack, JobError> {
         .filter(|w| (w.z.is_some() || w.roll.is_some()) && w.law.hertz_standing())
         .map(|w| w.name.as_str())
         .collect();
-    if matches!(job.integration, Integration::Nonlinear(_)) && !standing.is_empty() {
+    if matches!(job.integration, Integration::Nonlinear(_))
+        && !standing.is_empty()
+        && job.vehicle.vertical_support.is_none()
+    {
         about.warnings.push(format!(
             "wheelsets {} stand on their Hertz contacts with their own vertical and roll DOFs: on this vertically \
              rigid track their bounce and roll modes (a few hundred Hz) are damped only by the suspension, so Q rings \
              about its static value and a wheel may lift for a few milliseconds; compare the Q peaks and lifted samples \
-             with a run at --rtol 1e-6 --atol 1e-9 (docs/simulation.md, \"A wheelset with vertical and roll DOFs\")",
+             with a run at --rtol 1e-6 --atol 1e-9, and see --rail-vertical-stiffness and --rail-vertical-damping \
+             (docs/simulation.md, \"A wheelset with vertical and roll DOFs\")",
             standing.join(", ")
         ));
     }
@@ -63,8 +67,7 @@ pub fn run(job: &WholeTrackJob) -> Result<WholeTrack, JobError> {
     if above > 0 {
         let largest = run.wheels.iter().flat_map(|w| w.y_over_q.iter().copied()).fold(0.0f64, f64::max);
         let rail = if !standing.is_empty() {
-            "follows the climb with the wheelsets' own vertical and roll DOFs only as far as the contact table reaches \
-             and on a vertically rigid track"
+            "follows the climb with the wheelsets' own vertical and roll DOFs only as far as the contact table reaches"
         } else if job.vehicle.rail_support.is_some() {
             "keeps it on its rail (the rail moves laterally, but the wheelsets have no vertical or roll DOF to climb)"
         } else {

@@ -22,8 +22,8 @@
 use crate::analysis::wheelrail::creep::CreepLaw;
 use crate::analysis::wheelrail::profile::{ContactModelOptions, ProfileWheelRail};
 use crate::analysis::wheelrail::{
-    linear::LinearWheelRail, RailPositions, RailSupport, TrackLocal, WheelRail, WheelRailError, WheelsetForces,
-    WheelsetLoad, WheelsetMotion,
+    linear::LinearWheelRail, RailPositions, RailSupport, TrackLocal, VerticalSupport, WheelRail, WheelRailError,
+    WheelsetForces, WheelsetLoad, WheelsetMotion,
 };
 use crate::assemble::Assembler;
 use crate::inputs::geometry::DesignPoint;
@@ -118,6 +118,10 @@ pub struct Vehicle {
     /// nonlinear time-domain runs then carry four more states per wheelset,
     /// two on massless rail heads ([`Vehicle::rail_states`]).
     pub rail_support: Option<RailSupport>,
+    /// The vertically flexible track under wheelsets that stand on their
+    /// Hertz contacts (`None`: vertically rigid): two more states per
+    /// wheelset after the lateral ones ([`Vehicle::vertical_rail_states`]).
+    pub vertical_support: Option<VerticalSupport>,
 }
 
 /// The wheel-rail law of each wheelset: `(body index, law)`.
@@ -358,6 +362,7 @@ impl Vehicle {
             wheelsets: slots,
             car,
             rail_support: None,
+            vertical_support: None,
         })
     }
 
@@ -472,11 +477,39 @@ impl Vehicle {
         Ok(self)
     }
 
+    /// This vehicle on a vertically flexible track (`Some`) or a vertically
+    /// rigid one. Errors when no wheelset stands on its Hertz contacts (the
+    /// normal problem of a wheelset without its own vertical DOF holds it on
+    /// its rails: a rail that gives way vertically changes nothing there).
+    pub fn with_vertical_support(mut self, support: Option<VerticalSupport>) -> Result<Vehicle, String> {
+        if let Some(s) = &support {
+            s.check()?;
+            if !self.wheelsets.iter().any(|w| (w.z.is_some() || w.roll.is_some()) && w.law.hertz_standing()) {
+                return Err("a vertically flexible track needs wheelsets that stand on their Hertz contacts: profile \
+                            wheelsets with their own z or roll DOF (e.g. models/emu17_lv_s1002.toml)"
+                    .into());
+            }
+        }
+        self.vertical_support = support;
+        Ok(self)
+    }
+
     /// Number of states of the nonlinear time-domain runs: `x = [q; q']`,
-    /// then, on a flexible track, per wheelset `k` the rail states
-    /// [`Vehicle::rail_states`].
+    /// then, on a laterally flexible track, per wheelset `k` the rail states
+    /// [`Vehicle::rail_states`], and on a vertically flexible one the
+    /// vertical rail states [`Vehicle::vertical_rail_states`].
     pub fn nstate(&self) -> usize {
-        2 * self.n + self.rail_support.map_or(0, |r| r.states_per_wheelset() * self.wheelsets.len())
+        2 * self.n
+            + self.rail_support.map_or(0, |r| r.states_per_wheelset() * self.wheelsets.len())
+            + self.vertical_support.map_or(0, |_| 2 * self.wheelsets.len())
+    }
+
+    /// Where wheelset `k`'s vertical rail states start, on a vertically
+    /// flexible track: `[z_left, z_right]`, each rail's deflection under its
+    /// wheel about the static one [m, down] ([`VerticalSupport`]).
+    pub fn vertical_rail_states(&self, k: usize) -> Option<usize> {
+        let lateral = self.rail_support.map_or(0, |r| r.states_per_wheelset() * self.wheelsets.len());
+        self.vertical_support.map(|_| 2 * self.n + lateral + 2 * k)
     }
 
     /// The state `x = [q; q'; 0]` ([`Vehicle::nstate`] long) of the vehicle
@@ -556,9 +589,48 @@ impl Vehicle {
     /// contact's lateral creep force depends on the rail's velocity): Newton
     /// steps with the derivative by a difference of 1e-6 m/s, to a residual
     /// of 1e-11 of the load plus 1e-8 N (tight enough for the Jacobian's
-    /// forward differences of the rates, whose steps are 1e-7 of a state).
+    /// forward differences of the rates, whose steps are 1e-7 of a state);
+    /// then, on a vertically flexible track, the rails' vertical deflection
+    /// rates `[left, right]` [m/s] from `c_v z' + k_v z = Q - W/2`
+    /// ([`VerticalSupport`]; zero on a vertically rigid track), the rails
+    /// lowered by their deflections for the contact.
     #[allow(clippy::too_many_arguments)]
     pub fn supported_forces(
+        &self,
+        k: usize,
+        x: &[f64],
+        rails: RailPositions,
+        local: &TrackLocal,
+        v: f64,
+        f_full: &[f64],
+        load_factor: f64,
+    ) -> Result<(WheelsetForces, [f64; 2], [f64; 2]), WheelRailError> {
+        let mut rails = rails;
+        // The vertically flexible track: the rails lowered by their
+        // deflections, whose rates follow from the wheel loads.
+        let vertical = match (self.vertical_support, self.vertical_rail_states(k)) {
+            (Some(vs), Some(o)) if x.len() >= o + 2 => {
+                rails.vertical_m[0] += x[o];
+                rails.vertical_m[1] += x[o + 1];
+                Some((vs, [x[o], x[o + 1]]))
+            }
+            _ => None,
+        };
+        let (f, dy) = self.laterally_supported_forces(k, x, rails, local, v, f_full, load_factor)?;
+        let dz = match vertical {
+            Some((vs, z)) => {
+                let q = VerticalSupport::rail_loads_n(&f);
+                let static_q = 0.5 * self.wheelsets[k].axle_load_n;
+                [0, 1].map(|s| (q[s] - static_q - vs.stiffness_n_m * z[s]) / vs.damping_n_s_m)
+            }
+            None => [0.0; 2],
+        };
+        Ok((f, dy, dz))
+    }
+
+    /// [`Vehicle::supported_forces`] on the lateral support alone.
+    #[allow(clippy::too_many_arguments)]
+    fn laterally_supported_forces(
         &self,
         k: usize,
         x: &[f64],

@@ -656,6 +656,69 @@ mod tests {
         }
     }
 
+    /// A vertically flexible track (docs/simulation.md, "Vertical track
+    /// flexibility"; the derived per-wheel values) under the restrained
+    /// wheelset given its own bounce and roll DOFs, so that it stands on its
+    /// Hertz contacts: two rail states per wheelset; at rest centred the
+    /// rails and the wheelset are in equilibrium but for the vertical part
+    /// of the spin's creep forces (measured 82 N per wheel, 1.3e-3 of W/2:
+    /// the rails' rates within 2e-3 of the static deflection rate W/(2
+    /// c_v), the wheelset's bounce acceleration 0.10 m/s^2, below 0.2);
+    /// the Jacobian's vertical rail columns and the wheelset's bounce and
+    /// roll match central differences of the right-hand side within 1e-3 of
+    /// each column's norm (forward differences of the contact, the table's
+    /// interpolation); and the 2-dof wheelset, with no vertical DOF, is
+    /// refused.
+    #[test]
+    fn a_vertically_flexible_track_under_a_wheelset_on_its_hertz_contacts() {
+        use crate::analysis::wheelrail::VerticalSupport;
+        let text = include_str!("../../../../models/wheelset_s1002.toml")
+            .replace(r#"inertia = { yaw = "J_wz" }"#, r#"inertia = { roll = "J_wz", yaw = "J_wz" }"#)
+            .replace(r#"dofs = ["y", "yaw"]"#, r#"dofs = ["y", "z", "roll", "yaw"]"#)
+            .replace("axle_load = \"2*N_w\"", "axle_load = \"2*N_w\"\nvertical_stiffness = \"2e9\"");
+        let (asm, p) = crate::test_models::load(&text, "wheelset_s1002_zr.toml");
+        let support = VerticalSupport { stiffness_n_m: 64.2e6, damping_n_s_m: 202e3 };
+        let veh = Vehicle::new(&asm, &p, laws_of(&asm.model, &p, None, None).expect("laws"))
+            .expect("vehicle")
+            .with_vertical_support(Some(support))
+            .expect("support");
+        assert_eq!(veh.nstate(), 2 * veh.n + 2);
+        let (rigid, _) = wheelset_s1002();
+        assert!(rigid.with_vertical_support(Some(support)).is_err_and(|e| e.contains("Hertz contacts")));
+        let v = 200.0 / 3.6;
+        let ode = WholeTrackOde::new(&veh, v).expect("ode");
+        let ns = veh.nstate();
+        let o = veh.vertical_rail_states(0).expect("vertical rail states");
+        let ws = &veh.wheelsets[0];
+        let (z, roll) = (ws.z.expect("z"), ws.roll.expect("roll"));
+        let u = vec![0.0; ode.ninput()];
+        let rhs = |x: &[f64]| {
+            let mut out = vec![0.0; ns];
+            ode.rhs(x, &u, &u, &mut out);
+            out
+        };
+        let at_rest = rhs(&vec![0.0; ns]);
+        let static_rate = 0.5 * ws.axle_load_n / support.damping_n_s_m;
+        assert!(at_rest[o].abs() < 2e-3 * static_rate && at_rest[o + 1].abs() < 2e-3 * static_rate, "{at_rest:?}");
+        assert!(at_rest[veh.n + z].abs() < 0.2 && at_rest[veh.n + roll].abs() < 1e-6, "{at_rest:?}");
+        let mut x: Vec<f64> = vec![0.0; ns];
+        (x[ws.y], x[ws.yaw], x[veh.n + ws.y], x[veh.n + ws.yaw]) = (3.1e-3, 1e-3, 0.02, -0.01);
+        (x[z], x[roll], x[veh.n + z], x[veh.n + roll]) = (-1.2e-4, -2.3e-4, 1e-3, 2e-3);
+        (x[o], x[o + 1]) = (2.0e-5, -1.0e-5);
+        let j = ode.jacobian(&x, &u, &u);
+        for c in [o, o + 1, z, roll, veh.n + z, veh.n + roll] {
+            let h = 1e-6 * x[c].abs().max(1e-4);
+            let (mut xp, mut xm) = (x.clone(), x.clone());
+            xp[c] += h;
+            xm[c] -= h;
+            let (fp, fm) = (rhs(&xp), rhs(&xm));
+            let fd: Vec<f64> = (0..ns).map(|r| (fp[r] - fm[r]) / (2.0 * h)).collect();
+            let norm = fd.iter().map(|a| a * a).sum::<f64>().sqrt();
+            let worst = (0..ns).map(|r| (j[(r, c)] - fd[r]).abs()).fold(0.0, f64::max);
+            assert!(worst <= 1e-3 * norm, "column {c}: |J - FD| {worst:.3e} against |FD| {norm:.3e}");
+        }
+    }
+
     /// A very stiff support is the rigid track: the restrained wheelset's
     /// flange cycle at 240 km/h from the continuation's 3 mm start, 1 s,
     /// on rails of 1e11 N/m (critically damped with 50 kg; the rail head

@@ -403,7 +403,7 @@ impl WholeTrackOde<'_> {
                 *fi -= kij * qj + cij * qdj;
             }
         }
-        let mut loads = vec![0.0; 4 * self.veh.wheelsets.len()];
+        let mut loads = vec![0.0; LOADS * self.veh.wheelsets.len()];
         let st = self.add_wheel_rail(x, u, &full, None, &mut f, &mut loads);
         (f.iter().zip(&self.veh.mass).map(|(f, m)| f / m).collect(), loads, st)
     }
@@ -411,8 +411,9 @@ impl WholeTrackOde<'_> {
     /// Adds the wheel-rail forces of every wheelset (or only of `only`) at
     /// `x` to `f`, with the wheel loads from the full suspension forces
     /// `full`, and per wheelset `k` the wheels' lateral loads on their
-    /// rails and the rails' deflection rates to `loads[4 k..4 k + 4]`
-    /// (`[P_left, P_right, y_left', y_right']`, [`Vehicle::supported_forces`]).
+    /// rails and the rails' deflection rates to `loads[LOADS k..LOADS (k + 1)]`
+    /// (`[P_left, P_right, y_left', y_right', z_left', z_right']`, the last two
+    /// the vertical deflection rates; [`Vehicle::supported_forces`]).
     fn add_wheel_rail(
         &self,
         x: &[f64],
@@ -437,15 +438,19 @@ impl WholeTrackOde<'_> {
                 full,
                 load_factor(&s.design(w.body), self.v),
             ) {
-                Ok((fw, rates)) => {
+                Ok((fw, rates, vertical)) => {
                     st.flange_contact |= fw.contacts.len() > 2;
                     st.wheel_lift |= fw.lifted[0] || fw.lifted[1];
                     self.veh.add_wheelset(k, &fw, f);
                     let p = RailSupport::rail_loads_n(&fw);
-                    loads[4 * k] = p[LEFT];
-                    loads[4 * k + 1] = p[RIGHT];
-                    loads[4 * k + 2] = rates[LEFT];
-                    loads[4 * k + 3] = rates[RIGHT];
+                    loads[LOADS * k..LOADS * (k + 1)].copy_from_slice(&[
+                        p[LEFT],
+                        p[RIGHT],
+                        rates[LEFT],
+                        rates[RIGHT],
+                        vertical[LEFT],
+                        vertical[RIGHT],
+                    ]);
                 }
                 // The caller decides: the whole-track run's force histories
                 // report the state, the continuation ends the speed there.
@@ -476,13 +481,20 @@ impl OdeSystem for WholeTrackOde<'_> {
                 let o = self.veh.rail_states(k).unwrap_or(2 * n);
                 for s in 0..2 {
                     if r.massless() {
-                        out[o + s] = loads[4 * k + 2 + s];
+                        out[o + s] = loads[LOADS * k + 2 + s];
                     } else {
                         let (y, dy) = (x[o + s], x[o + 2 + s]);
                         out[o + s] = dy;
-                        out[o + 2 + s] = (loads[4 * k + s] - r.stiffness_n_m * y - r.damping_n_s_m * dy) / r.mass_kg;
+                        out[o + 2 + s] =
+                            (loads[LOADS * k + s] - r.stiffness_n_m * y - r.damping_n_s_m * dy) / r.mass_kg;
                     }
                 }
+            }
+        }
+        for k in 0..self.veh.wheelsets.len() {
+            if let Some(o) = self.veh.vertical_rail_states(k) {
+                out[o] = loads[LOADS * k + 4];
+                out[o + 1] = loads[LOADS * k + 5];
             }
         }
         st
@@ -523,7 +535,7 @@ impl OdeSystem for WholeTrackOde<'_> {
         // step of 1e-7 leaves an error of that order, far below that of a J
         // reused over steps.
         let mut xp = x.to_vec();
-        let nl = 4 * self.veh.wheelsets.len();
+        let nl = LOADS * self.veh.wheelsets.len();
         let (mut fp, mut f0) = (vec![0.0; n], vec![0.0; n]);
         let (mut pp, mut p0) = (vec![0.0; nl], vec![0.0; nl]);
         for (k, w) in self.veh.wheelsets.iter().enumerate() {
@@ -535,6 +547,10 @@ impl OdeSystem for WholeTrackOde<'_> {
             let rails = self.veh.rail_states(k);
             if let (Some(o), Some(r)) = (rails, &support) {
                 cols.extend(o..o + r.states_per_wheelset());
+            }
+            let vertical = self.veh.vertical_rail_states(k);
+            if let Some(o) = vertical {
+                cols.extend(o..o + 2);
             }
             for col in cols {
                 let h = 1e-7 * x[col].abs().max(1e-5);
@@ -550,10 +566,16 @@ impl OdeSystem for WholeTrackOde<'_> {
                     for s in 0..2 {
                         if sup.massless() {
                             // The rates solved at each state: y' = v(x).
-                            j[(o + s, col)] += (pp[4 * k + 2 + s] - p0[4 * k + 2 + s]) / h;
+                            j[(o + s, col)] += (pp[LOADS * k + 2 + s] - p0[LOADS * k + 2 + s]) / h;
                         } else {
-                            j[(o + 2 + s, col)] += (pp[4 * k + s] - p0[4 * k + s]) / (h * sup.mass_kg);
+                            j[(o + 2 + s, col)] += (pp[LOADS * k + s] - p0[LOADS * k + s]) / (h * sup.mass_kg);
                         }
+                    }
+                }
+                if let Some(o) = vertical {
+                    // z' = v(x) from the wheel loads, its own -k_v/c_v included.
+                    for s in 0..2 {
+                        j[(o + s, col)] += (pp[LOADS * k + 4 + s] - p0[LOADS * k + 4 + s]) / h;
                     }
                 }
             }
@@ -566,6 +588,9 @@ impl OdeSystem for WholeTrackOde<'_> {
         JACOBIAN_REUSE
     }
 }
+
+/// Entries per wheelset of the rail loads and rates (`add_wheel_rail`).
+const LOADS: usize = 6;
 
 /// Accepted steps one Jacobian serves in the wheel-rail systems
 /// (`OdeSystem::jacobian_reuse`).
@@ -785,7 +810,7 @@ pub fn run(job: &WholeTrackJob) -> Result<WholeTrackRun, SimulationError> {
         let (_, full) = suspension_and_inertia(veh, &s, v, q, qd);
         for (wi, w) in veh.wheelsets.iter().enumerate() {
             let lf = load_factor(&s.design(w.body), v);
-            let (fw, _): (WheelsetForces, _) = veh
+            let (fw, _, _): (WheelsetForces, _, _) = veh
                 .supported_forces(wi, x, s.rails(wi), &local(&s, w.body), v, &full, lf)
                 .map_err(|e| SimulationError::Spec(format!("wheel-rail forces at t = {} s: {e}", k as f64 * h)))?;
             let rail = veh.rail_states(wi).filter(|o| x.len() >= o + 2);
@@ -888,7 +913,10 @@ pub fn run(job: &WholeTrackJob) -> Result<WholeTrackRun, SimulationError> {
         contact: veh.wheelsets.iter().map(|w| format!("{}: {}", w.name, w.law.name())).collect(),
         integration,
         track_support: match job.integration {
-            Integration::Nonlinear(_) => RailSupport::describe_track(veh.rail_support),
+            Integration::Nonlinear(_) => match veh.vertical_support {
+                Some(vs) => format!("{}; {}", RailSupport::describe_track(veh.rail_support), vs.describe()),
+                None => RailSupport::describe_track(veh.rail_support),
+            },
             Integration::Linear => RailSupport::describe_track(None),
         },
         speed_m_s: v,

@@ -274,6 +274,81 @@ impl RailSupport {
     }
 }
 
+/// A vertically flexible track under wheelsets that stand on their Hertz
+/// contacts (their own vertical and roll DOFs, [`WheelRail::hertz_standing`]):
+/// each rail under each wheel is a massless spring and damper to the ground
+/// moving with the wheel, about its static deflection under `W/2`. Per rail
+/// `s`, with `z_s` down:
+///
+/// ```text
+/// c_v z_s' + k_v z_s = Q_s - W/2,   Q_s = -sum F_z,i (contacts i of wheel s)
+/// ```
+///
+/// `Q_s` the vertical force of the wheel on its rail (down), so the
+/// contact sees the rail lowered by `z_s` (the rail's vertical position plus
+/// `z_s`); the rail's vertical velocity is left out of the creepage (its part
+/// of the contact's slip is `sin delta z_s' / v`). The linear analyses take
+/// the rails as rigid.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct VerticalSupport {
+    /// Vertical stiffness of the track under one wheel, k_v [N/m].
+    pub stiffness_n_m: f64,
+    /// Vertical damping of the track under one wheel, c_v [N s/m].
+    pub damping_n_s_m: f64,
+}
+
+impl VerticalSupport {
+    /// Both positive and finite (the rail is first order).
+    pub fn check(&self) -> Result<(), String> {
+        let ok = |x: f64| x.is_finite() && x > 0.0;
+        if !ok(self.stiffness_n_m) {
+            return Err(format!("vertical track stiffness {} N/m: expected a positive stiffness", self.stiffness_n_m));
+        }
+        if !ok(self.damping_n_s_m) {
+            return Err(format!(
+                "vertical track damping {} N s/m: expected a positive damping (the massless rail is first order)",
+                self.damping_n_s_m
+            ));
+        }
+        Ok(())
+    }
+
+    /// Both values as a user gives them: both, checked, or none.
+    pub fn from_parts(
+        stiffness_n_m: Option<f64>,
+        damping_n_s_m: Option<f64>,
+    ) -> Result<Option<VerticalSupport>, String> {
+        match (stiffness_n_m, damping_n_s_m) {
+            (Some(stiffness_n_m), Some(damping_n_s_m)) => {
+                let s = VerticalSupport { stiffness_n_m, damping_n_s_m };
+                s.check()?;
+                Ok(Some(s))
+            }
+            (None, None) => Ok(None),
+            _ => Err("the vertical track's stiffness and damping go together: give both or neither".into()),
+        }
+    }
+
+    /// One line for reports.
+    pub fn describe(&self) -> String {
+        format!(
+            "vertically flexible track, per wheel k_v = {:.1} MN/m, c_v = {:.1} kN s/m",
+            self.stiffness_n_m * 1e-6,
+            self.damping_n_s_m * 1e-3
+        )
+    }
+
+    /// The vertical forces of the wheels on their rails `[left, right]` [N],
+    /// down: `Q_s` of the type's docs.
+    pub fn rail_loads_n(forces: &WheelsetForces) -> [f64; 2] {
+        let mut q = [0.0; 2];
+        for c in &forces.contacts {
+            q[index(c.side)] -= c.force_track_n[2];
+        }
+        q
+    }
+}
+
 /// The design track where the wheelset is (module docs for the signs).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct TrackLocal {
