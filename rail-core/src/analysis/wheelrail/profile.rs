@@ -188,14 +188,13 @@ pub struct ProfileWheelRail {
     /// What is included.
     pub options: ContactModelOptions,
     /// The wheels' approaches `[d_L, d_R]` [m] of the centred wheelset at
-    /// rest under `W` (the normal problem without creep forces): the
+    /// rest under `W` (the normal problem without creep forces), and the
+    /// rigid contact's axle height and roll at zero shift [m, rad]: the
     /// static equilibrium `z = 0, roll = 0` of a wheelset with its own
     /// vertical and roll DOFs (module docs, "A wheelset with vertical and
-    /// roll DOFs").
-    static_approach_m: [f64; 2],
-    /// The rigid contact's axle height and roll at zero shift [m, rad]
-    /// (the references of those DOFs).
-    centre: (f64, f64),
+    /// roll DOFs"); `None` where the centred wheelset does not stand on both
+    /// rails of the table.
+    reference: Option<([f64; 2], (f64, f64))>,
     /// Table source for the name.
     label: String,
 }
@@ -216,36 +215,23 @@ impl ProfileWheelRail {
             return Err(WheelRailError::OutOfRange(format!("axle load W = {axle_load_n} N: expected > 0")));
         }
         let label = table.source.clone();
-        let centred = table.at(0.0).ok_or_else(|| {
-            WheelRailError::OutOfRange(format!(
-                "contact table {label}: the centred wheelset (zero shift) is outside it"
-            ))
-        })?;
-        let mut nc = [NormalContact::default(); normal::MAX_CONTACTS];
-        let mut len = 0;
-        for (side, contacts) in centred.contacts.iter().enumerate() {
-            for c in contacts.iter().flatten() {
-                nc[len] = normal_contact(side, c, 0.0, centred.axle_z_m);
-                len += 1;
+        // The elastic mode's reference, where the centred wheelset stands on
+        // both rails (a table without it leaves the mode unavailable, and
+        // only a wheelset with its own vertical DOF asks for it).
+        let reference = table.at(0.0).and_then(|centred| {
+            let mut nc = [NormalContact::default(); normal::MAX_CONTACTS];
+            let mut len = 0;
+            for (side, contacts) in centred.contacts.iter().enumerate() {
+                for c in contacts.iter().flatten().take(normal::MAX_CONTACTS / 2) {
+                    nc[len] = normal_contact(side, c, 0.0, centred.axle_z_m);
+                    len += 1;
+                }
             }
-        }
-        let nopts = NormalOptions { load_transfer: options.load_transfer };
-        let sol = normal::solve(&nc[..len], axle_load_n, nopts);
-        if sol.lifted.iter().any(|l| *l) || !sol.approach_m.iter().all(|d| d.is_finite() && *d > 0.0) {
-            return Err(WheelRailError::OutOfRange(format!(
-                "contact table {label}: the centred wheelset does not stand on both rails under W = {axle_load_n} N"
-            )));
-        }
-        Ok(ProfileWheelRail {
-            table,
-            law,
-            mu,
-            axle_load_n,
-            options,
-            static_approach_m: sol.approach_m,
-            centre: (centred.axle_z_m, centred.roll_rad),
-            label,
-        })
+            let sol = normal::solve(&nc[..len], axle_load_n, NormalOptions { load_transfer: options.load_transfer });
+            let standing = !sol.lifted.iter().any(|l| *l) && sol.approach_m.iter().all(|d| d.is_finite() && *d > 0.0);
+            standing.then_some((sol.approach_m, (centred.axle_z_m, centred.roll_rad)))
+        });
+        Ok(ProfileWheelRail { table, law, mu, axle_load_n, options, reference, label })
     }
 
     /// With the wheelset's own vertical or roll DOF (either, or both),
@@ -258,8 +244,9 @@ impl ProfileWheelRail {
         if m.z.is_none() && m.roll.is_none() {
             return None;
         }
-        let dz = m.z.map_or(0.0, |(z, _)| z - (st.axle_z_m - self.centre.0));
-        let droll = m.roll.map_or(0.0, |(r, _)| r - (st.roll_rad - self.centre.1));
+        let centre = self.reference.map_or((0.0, 0.0), |(_, c)| c);
+        let dz = m.z.map_or(0.0, |(z, _)| z - (st.axle_z_m - centre.0));
+        let droll = m.roll.map_or(0.0, |(r, _)| r - (st.roll_rad - centre.1));
         Some((dz, droll))
     }
 
@@ -368,7 +355,7 @@ impl WheelRail for ProfileWheelRail {
         };
         let (phi, dphi) = match m.roll {
             // The roll DOF's state is about the centred wheelset's roll.
-            Some((r, dr)) => (r + self.centre.1, dr),
+            Some((r, dr)) => (r + self.reference.map_or(0.0, |(_, c)| c.1), dr),
             None => (mean.roll_rad, mean.roll_slope_rad_m * m.dy),
         };
         // With its own vertical or roll DOF the wheelset's vertical
@@ -454,9 +441,16 @@ impl WheelRail for ProfileWheelRail {
             // The wheelset's own vertical and roll DOFs: each contact's
             // approach from the states, its normal force from Hertz, the
             // creep forces once (module docs).
+            let Some((static_approach, _)) = self.reference else {
+                return Err(WheelRailError::OutOfRange(format!(
+                    "contact table {}: the centred wheelset does not stand on both rails under W = {} N, so a \
+                     wheelset with its own vertical DOF has no static equilibrium to start from",
+                    self.label, self.axle_load_n
+                )));
+            };
             let mut loaded = [false; 2];
             for (k, (c, w)) in nc.iter().zip(work).enumerate() {
-                let d = self.static_approach_m[c.side] + dz + c.lever_y_m * droll - rails.vertical_m[c.side];
+                let d = static_approach[c.side] + dz + c.lever_y_m * droll - rails.vertical_m[c.side];
                 let (n, n3) = c.hertz(d, w.trig.1);
                 normal_n[k] = n;
                 creep[k] = creep_at(w, n, n3);
