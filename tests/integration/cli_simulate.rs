@@ -503,11 +503,15 @@ fn simulate_wheelsets_standing_on_their_hertz_contacts() {
     let half = 0.5 * 13000.0 * 9.80665;
     let wheels = v["wheels"].as_array().expect("wheels");
     assert_eq!(wheels.len(), 8);
-    for w in wheels {
+    // A wheel's name, its Q history and that history's mean and standard deviation.
+    let q_stats = |w: &serde_json::Value| {
         let q: Vec<f64> = w["q_n"].as_array().expect("Q").iter().filter_map(|x| x.as_f64()).collect();
         let mean = q.iter().sum::<f64>() / q.len() as f64;
         let sd = (q.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / q.len() as f64).sqrt();
-        let name = format!("{} {}", w["wheelset"], w["side"]);
+        (format!("{} {}", w["wheelset"], w["side"]), q, mean, sd)
+    };
+    for w in wheels {
+        let (name, q, mean, sd) = q_stats(w);
         assert!((mean / half - 1.0).abs() < 0.015, "{name}: mean Q {mean} N");
         assert!((q[0] / half - 1.0).abs() < 0.005, "{name}: first Q {} N", q[0]);
         assert!(sd > 0.05 * half && sd < 0.5 * half, "{name}: Q's standard deviation {sd} N");
@@ -541,10 +545,7 @@ fn simulate_wheelsets_standing_on_their_hertz_contacts() {
         .as_str()
         .is_some_and(|s| s.contains("vertically flexible track, per wheel k_v = 64.2 MN/m")));
     for w in flexible["wheels"].as_array().expect("wheels") {
-        let q: Vec<f64> = w["q_n"].as_array().expect("Q").iter().filter_map(|x| x.as_f64()).collect();
-        let mean = q.iter().sum::<f64>() / q.len() as f64;
-        let sd = (q.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / q.len() as f64).sqrt();
-        let name = format!("{} {}", w["wheelset"], w["side"]);
+        let (name, _, mean, sd) = q_stats(w);
         assert!((mean / half - 1.0).abs() < 0.015, "{name}: mean Q {mean} N");
         assert!(sd < 0.12 * half, "{name}: Q's standard deviation {sd} N");
         assert_eq!(w["lifted"], 0, "{name}");

@@ -616,7 +616,10 @@ impl Vehicle {
             }
             _ => None,
         };
-        let (f, dy) = self.laterally_supported_forces(k, x, rails, local, v, f_full, load_factor)?;
+        let n = self.n;
+        let (q, qd) = (&x[..n], &x[n..2 * n]);
+        let at = |rails: &RailPositions| self.wheelset_forces(k, q, qd, rails, local, v, f_full, load_factor);
+        let (f, dy) = self.laterally_supported(k, x, rails, at)?;
         let dz = match vertical {
             Some((vs, z)) => {
                 let q = VerticalSupport::rail_loads_n(&f);
@@ -628,21 +631,15 @@ impl Vehicle {
         Ok((f, dy, dz))
     }
 
-    /// [`Vehicle::supported_forces`] on the lateral support alone.
-    #[allow(clippy::too_many_arguments)]
-    fn laterally_supported_forces(
+    /// [`Vehicle::supported_forces`] on the lateral support alone, with
+    /// `at` the wheelset's forces on given rails.
+    fn laterally_supported(
         &self,
         k: usize,
         x: &[f64],
         rails: RailPositions,
-        local: &TrackLocal,
-        v: f64,
-        f_full: &[f64],
-        load_factor: f64,
+        at: impl Fn(&RailPositions) -> Result<WheelsetForces, WheelRailError>,
     ) -> Result<(WheelsetForces, [f64; 2]), WheelRailError> {
-        let n = self.n;
-        let (q, qd) = (&x[..n], &x[n..2 * n]);
-        let at = |rails: &RailPositions| self.wheelset_forces(k, q, qd, rails, local, v, f_full, load_factor);
         let (Some(r), Some(o)) = (self.rail_support, self.rail_states(k)) else {
             return Ok((at(&rails)?, [0.0; 2]));
         };

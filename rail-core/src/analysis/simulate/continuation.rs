@@ -583,6 +583,28 @@ mod tests {
         assert!(s.check().is_err());
     }
 
+    /// Column `c` of the Jacobian `j` at `x` against central differences of
+    /// the right-hand side (step 1e-6 of the state, at least 1e-6 of
+    /// `floor`): the largest entry's error and the column's norm.
+    fn column_error(ode: &WholeTrackOde, x: &[f64], j: &nalgebra::DMatrix<f64>, c: usize, floor: f64) -> (f64, f64) {
+        let ns = x.len();
+        let u = vec![0.0; ode.ninput()];
+        let rhs = |x: &[f64]| {
+            let mut out = vec![0.0; ns];
+            ode.rhs(x, &u, &u, &mut out);
+            out
+        };
+        let h = 1e-6 * x[c].abs().max(floor);
+        let (mut xp, mut xm) = (x.to_vec(), x.to_vec());
+        xp[c] += h;
+        xm[c] -= h;
+        let (fp, fm) = (rhs(&xp), rhs(&xm));
+        let fd: Vec<f64> = (0..ns).map(|r| (fp[r] - fm[r]) / (2.0 * h)).collect();
+        let norm = fd.iter().map(|a| a * a).sum::<f64>().sqrt();
+        let worst = (0..ns).map(|r| (j[(r, c)] - fd[r]).abs()).fold(0.0, f64::max);
+        (worst, norm)
+    }
+
     /// The flexible track's support (docs/simulation.md, "Lateral track
     /// flexibility"): the beam-on-foundation values of that section.
     fn support() -> RailSupport {
@@ -632,22 +654,10 @@ mod tests {
             x[o..o + per].copy_from_slice(&[1.3e-5, 1.07e-4, 0.001, -0.002][..per]);
             let u = vec![0.0; ode.ninput()];
             let j = ode.jacobian(&x, &u, &u);
-            let rhs = |x: &[f64]| {
-                let mut out = vec![0.0; ns];
-                ode.rhs(x, &u, &u, &mut out);
-                out
-            };
             let mut cols: Vec<usize> = (o..o + per).collect();
             cols.extend([ws.y, ws.yaw, veh.n + ws.y, veh.n + ws.yaw]);
             for c in cols {
-                let h = 1e-6 * x[c].abs().max(1e-3);
-                let (mut xp, mut xm) = (x.clone(), x.clone());
-                xp[c] += h;
-                xm[c] -= h;
-                let (fp, fm) = (rhs(&xp), rhs(&xm));
-                let fd: Vec<f64> = (0..ns).map(|r| (fp[r] - fm[r]) / (2.0 * h)).collect();
-                let norm = fd.iter().map(|a| a * a).sum::<f64>().sqrt();
-                let worst = (0..ns).map(|r| (j[(r, c)] - fd[r]).abs()).fold(0.0, f64::max);
+                let (worst, norm) = column_error(&ode, &x, &j, c, 1e-3);
                 assert!(
                     worst <= tol * norm,
                     "{per} rail states, column {c}: |J - FD| {worst:.3e} against |FD| {norm:.3e}"
@@ -707,14 +717,7 @@ mod tests {
         (x[o], x[o + 1]) = (2.0e-5, -1.0e-5);
         let j = ode.jacobian(&x, &u, &u);
         for c in [o, o + 1, z, roll, veh.n + z, veh.n + roll] {
-            let h = 1e-6 * x[c].abs().max(1e-4);
-            let (mut xp, mut xm) = (x.clone(), x.clone());
-            xp[c] += h;
-            xm[c] -= h;
-            let (fp, fm) = (rhs(&xp), rhs(&xm));
-            let fd: Vec<f64> = (0..ns).map(|r| (fp[r] - fm[r]) / (2.0 * h)).collect();
-            let norm = fd.iter().map(|a| a * a).sum::<f64>().sqrt();
-            let worst = (0..ns).map(|r| (j[(r, c)] - fd[r]).abs()).fold(0.0, f64::max);
+            let (worst, norm) = column_error(&ode, &x, &j, c, 1e-4);
             assert!(worst <= 1e-3 * norm, "column {c}: |J - FD| {worst:.3e} against |FD| {norm:.3e}");
         }
     }

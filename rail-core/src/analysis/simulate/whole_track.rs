@@ -637,11 +637,21 @@ pub fn run(job: &WholeTrackJob) -> Result<WholeTrackRun, SimulationError> {
         }
     };
     let behind = |b: usize| x_lead - veh.bodies[b].cg_m[0];
-    // Per wheelset: the four channels at its distance.
+    // Per wheelset: the four channels at its distance. The start: every
+    // body on the rails' lateral line under it (no force jump at t = 0,
+    // [`Vehicle::riding_on`]), a wheelset's from its own alignment samples;
+    // the heading's rate by the difference of the line's slope over one
+    // sample.
     let mut rails: Vec<Vec<RailPositions>> = Vec::with_capacity(veh.wheelsets.len());
+    let mut line = vec![[0.0; 4]; nb];
+    let line_of = |a: &[f64], da: &[f64]| {
+        let next = da.get(1).copied().unwrap_or(da[0]);
+        [a[0], da[0] / v, da[0], (next - da[0]) / ds]
+    };
     for w in &veh.wheelsets {
         let off = -behind(w.body);
         let (a, da) = channel_at(TrackChannel::Alignment, off)?;
+        line[w.body] = line_of(&a, &da);
         let (g, dg) = channel_at(TrackChannel::Gauge, off)?;
         let (p, dp) = channel_at(TrackChannel::VerticalProfile, off)?;
         let (c, dc) = channel_at(TrackChannel::CrossLevel, off)?;
@@ -662,14 +672,12 @@ pub fn run(job: &WholeTrackJob) -> Result<WholeTrackRun, SimulationError> {
         }
         rails.push(list);
     }
-    // The start: every body on the rails' lateral line under it (no force
-    // jump at t = 0, [`Vehicle::riding_on`]); its heading's rate by the
-    // difference of the line's slope over one sample.
-    let mut line = vec![[0.0; 4]; nb];
+    // The other bodies' lines (the start's fallback where the suspension
+    // does not hold them, [`Vehicle::riding_on`]).
     if let Some(r) = records.get(TrackChannel::Alignment) {
-        for (b, l) in line.iter_mut().enumerate() {
+        for (b, l) in line.iter_mut().enumerate().filter(|(b, _)| !veh.wheelsets.iter().any(|w| w.body == *b)) {
             let (a, slope) = r.sample(-behind(b), 2)?;
-            *l = [a[0], slope[0], v * slope[0], v * (slope[1] - slope[0]) / ds];
+            *l = line_of(&a, &slope.iter().map(|s| s * v).collect::<Vec<_>>());
         }
     }
     let x0 = veh.riding_on(&line);
