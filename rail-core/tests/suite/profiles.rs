@@ -646,6 +646,87 @@ fn the_whole_track_run_takes_nadals_limit_from_the_contacts_flank_and_friction()
     assert!(f.guiding_force_n(Side::Right) / f.wheel_load_n(Side::Right) > lim);
 }
 
+/// The states `(z, roll)` [m, rad] near `start` where the free wheelset's
+/// vertical force and roll moment vanish (within 1e-6 W): Newton on the
+/// forces `at` with a difference Jacobian.
+fn at_rest(
+    at: &dyn Fn([f64; 2]) -> rail_core::analysis::wheelrail::WheelsetForces,
+    start: [f64; 2],
+    w: f64,
+) -> [f64; 2] {
+    let residual = |s: [f64; 2]| {
+        let f = at(s);
+        [f.force_z_n, f.moment_x_n_m]
+    };
+    let mut s = start;
+    for _ in 0..30 {
+        let r = residual(s);
+        if r[0].abs() < 1e-6 * w && r[1].abs() < 1e-6 * w {
+            break;
+        }
+        let h = 1e-9;
+        let mut jac = [[0.0; 2]; 2];
+        for k in 0..2 {
+            let mut p = s;
+            p[k] += h;
+            let rp = residual(p);
+            jac[0][k] = (rp[0] - r[0]) / h;
+            jac[1][k] = (rp[1] - r[1]) / h;
+        }
+        let det = jac[0][0] * jac[1][1] - jac[0][1] * jac[1][0];
+        s[0] -= (jac[1][1] * r[0] - jac[0][1] * r[1]) / det;
+        s[1] -= (jac[0][0] * r[1] - jac[1][0] * r[0]) / det;
+    }
+    s
+}
+
+#[test]
+fn a_free_wheelset_on_a_wide_gauge_feels_no_step_where_only_the_mean_shift_crosses_a_jump() {
+    // Each wheel of a wheelset with its own z and roll departs from the rigid
+    // contact at its own shift relative to its rail (analysis/wheelrail/
+    // profile.rs, "A wheelset with vertical and roll DOFs"). S1002/UIC60,
+    // Polach, W = 100 kN, gauge 0.8 mm wide (left rail 0.3 mm out, right
+    // 0.5 mm): over y = 6.33 .. 6.37 mm the mean shift y - 0.1 mm crosses
+    // the table's tread-flange jump at 6.25 mm (the rigid axle height rises
+    // there by millimetres) while neither wheel's own shift (the left y +
+    // 0.3, the right y - 0.5) crosses one. So at the states where the
+    // wheelset rests at 6.35 mm, held fixed, the forces change only with the
+    // contacts' own slopes: measured at most 79 N (F_z) and 20 N (F_y) per
+    // 0.2 um step, 7 kN of F_z over the 20 um either side. With the mean's
+    // rigid contact for both wheels, as before, F_z changed by 9.6 kN per
+    // step and the right wheel carried 746 kN at 6.37 mm (the flange pressed
+    // in by the jump's height): meganewton wheel loads on a laterally
+    // flexible track. Bound: 1 kN per step.
+    use rail_core::analysis::wheelrail::creep::CreepLaw;
+    use rail_core::analysis::wheelrail::profile::ProfileWheelRail;
+    use rail_core::analysis::wheelrail::{RailPositions, TrackLocal, WheelRail, WheelsetMotion};
+    let table = std::sync::Arc::new(WheelsetTable::build(&manchester(), &TableOptions::default(), "m").unwrap());
+    let w = 100e3;
+    let c =
+        ProfileWheelRail::new(table.clone(), CreepLaw::parse("polach").unwrap(), 0.3, w, Default::default()).unwrap();
+    let rails = RailPositions { lateral_m: [-0.3e-3, 0.5e-3], ..RailPositions::default() };
+    let (track, v) = (TrackLocal::default(), 30.0);
+    let forces = |y: f64, s: [f64; 2]| {
+        let m =
+            WheelsetMotion { y, yaw: 1e-3, z: Some((s[0], 0.0)), roll: Some((s[1], 0.0)), ..WheelsetMotion::default() };
+        c.forces(&m, &rails, &track, v).unwrap()
+    };
+    // At rest at 6.35 mm, then held at those states over +-20 um.
+    let (st, st0) = (table.at(6.2e-3).unwrap(), table.at(0.0).unwrap());
+    let s = at_rest(&|s| forces(6.35e-3, s), [st.axle_z_m - st0.axle_z_m, st.roll_rad - st0.roll_rad], w);
+    let f: Vec<_> = (0..=200).map(|k| forces(6.33e-3 + 0.2e-6 * k as f64, s)).collect();
+    let step = |g: &dyn Fn(&rail_core::analysis::wheelrail::WheelsetForces) -> f64| {
+        f.windows(2).map(|p| (g(&p[1]) - g(&p[0])).abs()).fold(0.0, f64::max)
+    };
+    let (dz, dy) = (step(&|f| f.force_z_n), step(&|f| f.force_y_n));
+    assert!(dz < 1e3 && dy < 1e3, "largest change per 0.2 um: F_z {dz} N, F_y {dy} N");
+    // Both wheels stay loaded, near their share at rest.
+    for g in &f {
+        let q: f64 = g.contacts.iter().map(|p| -p.force_track_n[2]).sum();
+        assert!(g.lifted == [false, false] && (q - w).abs() < 0.2 * w, "rails carry {q} N, lifted {:?}", g.lifted);
+    }
+}
+
 #[test]
 fn a_wheelset_with_its_own_vertical_and_roll_dofs_at_rest_on_its_contacts_gives_the_normal_problems_forces() {
     // The same contact posed two ways (analysis/wheelrail/profile.rs, "A
@@ -674,11 +755,30 @@ fn a_wheelset_with_its_own_vertical_and_roll_dofs_at_rest_on_its_contacts_gives_
     let w = 100e3;
     let law = CreepLaw::parse("polach").unwrap();
     let c = ProfileWheelRail::new(table.clone(), law, 0.3, w, ContactModelOptions::default()).unwrap();
-    let (rails, track, v) = (RailPositions::default(), TrackLocal::default(), 30.0);
-    for (y_mm, contacts) in [(1.0, 2), (-3.0, 2), (6.0, 2), (4.5, 3), (5.0, 3), (6.22, 3)] {
+    let (track, v) = (TrackLocal::default(), 30.0);
+    // With a gauge deviation (the left rail 0.3 mm further left, the right
+    // 0.5 mm further right) each wheel stands on the rigid contact at its
+    // own shift relative to its rail; the normal problem holds both wheels
+    // on theirs. (Not past the mean's tread-flange jump: there the held
+    // wheelset's roll rate, from the mean's roll slope, is not the free
+    // one's. The next test checks the jump.)
+    let gauge = RailPositions { lateral_m: [-0.3e-3, 0.5e-3], ..RailPositions::default() };
+    let cases = [
+        (1.0, Some(2), RailPositions::default()),
+        (-3.0, Some(2), RailPositions::default()),
+        (6.0, Some(2), RailPositions::default()),
+        (4.5, Some(3), RailPositions::default()),
+        (5.0, Some(3), RailPositions::default()),
+        (6.22, Some(3), RailPositions::default()),
+        (1.0, None, gauge),
+        (5.8, None, gauge),
+    ];
+    for (y_mm, contacts, rails) in cases {
         let held = WheelsetMotion { y: y_mm * 1e-3, dy: 0.01, yaw: 1e-3, dyaw: 0.0, ..WheelsetMotion::default() };
         let rigid = c.forces(&held, &rails, &track, v).unwrap();
-        assert_eq!(rigid.contacts.len(), contacts, "y {y_mm} mm");
+        if let Some(n) = contacts {
+            assert_eq!(rigid.contacts.len(), n, "y {y_mm} mm");
+        }
         // The normal problem's own residual: its vertical balance and roll
         // moment (over the half spacing, a load transfer) are not exactly
         // zero after its two passes.
@@ -688,37 +788,20 @@ fn a_wheelset_with_its_own_vertical_and_roll_dofs_at_rest_on_its_contacts_gives_
             let m = WheelsetMotion { z: Some((s[0], 0.0)), roll: Some((s[1], 0.0)), ..held };
             c.forces(&m, &rails, &track, v).unwrap()
         };
-        let residual = |f: &rail_core::analysis::wheelrail::WheelsetForces| [f.force_z_n, f.moment_x_n_m];
         // Newton from the rigid contact's axle height and roll (relative to
         // the centred wheelset's: the DOFs' zero).
         let (st, st0) = (table.at(y_mm * 1e-3).unwrap(), table.at(0.0).unwrap());
         let rigid_state = [st.axle_z_m - st0.axle_z_m, st.roll_rad - st0.roll_rad];
-        let mut s = rigid_state;
-        for _ in 0..30 {
-            let r = residual(&at(s));
-            if r[0].abs() < 1e-6 * w && r[1].abs() < 1e-6 * w {
-                break;
-            }
-            let h = [1e-9, 1e-9];
-            let mut jac = [[0.0; 2]; 2];
-            for k in 0..2 {
-                let mut p = s;
-                p[k] += h[k];
-                let rp = residual(&at(p));
-                jac[0][k] = (rp[0] - r[0]) / h[k];
-                jac[1][k] = (rp[1] - r[1]) / h[k];
-            }
-            let det = jac[0][0] * jac[1][1] - jac[0][1] * jac[1][0];
-            s[0] -= (jac[1][1] * r[0] - jac[0][1] * r[1]) / det;
-            s[1] -= (jac[0][0] * r[1] - jac[1][0] * r[0]) / det;
-        }
+        let s = at_rest(&at, rigid_state, w);
         let free = at(s);
-        let r = residual(&free);
+        let r = [free.force_z_n, free.moment_x_n_m];
         assert!(r[0].abs() < 1e-6 * w && r[1].abs() < 1e-6 * w, "y {y_mm} mm: not at rest, residual {r:?}");
         // A departure of microns and microradians from the rigid contact:
         // the approaches' change with the load transfer.
         let (dz, droll) = (s[0] - rigid_state[0], s[1] - rigid_state[1]);
-        assert!(dz.abs() < 1e-4 && droll.abs() < 1e-4, "y {y_mm} mm: departure {dz} m, {droll} rad");
+        if rails.lateral_m[0] == rails.lateral_m[1] {
+            assert!(dz.abs() < 1e-4 && droll.abs() < 1e-4, "y {y_mm} mm: departure {dz} m, {droll} rad");
+        }
         assert!(
             (free.force_y_n - rigid.force_y_n).abs() < tol,
             "y {y_mm} mm: F_y {} vs {}",
@@ -749,6 +832,7 @@ fn a_wheelset_with_its_own_vertical_and_roll_dofs_at_rest_on_its_contacts_gives_
     // roll moment vanishes by symmetry, and the vertical force is only the
     // vertical part of the lateral creep forces of the contact angles' spin
     // (measured -125 N, 1.25e-3 of W: a settlement of about 0.1 um).
+    let rails = RailPositions::default();
     let centred = WheelsetMotion { z: Some((0.0, 0.0)), roll: Some((0.0, 0.0)), ..WheelsetMotion::default() };
     let f = c.forces(&centred, &rails, &track, v).unwrap();
     assert!(
@@ -757,16 +841,6 @@ fn a_wheelset_with_its_own_vertical_and_roll_dofs_at_rest_on_its_contacts_gives_
         f.force_z_n,
         f.moment_x_n_m
     );
-    for (dz, dr) in [(1e-6, 0.0), (0.0, 1e-6)] {
-        let m = WheelsetMotion { z: Some((dz, 0.0)), roll: Some((dr, 0.0)), ..WheelsetMotion::default() };
-        let g = c.forces(&m, &rails, &track, v).unwrap();
-        eprintln!(
-            "probe dz {dz} dr {dr}: dFz {} dMx {} dFy {}",
-            g.force_z_n - f.force_z_n,
-            g.moment_x_n_m - f.moment_x_n_m,
-            g.force_y_n - f.force_y_n
-        );
-    }
     // Raised by more than the static approach, a wheel lifts off.
     let up = WheelsetMotion { z: Some((-1e-3, 0.0)), roll: Some((0.0, 0.0)), ..WheelsetMotion::default() };
     let f = c.forces(&up, &rails, &track, v).unwrap();

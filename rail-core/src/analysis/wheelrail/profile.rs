@@ -93,13 +93,20 @@
 //!
 //! Where the model gives the wheelset its own `z` (down) and `roll` (right
 //! side down) DOFs, the normal problem is not solved: the states press each
-//! contact in. With the table's rigid contact at the shift (axle height
-//! `Z(y)`, roll `phi(y)`) and the states about the centred wheelset's static
-//! equilibrium, contact `i` of wheel `s` at lever `l_y,i` has the approach
+//! contact in. With the table's rigid contact at wheel `s`'s shift relative
+//! to its own rail, `y_s = y - u_s` (axle height `Z(y_s)`, roll `phi(y_s)`),
+//! and the states about the centred wheelset's static equilibrium, contact
+//! `i` of wheel `s` at lever `l_y,i` has the approach
 //!
 //! ```text
-//! d_i = d0_s + (z - (Z(y) - Z(0))) + l_y,i (phi - (phi(y) - phi(0))) - u_z,s
+//! d_i = d0_s + (z - (Z(y_s) - Z(0))) + l_y,i (phi - (phi(y_s) - phi(0))) - u_z,s
 //! ```
+//!
+//! Each wheel's own shift, not the mean's: where the two rails' lateral
+//! positions differ (a gauge deviation, a laterally flexible track pushed
+//! out by a flange) the mean's rigid contact belongs to neither wheel, and
+//! near the flange `Z` rises by about 16 mm per mm of shift (S1002/UIC60),
+//! so the mean's would press a flange in by millimetres.
 //!
 //! (`d0_s` the wheel's approach of the centred wheelset at rest under `W`,
 //! the normal problem without creep forces; `u_z,s` the rail's vertical
@@ -437,7 +444,7 @@ impl WheelRail for ProfileWheelRail {
         };
         let mut creep = [[0.0f64; 2]; normal::MAX_CONTACTS];
         let mut normal_n = [0.0f64; normal::MAX_CONTACTS];
-        let lifted = if let Some((dz, droll)) = self.elastic_departure(m, &mean) {
+        let lifted = if free {
             // The wheelset's own vertical and roll DOFs: each contact's
             // approach from the states, its normal force from Hertz, the
             // creep forces once (module docs).
@@ -448,8 +455,16 @@ impl WheelRail for ProfileWheelRail {
                     self.label, self.axle_load_n
                 )));
             };
+            // Each wheel departs from the rigid contact at its own shift
+            // relative to its rail: where the two rails' shifts differ (a
+            // gauge deviation, a laterally flexible track) the mean's
+            // rigid contact is not either wheel's, and near the flange its
+            // axle height moves by about 16 mm per mm of shift.
+            let side_departure = |st: &TableState| self.elastic_departure(m, st).unwrap_or_default();
+            let departure = [side_departure(&left), side_departure(&right)];
             let mut loaded = [false; 2];
             for (k, (c, w)) in nc.iter().zip(work).enumerate() {
+                let (dz, droll) = departure[c.side];
                 let d = static_approach[c.side] + dz + c.lever_y_m * droll - rails.vertical_m[c.side];
                 let (n, n3) = c.hertz(d, w.trig.1);
                 normal_n[k] = n;
