@@ -297,14 +297,11 @@ fn simulate_nonlinear_on_profiles_runs_the_tables() {
 /// laterally flexible under the wheel-rail laws (docs/simulation.md,
 /// "Lateral track flexibility"): the restrained wheelset on S1002/UIC60
 /// at 200 km/h over 100 m of the default alignment hits its right flange.
-/// Past the first 10 m (the run starts centred and at rest on rails offset
-/// by the alignment's first value, and its first sample carries 200 kN on
-/// either track, the rail states starting undeflected) rigid rails give a
-/// largest Y of 343 kN and Y/Q of 2.68; the beam-on-foundation rails of
-/// that section give way and take them to 102 kN and 1.06. The bounds
-/// leave a margin of about 30 % on the measured ratios (0.30 and 0.39).
-/// The right rail head moves out by 1.67 mm at most, less than the static
-/// deflection under the largest force (3.2 mm: an impact, which the rail's
+/// Past the first 10 m rigid rails give a few flange impacts, the largest
+/// 379 kN and Y/Q 2.9; the beam-on-foundation rails of that section give
+/// way and take them to 66 kN and 0.78. The right rail head moves out by
+/// 1.6 mm at most, less than the
+/// static deflection under the largest force (an impact, which the rail's
 /// mass and damper share); a massless rail head moves alike. The runs say
 /// which track they had; the three options go together, need the
 /// wheel-rail laws and a mass >= 0.
@@ -348,17 +345,22 @@ fn simulate_on_a_laterally_flexible_track() {
     assert!(soft["track_support"]
         .as_str()
         .is_some_and(|s| s.contains("laterally flexible") && s.contains("32.20 MN/m")));
-    // Measured (25 Dec, the run started on its rails): on rigid rails a few
-    // flange impacts of the quasi-static normal problem, largest Y 272 kN,
-    // 99.85 % of Y 188 kN and of Y/Q 1.47; on the flexible track 62 kN and
-    // 0.74. The largest values are single samples of an impact, so the
-    // comparison takes the percentiles, with margins of 1.2-1.5.
-    let (y0, y1) = (p9985(&rigid, "y_n"), p9985(&soft, "y_n"));
-    let (q0, q1) = (p9985(&rigid, "y_over_q"), p9985(&soft, "y_over_q"));
-    assert!(largest(&rigid, "y_n") > 200e3, "largest Y, rigid: {} N", largest(&rigid, "y_n"));
-    assert!(y0 > 150e3 && y1 < 0.5 * y0, "99.85 % of Y: rigid {y0} N, flexible {y1} N");
-    assert!(q0 > 1.2 && q1 < 0.6 * q0, "99.85 % of Y/Q: rigid {q0}, flexible {q1}");
-    let y1 = largest(&soft, "y_n");
+    // Measured (25 Dec, the run started on its rails, the held wheelset's
+    // roll from each wheel's own shift and its rate relative to the rails):
+    // on rigid rails three flange impacts of the quasi-static normal problem
+    // past 10 m, largest Y 379 kN, three samples above 100 kN and three with
+    // Y/Q above 1 (largest 2.9); on the flexible track largest Y 66 kN and
+    // Y/Q 0.78, none above 100 kN or 1. (With the roll rate from dy/dt
+    // alone, which leaves out the rails' v a', rigid rails had six impacts
+    // and the flexible track 79 kN.) The impacts are single samples, a few
+    // of 3,242, so the test counts them rather than taking percentiles.
+    let count = |v: &serde_json::Value, key: &str, above: f64| past_10m(v, key).iter().filter(|x| **x > above).count();
+    let (y0, y1) = (largest(&rigid, "y_n"), largest(&soft, "y_n"));
+    assert!(y0 > 200e3 && y1 < 0.3 * y0, "largest Y: rigid {y0} N, flexible {y1} N");
+    assert!(count(&rigid, "y_n", 100e3) >= 2 && count(&soft, "y_n", 100e3) == 0, "samples above 100 kN");
+    let (q0, q1) = (largest(&rigid, "y_over_q"), largest(&soft, "y_over_q"));
+    assert!(q0 > 1.5 && q1 < 1.0, "largest Y/Q: rigid {q0}, flexible {q1}");
+    assert!(count(&rigid, "y_over_q", 1.0) >= 2 && count(&soft, "y_over_q", 1.0) == 0, "samples above Y/Q 1");
     // The run starts on its rails: the wheelset at the alignment's first
     // value (-6.68 mm for this seed; the run started from y = 0 struck the
     // flange with about 200 kN at t = 0) and moving with the rails, so the
@@ -433,8 +435,9 @@ fn simulate_on_a_laterally_flexible_track() {
     assert!(text.contains("largest rail deflection: "), "{text}");
     // A massless rail head (`--rail-mass 0kg`, first order): the same
     // deflection within 10 % (the rail's mode is far above the cycle's
-    // 7 Hz), and the largest guiding force within 15 % (measured: 1.43
-    // against 1.49 mm, 76 against 79 kN).
+    // 7 Hz), and the guiding force's 99.85th percentile within 10 %
+    // (measured: 1.612 against 1.605 mm, 52.22 against 52.34 kN; the
+    // largest values, single impact samples, 55.3 against 66.4 kN).
     let light: Vec<&str> = flexible.iter().map(|a| if *a == "58.2kg" { "0kg" } else { a }).collect();
     let none = run(&light);
     let right0 = none["wheels"].as_array().and_then(|w| w.iter().find(|w| w["side"] == "right")).expect("right");
@@ -445,7 +448,8 @@ fn simulate_on_a_laterally_flexible_track() {
         .filter_map(|x| x.as_f64())
         .fold(f64::NEG_INFINITY, f64::max);
     assert!((d0 / d_max - 1.0).abs() < 0.1, "massless {d0} m, with mass {d_max} m");
-    assert!((largest(&none, "y_n") / y1 - 1.0).abs() < 0.15, "massless {} N, with mass {y1} N", largest(&none, "y_n"));
+    let (p0, p1) = (p9985(&none, "y_n"), p9985(&soft, "y_n"));
+    assert!((p0 / p1 - 1.0).abs() < 0.1, "99.85 % of Y: massless {p0} N, with mass {p1} N");
     fails_with(&[&base[..], &["--rail-mass", "58.2kg", "--out", dir]].concat(), "together");
     fails_with(
         &[&base[..], &["--rail-mass=-1kg", "--rail-stiffness", "32.2MN/m", "--rail-damping", "80kN*s/m"]].concat(),

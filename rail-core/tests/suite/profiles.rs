@@ -728,6 +728,45 @@ fn a_free_wheelset_on_a_wide_gauge_feels_no_step_where_only_the_mean_shift_cross
 }
 
 #[test]
+fn a_held_wheelset_moving_with_its_rails_does_not_roll() {
+    // The roll of a wheelset held on its rails follows its shift relative
+    // to them, phi(y - u), so its rate is phi' (y' - u') (analysis/
+    // wheelrail/profile.rs, `rigid_roll`): a wheelset that moves sideways
+    // with its rails (y' = u' = 0.1 m/s, an alignment's v a' at 200 km/h)
+    // keeps its roll, and its roll-rate creepage is zero. So its forces
+    // equal those with that creepage left out, to round-off; at 6.2 mm on
+    // S1002/UIC60, where the roll slope is large (the flange root), in
+    // flange contact and on the tread. With the roll rate from y' alone, as
+    // before 25 Dec, the lateral force at 6.2 mm was -36.8 kN against
+    // -34.4 kN without the creepage.
+    use rail_core::analysis::wheelrail::creep::CreepLaw;
+    use rail_core::analysis::wheelrail::profile::{ContactModelOptions, ProfileWheelRail};
+    use rail_core::analysis::wheelrail::{RailPositions, TrackLocal, WheelRail, WheelsetMotion};
+    let table = std::sync::Arc::new(WheelsetTable::build(&manchester(), &TableOptions::default(), "m").unwrap());
+    let law = |roll_rate_creepage| {
+        let o = ContactModelOptions { roll_rate_creepage, ..ContactModelOptions::default() };
+        ProfileWheelRail::new(table.clone(), CreepLaw::parse("polach").unwrap(), 0.3, 100e3, o).unwrap()
+    };
+    let (with, without) = (law(true), law(false));
+    let du = 0.1;
+    for (y, u) in [(6.2e-3, 0.0), (7.2e-3, 1.0e-3), (2.0e-3, -0.5e-3)] {
+        let rails = RailPositions::alignment(u, du);
+        let m = WheelsetMotion { y: y + u, dy: du, yaw: 1e-3, ..WheelsetMotion::default() };
+        let (track, v) = (TrackLocal::default(), 55.0);
+        let (a, b) = (with.forces(&m, &rails, &track, v).unwrap(), without.forces(&m, &rails, &track, v).unwrap());
+        let scale = 1e-9 * 100e3;
+        assert!(
+            (a.force_y_n - b.force_y_n).abs() < scale && (a.moment_z_n_m - b.moment_z_n_m).abs() < scale,
+            "y {y}: F_y {} vs {}, M_z {} vs {}",
+            a.force_y_n,
+            b.force_y_n,
+            a.moment_z_n_m,
+            b.moment_z_n_m
+        );
+    }
+}
+
+#[test]
 fn a_wheelset_with_its_own_vertical_and_roll_dofs_at_rest_on_its_contacts_gives_the_normal_problems_forces() {
     // The same contact posed two ways (analysis/wheelrail/profile.rs, "A
     // wheelset with vertical and roll DOFs"): held on its rails by the
@@ -759,9 +798,13 @@ fn a_wheelset_with_its_own_vertical_and_roll_dofs_at_rest_on_its_contacts_gives_
     // With a gauge deviation (the left rail 0.3 mm further left, the right
     // 0.5 mm further right) each wheel stands on the rigid contact at its
     // own shift relative to its rail; the normal problem holds both wheels
-    // on theirs. (Not past the mean's tread-flange jump: there the held
-    // wheelset's roll rate, from the mean's roll slope, is not the free
-    // one's. The next test checks the jump.)
+    // on theirs, at the roll where each wheel is at its own rail's rigid
+    // height. At 6.6 mm the mean shift (6.5 mm) is past the tread-flange
+    // jump and neither wheel's is: with the mean's roll and roll rate for
+    // the held wheelset (before 25 Dec) its lateral force was -23.9 kN
+    // against the free wheelset's -14.1 kN (the mean's roll slope there,
+    // times y' = 0.01 m/s, made a roll-rate creepage that reversed the left
+    // wheel's creep force); now -14.3 kN.
     let gauge = RailPositions { lateral_m: [-0.3e-3, 0.5e-3], ..RailPositions::default() };
     let cases = [
         (1.0, Some(2), RailPositions::default()),
@@ -772,6 +815,7 @@ fn a_wheelset_with_its_own_vertical_and_roll_dofs_at_rest_on_its_contacts_gives_
         (6.22, Some(3), RailPositions::default()),
         (1.0, None, gauge),
         (5.8, None, gauge),
+        (6.6, None, gauge),
     ];
     for (y_mm, contacts, rails) in cases {
         let held = WheelsetMotion { y: y_mm * 1e-3, dy: 0.01, yaw: 1e-3, dyaw: 0.0, ..WheelsetMotion::default() };

@@ -115,6 +115,11 @@ impl RailPositions {
         0.5 * (self.lateral_m[LEFT] + self.lateral_m[RIGHT])
     }
 
+    /// The alignment's rate d/dt [m/s].
+    pub fn alignment_rate_m_s(&self) -> f64 {
+        0.5 * (self.lateral_rate_m_s[LEFT] + self.lateral_rate_m_s[RIGHT])
+    }
+
     /// Gauge deviation [m], positive when the gauge is wider than designed
     /// (the right rail further right, the left further left).
     pub fn gauge_m(&self) -> f64 {

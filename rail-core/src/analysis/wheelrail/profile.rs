@@ -7,8 +7,11 @@
 //! Frame and signs of [`super`] (track-following frame x forward, y right,
 //! z down; side sign `s = -1` left, `+1` right). The wheelset's shift
 //! relative to each rail `y_s = y - u_s` (`u_s` that rail's lateral
-//! irregularity) selects that wheel's contacts from the table; the roll
-//! `phi(y - u_mean)` and its rate `phi' dy/dt` come from the mean. For each
+//! position) selects that wheel's contacts from the table; the roll is the
+//! one at which each wheel's nominal circle is at its own rail's
+//! rigid-contact height (`phi(y_s)` when the two shifts are equal), its rate
+//! from the shifts' rates relative to the rails (`ProfileWheelRail::rigid_roll`).
+//! For each
 //! contact `i` with rolling radius `r_i`, contact angle `delta_i` and lever
 //! `(l_y, l_z)` from the axle centre (`l_z` the depth below the axle, about
 //! `r_i`), the wheel rolling at `Omega = v / r0` (`r0` the mean nominal
@@ -257,6 +260,29 @@ impl ProfileWheelRail {
         Some((dz, droll))
     }
 
+    /// The roll [rad] and roll rate [rad/s] of a wheelset held on its rails
+    /// (`states` the table's rigid contact at each wheel's own shift
+    /// `y_s`): each wheel's contact height at its nominal circle, `H_s =
+    /// Z(y_s) + s b phi(y_s)` (`b` the half spacing, `s = -1` left, `+1`
+    /// right), is its own rail's, so `phi = (H_r - H_l) / (2 b)` and `phi' =
+    /// (H_r' - H_l') / (2 b)` with `H_s' = (Z'(y_s) + s b phi'(y_s)) (y' -
+    /// u_s')`. With equal shifts that is `phi(y_s)` and `phi'(y_s) (y' -
+    /// u')`: the roll follows the shift relative to the rails, so its rate
+    /// takes the rails' lateral rate (`v a'` on an alignment). Where the
+    /// shifts differ the mean shift's roll would be neither wheel's: near
+    /// the flange `phi(y)` jumps by milliradians at the tread-flange jump,
+    /// and its slope there is several rad/m.
+    fn rigid_roll(&self, states: [&TableState; 2], rails: &RailPositions, dy: f64) -> (f64, f64) {
+        let b = self.table.half_spacing_m;
+        let height = |k: usize| {
+            let (st, s) = (states[k], if k == 0 { -1.0 } else { 1.0 });
+            let rate = (st.axle_z_slope + s * b * st.roll_slope_rad_m) * (dy - rails.lateral_rate_m_s[k]);
+            (st.axle_z_m + s * b * st.roll_rad, rate)
+        };
+        let ((hl, dhl), (hr, dhr)) = (height(0), height(1));
+        ((hr - hl) / (2.0 * b), (dhr - dhl) / (2.0 * b))
+    }
+
     fn r0(&self) -> f64 {
         0.5 * (self.table.nominal_radius_m[0] + self.table.nominal_radius_m[1])
     }
@@ -363,12 +389,12 @@ impl WheelRail for ProfileWheelRail {
         let (phi, dphi) = match m.roll {
             // The roll DOF's state is about the centred wheelset's roll.
             Some((r, dr)) => (r + self.reference.map_or(0.0, |(_, c)| c.1), dr),
-            None => (mean.roll_rad, mean.roll_slope_rad_m * m.dy),
+            None => self.rigid_roll([&left, &right], rails, m.dy),
         };
         // With its own vertical or roll DOF the wheelset's vertical
         // velocity (the axle's, and the rigid contact's without the DOF).
         let free = self.elastic_departure(m, &mean).is_some();
-        let dz = m.z.map_or(mean.axle_z_slope * m.dy, |(_, dz)| dz);
+        let dz = m.z.map_or(mean.axle_z_slope * (m.dy - rails.alignment_rate_m_s()), |(_, dz)| dz);
         let r0 = self.r0();
         // The wheel speed's radius (module docs).
         let rm = if self.options.free_wheel_speed {
