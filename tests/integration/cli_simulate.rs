@@ -299,7 +299,7 @@ fn simulate_nonlinear_on_profiles_runs_the_tables() {
 /// at 200 km/h over 100 m of the default alignment hits its right flange.
 /// Past the first 10 m rigid rails give a few flange impacts, the largest
 /// 379 kN and Y/Q 2.9; the beam-on-foundation rails of that section give
-/// way and take them to 66 kN and 0.78. The right rail head moves out by
+/// way and take them to 55 kN and 0.67. The right rail head moves out by
 /// 1.6 mm at most, less than the
 /// static deflection under the largest force (an impact, which the rail's
 /// mass and damper share); a massless rail head moves alike. The runs say
@@ -349,8 +349,8 @@ fn simulate_on_a_laterally_flexible_track() {
     // roll from each wheel's own shift and its rate relative to the rails):
     // on rigid rails three flange impacts of the quasi-static normal problem
     // past 10 m, largest Y 379 kN, three samples above 100 kN and three with
-    // Y/Q above 1 (largest 2.9); on the flexible track largest Y 66 kN and
-    // Y/Q 0.78, none above 100 kN or 1. (With the roll rate from dy/dt
+    // Y/Q above 1 (largest 2.9); on the flexible track largest Y 55 kN and
+    // Y/Q 0.67, none above 100 kN or 1. (With the roll rate from dy/dt
     // alone, which leaves out the rails' v a', rigid rails had six impacts
     // and the flexible track 79 kN.) The impacts are single samples, a few
     // of 3,242, so the test counts them rather than taking percentiles.
@@ -436,8 +436,8 @@ fn simulate_on_a_laterally_flexible_track() {
     // A massless rail head (`--rail-mass 0kg`, first order): the same
     // deflection within 10 % (the rail's mode is far above the cycle's
     // 7 Hz), and the guiding force's 99.85th percentile within 10 %
-    // (measured: 1.612 against 1.605 mm, 52.22 against 52.34 kN; the
-    // largest values, single impact samples, 55.3 against 66.4 kN).
+    // (measured: 1.557 against 1.551 mm, 50.46 against 50.19 kN; the
+    // largest values 53.5 against 54.8 kN).
     let light: Vec<&str> = flexible.iter().map(|a| if *a == "58.2kg" { "0kg" } else { a }).collect();
     let none = run(&light);
     let right0 = none["wheels"].as_array().and_then(|w| w.iter().find(|w| w["side"] == "right")).expect("right");

@@ -749,9 +749,26 @@ fn a_held_wheelset_moving_with_its_rails_does_not_roll() {
     };
     let (with, without) = (law(true), law(false));
     let du = 0.1;
-    for (y, u) in [(6.2e-3, 0.0), (7.2e-3, 1.0e-3), (2.0e-3, -0.5e-3)] {
-        let rails = RailPositions::alignment(u, du);
-        let m = WheelsetMotion { y: y + u, dy: du, yaw: 1e-3, ..WheelsetMotion::default() };
+    // Not a flexible track's deflection rate, though (`rigid_roll`: with it
+    // a massless rail head's rate equation has no stable root in flange
+    // contact): a still wheelset over rail heads deflecting at 0.1 m/s has
+    // no roll rate either.
+    let still = |u: f64| {
+        let rails = RailPositions::default().deflected([u; 2], [du; 2]);
+        (WheelsetMotion { y: u, yaw: 1e-3, ..WheelsetMotion::default() }, rails)
+    };
+    let moving = |u: f64| {
+        (WheelsetMotion { y: u, dy: du, yaw: 1e-3, ..WheelsetMotion::default() }, RailPositions::alignment(u, du))
+    };
+    let cases = [
+        (6.2e-3, 0.0, &moving as &dyn Fn(f64) -> _),
+        (7.2e-3, 1.0e-3, &moving),
+        (2.0e-3, -0.5e-3, &moving),
+        (6.2e-3, 0.5e-3, &still),
+    ];
+    for (y, u, how) in cases {
+        let (m, rails) = how(u);
+        let m = WheelsetMotion { y: y + m.y, ..m };
         let (track, v) = (TrackLocal::default(), 55.0);
         let (a, b) = (with.forces(&m, &rails, &track, v).unwrap(), without.forces(&m, &rails, &track, v).unwrap());
         let scale = 1e-9 * 100e3;

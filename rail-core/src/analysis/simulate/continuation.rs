@@ -724,25 +724,21 @@ mod tests {
 
     /// A very stiff support is the rigid track: the restrained wheelset's
     /// flange cycle at 240 km/h from the continuation's 3 mm start, 1 s,
-    /// on rails of 1e13 N/m (critically damped with 5 t; the rail head
-    /// moves by 21 nm at most) reaches the rigid run's largest shift (6.26
+    /// on rails of 1e11 N/m (critically damped with 50 kg; the rail head
+    /// moves by 2 um at most) reaches the rigid run's largest shift (6.26
     /// mm) within 5 um, and its end position within 0.1 mm (there the
     /// wheelset crosses the track at about 0.3 m/s, so 0.1 mm is a phase
-    /// of 0.3 ms after seven flange impacts; measured 12 um). Stiff in
-    /// displacement is not enough: the held wheelset's roll rate takes the
-    /// rails' rates (`ProfileWheelRail::rigid_roll`), and a rail of 1e11
-    /// N/m and 50 kg, which moves by 2 um, still moves at about F /
-    /// sqrt(k m) = 0.045 m/s per 100 kN of impact, as fast as the wheelset
-    /// (its end position 0.13 mm off). The track of the beam-on-foundation
-    /// values moves the rail head by more than 0.7 mm in that cycle
-    /// (measured 0.98 mm) and the wheelset further out by at least half of
-    /// it.
+    /// of 0.3 ms after seven flange impacts; measured 37 um); the track of
+    /// the beam-on-foundation values moves the rail head by more than 0.7
+    /// mm in that cycle (measured 0.95 mm; more than 1 mm while the held
+    /// wheelset's roll came from the mean shift) and the wheelset further
+    /// out by at least half of it.
     #[test]
     fn a_stiff_rail_support_is_the_rigid_track_and_the_flexible_one_deflects() {
         let (rigid, flexible) = wheelset_s1002();
         let stiff = {
             let (_, f) = wheelset_s1002();
-            let (m, k) = (5000.0, 1e13);
+            let (m, k) = (50.0, 1e11);
             f.with_rail_support(Some(RailSupport { mass_kg: m, stiffness_n_m: k, damping_n_s_m: 2.0 * (k * m).sqrt() }))
                 .expect("support")
         };

@@ -330,6 +330,7 @@ impl Unpacked<'_> {
             vertical_m: [r[2], r[3]],
             lateral_rate_m_s: [r[4], r[5]],
             vertical_rate_m_s: [r[6], r[7]],
+            deflection_rate_m_s: [0.0; 2],
         }
     }
 }
@@ -668,6 +669,7 @@ pub fn run(job: &WholeTrackJob) -> Result<WholeTrackRun, SimulationError> {
                 lateral_rate_m_s: [da[k] - 0.5 * dgg, da[k] + 0.5 * dgg],
                 vertical_m: [p[k] - 0.5 * c[k], p[k] + 0.5 * c[k]],
                 vertical_rate_m_s: [dp[k] - 0.5 * dc[k], dp[k] + 0.5 * dc[k]],
+                deflection_rate_m_s: [0.0; 2],
             });
         }
         rails.push(list);

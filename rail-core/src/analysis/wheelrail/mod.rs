@@ -100,6 +100,11 @@ pub struct RailPositions {
     pub vertical_m: [f64; 2],
     /// Its rate d/dt [m/s].
     pub vertical_rate_m_s: [f64; 2],
+    /// The part of `lateral_rate_m_s` that is the rail heads' deflection
+    /// rate on a laterally flexible track [m/s] ([`RailPositions::deflected`];
+    /// zero on rigid rails): the rest is the rate of the rails' prescribed
+    /// (irregular) positions.
+    pub deflection_rate_m_s: [f64; 2],
 }
 
 impl RailPositions {
@@ -146,6 +151,7 @@ impl RailPositions {
         for s in [LEFT, RIGHT] {
             self.lateral_m[s] += y[s];
             self.lateral_rate_m_s[s] += dy[s];
+            self.deflection_rate_m_s[s] += dy[s];
         }
         self
     }

@@ -268,15 +268,26 @@ impl ProfileWheelRail {
     /// (H_r' - H_l') / (2 b)` with `H_s' = (Z'(y_s) + s b phi'(y_s)) (y' -
     /// u_s')`. With equal shifts that is `phi(y_s)` and `phi'(y_s) (y' -
     /// u')`: the roll follows the shift relative to the rails, so its rate
-    /// takes the rails' lateral rate (`v a'` on an alignment). Where the
-    /// shifts differ the mean shift's roll would be neither wheel's: near
+    /// takes the rails' lateral rate (`v a'` on an alignment). Not a
+    /// flexible track's deflection rate, though: `u_s'` is the rate of the
+    /// rails' prescribed positions alone. With it, near the flange (`phi'`
+    /// of several rad/m) the creep forces' dependence on a massless rail
+    /// head's rate through this roll rate (an estimate: a lateral creep
+    /// coefficient of about 1e7 N times `phi' l_z / (2 b v)`, some 1e6 N
+    /// s/m at 100 km/h) exceeds the
+    /// rail's damping of 80.5 kN s/m, so the rail's rate equation has no
+    /// stable root (its Newton solve failed on `emu17_s1002` at 1.3 s):
+    /// the held wheelset has no roll inertia to keep it from following the
+    /// rail head's velocity. Where the shifts differ the mean shift's roll
+    /// would be neither wheel's: near
     /// the flange `phi(y)` jumps by milliradians at the tread-flange jump,
     /// and its slope there is several rad/m.
     fn rigid_roll(&self, states: [&TableState; 2], rails: &RailPositions, dy: f64) -> (f64, f64) {
         let b = self.table.half_spacing_m;
         let height = |k: usize| {
             let (st, s) = (states[k], if k == 0 { -1.0 } else { 1.0 });
-            let rate = (st.axle_z_slope + s * b * st.roll_slope_rad_m) * (dy - rails.lateral_rate_m_s[k]);
+            let du = rails.lateral_rate_m_s[k] - rails.deflection_rate_m_s[k];
+            let rate = (st.axle_z_slope + s * b * st.roll_slope_rad_m) * (dy - du);
             (st.axle_z_m + s * b * st.roll_rad, rate)
         };
         let ((hl, dhl), (hr, dhr)) = (height(0), height(1));
