@@ -120,9 +120,16 @@ impl RailPositions {
         0.5 * (self.lateral_m[LEFT] + self.lateral_m[RIGHT])
     }
 
-    /// The alignment's rate d/dt [m/s].
-    pub fn alignment_rate_m_s(&self) -> f64 {
-        0.5 * (self.lateral_rate_m_s[LEFT] + self.lateral_rate_m_s[RIGHT])
+    /// The lateral rate [m/s] of rail `side`'s prescribed (irregular)
+    /// position: its rate without a flexible track's deflection rate.
+    pub fn prescribed_rate_m_s(&self, side: usize) -> f64 {
+        self.lateral_rate_m_s[side] - self.deflection_rate_m_s[side]
+    }
+
+    /// The prescribed alignment's rate [m/s], the mean of the two rails'
+    /// [`RailPositions::prescribed_rate_m_s`].
+    pub fn prescribed_alignment_rate_m_s(&self) -> f64 {
+        0.5 * (self.prescribed_rate_m_s(LEFT) + self.prescribed_rate_m_s(RIGHT))
     }
 
     /// Gauge deviation [m], positive when the gauge is wider than designed

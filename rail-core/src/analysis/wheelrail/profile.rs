@@ -274,20 +274,18 @@ impl ProfileWheelRail {
     /// of several rad/m) the creep forces' dependence on a massless rail
     /// head's rate through this roll rate (an estimate: a lateral creep
     /// coefficient of about 1e7 N times `phi' l_z / (2 b v)`, some 1e6 N
-    /// s/m at 100 km/h) exceeds the
-    /// rail's damping of 80.5 kN s/m, so the rail's rate equation has no
-    /// stable root (its Newton solve failed on `emu17_s1002` at 1.3 s):
-    /// the held wheelset has no roll inertia to keep it from following the
-    /// rail head's velocity. Where the shifts differ the mean shift's roll
-    /// would be neither wheel's: near
-    /// the flange `phi(y)` jumps by milliradians at the tread-flange jump,
-    /// and its slope there is several rad/m.
+    /// s/m at 100 km/h) exceeds the rail's damping of 80.5 kN s/m, so the
+    /// rail's rate equation has no stable root (its Newton solve failed on
+    /// `emu17_s1002` at 1.3 s): the held wheelset has no roll inertia to
+    /// keep it from following the rail head's velocity. Where the shifts
+    /// differ the mean shift's roll would be neither wheel's: near the
+    /// flange `phi(y)` jumps by milliradians at the tread-flange jump, and
+    /// its slope there is several rad/m.
     fn rigid_roll(&self, states: [&TableState; 2], rails: &RailPositions, dy: f64) -> (f64, f64) {
         let b = self.table.half_spacing_m;
         let height = |k: usize| {
             let (st, s) = (states[k], if k == 0 { -1.0 } else { 1.0 });
-            let du = rails.lateral_rate_m_s[k] - rails.deflection_rate_m_s[k];
-            let rate = (st.axle_z_slope + s * b * st.roll_slope_rad_m) * (dy - du);
+            let rate = (st.axle_z_slope + s * b * st.roll_slope_rad_m) * (dy - rails.prescribed_rate_m_s(k));
             (st.axle_z_m + s * b * st.roll_rad, rate)
         };
         let ((hl, dhl), (hr, dhr)) = (height(0), height(1));
@@ -405,7 +403,7 @@ impl WheelRail for ProfileWheelRail {
         // With its own vertical or roll DOF the wheelset's vertical
         // velocity (the axle's, and the rigid contact's without the DOF).
         let free = self.elastic_departure(m, &mean).is_some();
-        let dz = m.z.map_or(mean.axle_z_slope * (m.dy - rails.alignment_rate_m_s()), |(_, dz)| dz);
+        let dz = m.z.map_or(mean.axle_z_slope * (m.dy - rails.prescribed_alignment_rate_m_s()), |(_, dz)| dz);
         let r0 = self.r0();
         // The wheel speed's radius (module docs).
         let rm = if self.options.free_wheel_speed {
