@@ -40,14 +40,11 @@ use rail_core::inputs::profile::{TableOptions, WheelsetTable};
 use rail_core::model::Model;
 use rail_core::simulate::continuation::{constant_speed_run, ContinuationSpec};
 use rail_core::simulate::nonlinear::Rosenbrock23;
-use rail_core::wheelrail::creep::CreepLaw;
-use rail_core::wheelrail::linear::LinearWheelRail;
-use rail_core::wheelrail::profile::{ContactModelOptions, ProfileWheelRail};
+use rail_core::wheelrail::profile::ContactModelOptions;
 use rail_core::wheelrail::{RailPositions, TrackLocal, WheelsetMotion};
 use serde_json::{json, Value};
 use std::hint::black_box;
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 
 /// The runs' speeds [km/h]: the motion dies on the tread (below the
 /// nonlinear critical speed 130 km/h, docs/simulation.md 6b), a limit
@@ -63,24 +60,16 @@ fn load(name: &str) -> Result<(Assembler, Vehicle)> {
 }
 
 /// The model's vehicle; with `law`, every profile wheelset takes that creep
-/// law instead of the model's (the same table, friction, load and options).
-fn load_with(name: &str, law: Option<CreepLaw>) -> Result<(Assembler, Vehicle)> {
+/// law instead of the model's (`Model::set_creep_law`, what `--creep` does).
+fn load_with(name: &str, law: Option<&str>) -> Result<(Assembler, Vehicle)> {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("models").join(name);
-    let model = Model::from_path(&path).map_err(|e| anyhow!("{}: {e}", path.display()))?;
+    let mut model = Model::from_path(&path).map_err(|e| anyhow!("{}: {e}", path.display()))?;
+    if let Some(law) = law {
+        model.set_creep_law(law).map_err(|e| anyhow!("{name}: {e}"))?;
+    }
     let asm = Assembler::new(model).map_err(|e| anyhow!("{name}: {e}"))?;
     let p = asm.parameters(&[]).map_err(|e| anyhow!("{name}: {e}"))?;
-    let mut laws = laws_of(&asm.model, &p, None, None).map_err(|e| anyhow!("{name}: {e}"))?;
-    if let Some(law) = law {
-        for (slot, e) in laws.iter_mut().zip(&asm.model.wheelsets) {
-            let pr = e.profiles.as_ref().ok_or_else(|| anyhow!("{name}: wheelset '{}' has no profiles", e.name))?;
-            let table = WheelsetTable::build(&pr.geometry, &TableOptions::default(), pr.description.clone())
-                .map_err(|err| anyhow!("{name}: {err}"))?;
-            let w = LinearWheelRail::from_element(&asm.model, &p, e).map_err(|m| anyhow!("{name}: {m}"))?.axle_load_n;
-            let c = ProfileWheelRail::new(Arc::new(table), law, PROFILE_MU_DEFAULT, w, ContactModelOptions::default())
-                .map_err(|err| anyhow!("{name}: {err}"))?;
-            slot.1 = Box::new(c);
-        }
-    }
+    let laws = laws_of(&asm.model, &p, None, None).map_err(|e| anyhow!("{name}: {e}"))?;
     let veh = Vehicle::new(&asm, &p, laws).map_err(|e| anyhow!("{name}: {e}"))?;
     Ok((asm, veh))
 }
@@ -139,7 +128,7 @@ fn run(veh: &Vehicle, v: f64, duration: f64, integ: &Rosenbrock23, x0: &[f64]) -
 /// matrices at 100 km/h, each wheelset's DOFs and axle load, the run's CPU
 /// time (best of 3) and every wheelset's `y` at 1 kHz.
 fn coach_peer(seconds: f64, integ: &Rosenbrock23, disturbance_m: f64) -> Result<Value> {
-    let (_, cv) = load_with("emu17_s1002.toml", Some(CreepLaw::parse("polach").map_err(|m| anyhow!(m))?))?;
+    let (_, cv) = load_with("emu17_s1002.toml", Some("polach"))?;
     let v = 100.0 / 3.6;
     let mut x0 = vec![0.0; cv.nstate()];
     x0[cv.wheelsets[lead(&cv)].y] = disturbance_m;
@@ -224,10 +213,7 @@ fn main() -> Result<()> {
     if let Some(a) = args.iter().find(|a| a.starts_with("--") && !known.iter().any(|k| a.starts_with(k))) {
         bail!("unknown option {a}: expected --coach=SECONDS, --coach-fastsim=SECONDS, --coach-peer=SECONDS or --only-coach");
     }
-    let coach = [
-        (seconds("--coach-fastsim=")?, None),
-        (seconds("--coach=")?, Some(CreepLaw::parse("polach").map_err(|m| anyhow!(m))?)),
-    ];
+    let coach = [(seconds("--coach-fastsim=")?, None), (seconds("--coach=")?, Some("polach"))];
     let dir = match args.iter().find(|a| !a.starts_with("--")) {
         Some(d) => PathBuf::from(d),
         None => bail!(

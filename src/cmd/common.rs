@@ -69,7 +69,17 @@ pub(crate) fn newtons_per_metre(s: &str) -> Result<f64, String> {
 }
 
 pub(crate) fn prepare(m: &ModelArgs) -> anyhow::Result<(Assembler, Vec<f64>)> {
-    let model = load(m.model.as_deref())?;
+    prepare_with(m, |_| Ok(()))
+}
+
+/// [`prepare`] with the model changed by `edit` before it is assembled
+/// (a command's override of the model's meaning, e.g. `--creep`).
+pub(crate) fn prepare_with(
+    m: &ModelArgs,
+    edit: impl FnOnce(&mut Model) -> anyhow::Result<()>,
+) -> anyhow::Result<(Assembler, Vec<f64>)> {
+    let mut model = load(m.model.as_deref())?;
+    edit(&mut model)?;
     let sets = parse_sets(&model, &m.set)?;
     let asm = assembler(model, m)?;
     let p = asm.parameters(&sets)?;

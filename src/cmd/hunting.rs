@@ -2,7 +2,7 @@
 //! bifurcation diagram, beside the linear critical speed
 //! (`rail_core::jobs::hunting`).
 
-use super::common::{prepare, print_json, ExportArgs, ModelArgs};
+use super::common::{prepare_with, print_json, ExportArgs, ModelArgs};
 use super::simulate::ContactArgs;
 use clap::Args;
 use rail_core::assemble::Assembler;
@@ -89,7 +89,7 @@ pub struct HuntingArgs {
 
 /// Runs `rail hunting`.
 pub fn run(a: &HuntingArgs) -> anyhow::Result<()> {
-    let (asm, p) = prepare(&a.m)?;
+    let (asm, p) = prepare_with(&a.m, |m| a.contact.apply_creep(m))?;
     if !a.wheels.is_empty() {
         if a.method.as_deref().is_some_and(|m| m != "continuation") {
             anyhow::bail!("--wheels runs the continuation on each wheel profile: --method ramp cannot take it");
@@ -101,6 +101,9 @@ pub fn run(a: &HuntingArgs) -> anyhow::Result<()> {
         Some("continuation") => return continuation(a, &asm, &p),
         None | Some("ramp") => {}
         Some(m) => anyhow::bail!("--method {m}: expected ramp or continuation"),
+    }
+    if a.contact.creep.is_some() {
+        anyhow::bail!("--creep chooses the creep law of the profile contact: it needs --method continuation (the ramp runs the linear contact expressions)");
     }
     if a.contact.vertical_support()?.is_some() {
         anyhow::bail!("--rail-vertical-stiffness and --rail-vertical-damping need --method continuation (the ramp runs the linear contact expressions on rigid rails)");

@@ -51,6 +51,12 @@ pub struct ContactArgs {
     /// Flange angle for a whole-track --nonlinear run (70deg).
     #[arg(long)]
     pub(crate) flange_angle: Option<String>,
+    /// Creep-force law of every wheelset on profiles, instead of the
+    /// model's `creep`: fastsim, polach, shen (Shen-Hedrick-Elkins) or
+    /// linear (for the profile contact's nonlinear runs: a whole-track or
+    /// straight --nonlinear run, rail hunting's continuation).
+    #[arg(long, value_name = "LAW")]
+    pub(crate) creep: Option<String>,
     /// Relative tolerance of the Rosenbrock integrator.
     #[arg(long, default_value_t = 1e-4)]
     pub(crate) rtol: f64,
@@ -110,6 +116,15 @@ impl ContactArgs {
             self.rail_vertical_damping,
         )
         .map_err(|e| anyhow::anyhow!("--rail-vertical-mass, --rail-vertical-stiffness, --rail-vertical-damping: {e}"))
+    }
+
+    /// `--creep`: every profile wheelset of `model` takes that law
+    /// ([`rail_core::model::Model::set_creep_law`]).
+    pub(crate) fn apply_creep(&self, model: &mut rail_core::model::Model) -> anyhow::Result<()> {
+        if let Some(c) = &self.creep {
+            model.set_creep_law(c).map_err(|m| anyhow::anyhow!("--creep {c}: {m}"))?;
+        }
+        Ok(())
     }
 
     /// The library's contact options.
@@ -318,7 +333,11 @@ pub fn run(a: &SimulateArgs) -> anyhow::Result<()> {
     let spec = a.m.model.as_deref().unwrap_or("emu17_paper");
     let builtin =
         !std::path::Path::new(spec).exists() && matches!(spec.trim_end_matches(".toml"), "emu17_paper" | "emu17");
-    let model = load(a.m.model.as_deref())?;
+    let mut model = load(a.m.model.as_deref())?;
+    if a.contact.creep.is_some() && !a.nonlinear {
+        anyhow::bail!("--creep chooses the creep law of the nonlinear profile contact: it needs --nonlinear");
+    }
+    a.contact.apply_creep(&mut model)?;
     let sets = parse_sets(&model, &a.m.set)?;
     let asm = super::common::assembler(model, &a.m)?;
     let p = asm.parameters(&sets)?;

@@ -262,34 +262,91 @@ fn hunting_conicity_map_of_two_wheels() {
 fn simulate_nonlinear_on_profiles_runs_the_tables() {
     let out = tmp("simulate-profiles");
     let dir = out.to_str().expect("dir");
-    let text = ok(&[
-        "simulate",
-        "models/wheelset_s1002.toml",
-        "--nonlinear",
-        "--speed",
-        "100km/h",
-        "--length",
-        "20m",
-        "--psd",
-        "fra6-alignment",
-        "--output",
-        "w.y",
-        "--out",
-        dir,
-    ]);
+    let text = ok(&[&PROFILE_RUN[..], &["--out", dir]].concat());
     assert!(text.contains("over track 'straight, 20 m, alignment fra6-alignment'"), "{text}");
     assert!(text.contains("contact w: profiles") && text.contains("Polach"), "{text}");
-    let rms = text
-        .lines()
+    let rms = wheelset_rms(&text);
+    // The wheelset follows an FRA class 6 alignment (band RMS of a few mm
+    // over 3-70 m at most): bounded, and moving.
+    assert!(rms > 1e-5 && rms < 0.01, "{rms} m\n{text}");
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+/// The run of [`simulate_nonlinear_on_profiles_runs_the_tables`]: the
+/// restrained wheelset on S1002/UIC60 (Polach's law, the model's `creep`),
+/// 20 m of the FRA class 6 alignment at 100 km/h.
+const PROFILE_RUN: [&str; 11] = [
+    "simulate",
+    "models/wheelset_s1002.toml",
+    "--nonlinear",
+    "--speed",
+    "100km/h",
+    "--length",
+    "20m",
+    "--psd",
+    "fra6-alignment",
+    "--output",
+    "w.y",
+];
+
+/// The RMS of the wheelset's lateral displacement in a run's summary [m].
+fn wheelset_rms(text: &str) -> f64 {
+    text.lines()
         .find(|l| l.trim_start().starts_with("w.y_displacement") || l.trim_start().starts_with("w_y_displacement"))
         .and_then(|l| l.split("RMS").nth(1))
         .and_then(|r| {
             r.trim_start().split(|c: char| c == ',' || c.is_whitespace()).next().and_then(|x| x.parse::<f64>().ok())
-        });
-    let rms = rms.unwrap_or_else(|| panic!("no displacement RMS in:\n{text}"));
-    // The wheelset follows an FRA class 6 alignment (band RMS of a few mm
-    // over 3-70 m at most): bounded, and moving.
-    assert!(rms > 1e-5 && rms < 0.01, "{rms} m\n{text}");
+        })
+        .unwrap_or_else(|| panic!("no displacement RMS in:\n{text}"))
+}
+
+/// `--creep LAW` puts every profile wheelset on that creep law instead of
+/// the model's: the restrained wheelset's run on FASTSIM names it and
+/// moves differently from Polach's (FASTSIM's simplified theory has its
+/// own creep coefficients, so the two agree only roughly: within a factor
+/// 2 here, not to round-off); the shen law runs too. The option needs
+/// the profile contact of a nonlinear run, and an unknown name says which
+/// laws there are.
+#[test]
+fn creep_option_chooses_the_profile_contacts_law() {
+    let out = tmp("simulate-creep");
+    let dir = out.to_str().expect("dir");
+    let run = |law: &str| ok(&[&PROFILE_RUN[..], &["--creep", law, "--out", dir]].concat());
+    let (polach, fastsim, shen) = (run("polach"), run("FASTSIM"), run("shen"));
+    assert!(polach.contains("Polach (1999)") && !polach.contains("FASTSIM"), "{polach}");
+    assert!(fastsim.contains("FASTSIM (Kalker 1982)") && !fastsim.contains("Polach"), "{fastsim}");
+    assert!(shen.contains("Shen-Hedrick-Elkins (1983)"), "{shen}");
+    let (rp, rf) = (wheelset_rms(&polach), wheelset_rms(&fastsim));
+    assert!(rp != rf && rf > 0.5 * rp && rf < 2.0 * rp, "Polach {rp} m, FASTSIM {rf} m");
+    // The model's own law is Polach: the option naming it changes nothing.
+    assert_eq!(rp, wheelset_rms(&ok(&[&PROFILE_RUN[..], &["--out", dir]].concat())));
+    fails_with(
+        &[&PROFILE_RUN[..], &["--creep", "kalker", "--out", dir]].concat(),
+        "--creep kalker: creep law 'kalker': expected one of fastsim, polach, shen, linear",
+    );
+    let linear_run = ["simulate", "models/wheelset_s1002.toml", "--speed", "100km/h", "--length", "20m"];
+    fails_with(&[&linear_run[..], &["--creep", "polach", "--out", dir]].concat(), "it needs --nonlinear");
+    fails_with(
+        &["simulate", "emu17", "--nonlinear", "--mu", "0.3", "--speed", "100km/h", "--creep", "polach", "--out", dir],
+        "model 'emu17' has no wheelset on profiles",
+    );
+    fails_with(
+        &[
+            "hunting",
+            "models/wheelset_s1002.toml",
+            "--method",
+            "ramp",
+            "--from",
+            "240km/h",
+            "--to",
+            "120km/h",
+            "--creep",
+            "polach",
+            "--out",
+            dir,
+        ],
+        "it needs --method continuation",
+    );
     let _ = std::fs::remove_dir_all(&out);
 }
 

@@ -318,6 +318,19 @@ pub struct FlangeData {
 /// `rail_core::analysis::wheelrail::creep::CreepLaw::parse` maps each name.
 pub const CREEP_LAW_NAMES: [&str; 4] = ["fastsim", "polach", "shen", "linear"];
 
+/// The creep law's name as the model stores it (trimmed, lower case), if it
+/// is one of [`CREEP_LAW_NAMES`]; else what was expected. The one check of
+/// a law's name, for the model file's `creep` and for an override
+/// ([`Model::set_creep_law`]).
+pub fn creep_law_name(name: &str) -> Result<String, String> {
+    let n = name.trim().to_ascii_lowercase();
+    if CREEP_LAW_NAMES.contains(&n.as_str()) {
+        Ok(n)
+    } else {
+        Err(format!("creep law '{name}': expected one of {}", CREEP_LAW_NAMES.join(", ")))
+    }
+}
+
 /// The profile pair of a `[[wheelset]]` (`profiles = { ... }`), placed on
 /// the track: the contact the nonlinear analyses take from the geometry
 /// (curving, stability in a curve, the whole-track run); the linear
@@ -677,6 +690,27 @@ impl Model {
     /// [`super::elements::Linearization`] of it).
     pub fn has_nonlinear_elements(&self) -> bool {
         self.elements.iter().any(|e| e.equivalent().is_some())
+    }
+
+    /// Every wheelset on profiles takes the creep law `name` (one of
+    /// [`CREEP_LAW_NAMES`]) instead of its `creep`: what `--creep` does for
+    /// the nonlinear runs. Returns how many wheelsets took it; an error for
+    /// an unknown name or a model with no wheelset on profiles (the linear
+    /// element's creep is Kalker's, saturated by `--mu`, and takes no law).
+    pub fn set_creep_law(&mut self, name: &str) -> Result<usize, String> {
+        let law = creep_law_name(name)?;
+        let mut n = 0;
+        for p in self.wheelsets.iter_mut().filter_map(|w| w.profiles.as_mut()) {
+            p.creep_law = law.clone();
+            n += 1;
+        }
+        if n == 0 {
+            return Err(format!(
+                "creep law '{law}': model '{}' has no wheelset on profiles (`profiles = {{ ... }}` in a [[wheelset]]); a creep law applies to the profile contact only",
+                self.name
+            ));
+        }
+        Ok(n)
     }
 
     /// `body.dof`, e.g. `w1.yaw`.

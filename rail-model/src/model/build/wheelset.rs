@@ -347,20 +347,8 @@ impl Builder<'_> {
         ];
         let creep_law = match &p.creep {
             None => "fastsim".to_string(),
-            Some(c) => {
-                let name = c.get_ref().trim().to_ascii_lowercase();
-                if !crate::model::CREEP_LAW_NAMES.contains(&name.as_str()) {
-                    return Err(src.error(
-                        c.span(),
-                        format!(
-                            "profiles `creep` = '{}': expected one of {}",
-                            c.get_ref(),
-                            crate::model::CREEP_LAW_NAMES.join(", ")
-                        ),
-                    ));
-                }
-                name
-            }
+            Some(c) => crate::model::creep_law_name(c.get_ref())
+                .map_err(|m| src.error(c.span(), format!("profiles `creep`: {m}")))?,
         };
         let [left, right] = &wheels;
         WheelsetProfiles::place([left, right], rails, track, wheelset, creep_law, opts)
@@ -836,6 +824,15 @@ k23 = { value = "kalker_f23(W/2, r, Rw, Rr, E, nu)", source = "test" }
         at("\"1435mm\"", "\"1435kg\"", "length");
         let e = err(&format!("{ELEMENT}{}", line.replace(" }", ", creep = \"kalker\" }")));
         assert!(e.message().contains("expected one of fastsim, polach, shen, linear"), "{e}");
+        // `--creep`: every profile wheelset takes the law, by the same names.
+        let mut over = m.clone();
+        assert_eq!(over.set_creep_law(" Polach "), Ok(1));
+        assert_eq!(over.wheelsets[0].profiles.as_ref().map(|p| p.creep_law.as_str()), Some("polach"));
+        let e = over.set_creep_law("kalker").expect_err("unknown law");
+        assert!(e.contains("expected one of fastsim, polach, shen, linear"), "{e}");
+        assert_eq!(over.wheelsets[0].profiles.as_ref().map(|p| p.creep_law.as_str()), Some("polach"));
+        let e = model(ELEMENT).set_creep_law("polach").expect_err("no profiles");
+        assert!(e.contains("has no wheelset on profiles"), "{e}");
         let e = err(&format!(
             "{}{line}",
             ELEMENT.replace("axle_load = \"W\"\n", "gravitational_lateral = false\ngravitational_yaw = false\n")
