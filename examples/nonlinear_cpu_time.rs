@@ -24,10 +24,12 @@
 //! contact law's constants, `ProfileWheelRail::forces` at a few states for
 //! the peer's force check, and per speed the CPU time, the integrator's
 //! statistics and the 1 kHz series). Run:
-//! `cargo run --release --example nonlinear_cpu_time -- DIR [--coach=SECONDS] [--coach-fastsim=SECONDS] [--coach-peer=SECONDS] [--only-coach] [--best-of=N] [--coach-rail=MASS,STIFFNESS,DAMPING]`
+//! `cargo run --release --example nonlinear_cpu_time -- DIR [--coach=SECONDS] [--coach-fastsim=SECONDS] [--coach-peer=SECONDS] [--only-coach] [--best-of=N] [--coach-rail=MASS,STIFFNESS,DAMPING] [--rtol=X] [--atol=X]`
 //! (`--coach-peer`: the coach with Polach's law for `nonlinear_peer.py --coach`;
 //! `--coach-rail`: the coach's runs on a laterally flexible track, per rail
-//! head kg, N/m and N s/m, docs/simulation.md "Lateral track flexibility").
+//! head kg, N/m and N s/m, docs/simulation.md "Lateral track flexibility";
+//! `--rtol`, `--atol`: the integrator's tolerances instead of the
+//! continuation's, docs/simulation.md "What the tolerances cost").
 
 #[path = "../benches/common/cpu_time.rs"]
 mod cpu_time;
@@ -191,7 +193,28 @@ fn main() -> Result<()> {
             },
         }
     };
-    let known = ["--coach=", "--coach-fastsim=", "--coach-peer=", "--only-coach", "--best-of=", "--coach-rail="];
+    let known = [
+        "--coach=",
+        "--coach-fastsim=",
+        "--coach-peer=",
+        "--only-coach",
+        "--best-of=",
+        "--coach-rail=",
+        "--rtol=",
+        "--atol=",
+    ];
+    // `--rtol=X`, `--atol=X`: the integrator's tolerances instead of the
+    // continuation's (rtol 1e-4, atol 1e-7), for the cost of accuracy.
+    let tolerance = |flag: &str| -> Result<Option<f64>> {
+        match args.iter().find_map(|a| a.strip_prefix(flag)) {
+            None => Ok(None),
+            Some(s) => match s.parse::<f64>() {
+                Ok(x) if x.is_finite() && x > 0.0 => Ok(Some(x)),
+                _ => bail!("{flag}{s}: expected a positive tolerance"),
+            },
+        }
+    };
+    let (rtol, atol) = (tolerance("--rtol=")?, tolerance("--atol=")?);
     let coach_rail = match args.iter().find_map(|a| a.strip_prefix("--coach-rail=")) {
         None => None,
         Some(s) => {
@@ -211,13 +234,13 @@ fn main() -> Result<()> {
         },
     };
     if let Some(a) = args.iter().find(|a| a.starts_with("--") && !known.iter().any(|k| a.starts_with(k))) {
-        bail!("unknown option {a}: expected --coach=SECONDS, --coach-fastsim=SECONDS, --coach-peer=SECONDS or --only-coach");
+        bail!("unknown option {a}: expected one of {}", known.join(", "));
     }
     let coach = [(seconds("--coach-fastsim=")?, None), (seconds("--coach=")?, Some("polach"))];
     let dir = match args.iter().find(|a| !a.starts_with("--")) {
         Some(d) => PathBuf::from(d),
         None => bail!(
-            "usage: nonlinear_cpu_time DIR [--coach=SECONDS] [--coach-fastsim=SECONDS] [--only-coach] [--best-of=N]"
+            "usage: nonlinear_cpu_time DIR [--coach=SECONDS] [--coach-fastsim=SECONDS] [--only-coach] [--best-of=N] [--rtol=X] [--atol=X]"
         ),
     };
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
@@ -236,7 +259,11 @@ fn main() -> Result<()> {
 
     // The same integrator and start as the continuation (rail hunting).
     let spec = ContinuationSpec::defaults(vec![1.0, 2.0]);
-    let integ = spec.integrator;
+    let integ = Rosenbrock23 {
+        rtol: rtol.unwrap_or(spec.integrator.rtol),
+        atol: atol.unwrap_or(spec.integrator.atol),
+        ..spec.integrator
+    };
     let w = &veh.wheelsets[lead(&veh)];
     let n = veh.n;
     let mut x0 = vec![0.0; 2 * n];
