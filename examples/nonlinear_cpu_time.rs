@@ -182,17 +182,20 @@ fn matrix(m: &rail_core::nalgebra::DMatrix<f64>) -> Value {
 
 fn main() -> Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    // `--coach=SECONDS` (Polach) and `--coach-fastsim=SECONDS` (the model's
-    // FASTSIM): the coach's runs and their lengths.
-    let seconds = |flag: &str| -> Result<Option<f64>> {
+    // A positive number after `flag`, if given: `--coach=SECONDS` (Polach)
+    // and `--coach-fastsim=SECONDS` (the model's FASTSIM), the coach's runs
+    // and their lengths; `--rtol=X`, `--atol=X`, the integrator's
+    // tolerances instead of the continuation's (rtol 1e-4, atol 1e-7).
+    let positive = |flag: &str, what: &str| -> Result<Option<f64>> {
         match args.iter().find_map(|a| a.strip_prefix(flag)) {
             None => Ok(None),
             Some(s) => match s.parse::<f64>() {
                 Ok(x) if x.is_finite() && x > 0.0 => Ok(Some(x)),
-                _ => bail!("{flag}{s}: expected a positive number of seconds"),
+                _ => bail!("{flag}{s}: expected a positive {what}"),
             },
         }
     };
+    let seconds = |flag: &str| positive(flag, "number of seconds");
     let known = [
         "--coach=",
         "--coach-fastsim=",
@@ -203,18 +206,7 @@ fn main() -> Result<()> {
         "--rtol=",
         "--atol=",
     ];
-    // `--rtol=X`, `--atol=X`: the integrator's tolerances instead of the
-    // continuation's (rtol 1e-4, atol 1e-7), for the cost of accuracy.
-    let tolerance = |flag: &str| -> Result<Option<f64>> {
-        match args.iter().find_map(|a| a.strip_prefix(flag)) {
-            None => Ok(None),
-            Some(s) => match s.parse::<f64>() {
-                Ok(x) if x.is_finite() && x > 0.0 => Ok(Some(x)),
-                _ => bail!("{flag}{s}: expected a positive tolerance"),
-            },
-        }
-    };
-    let (rtol, atol) = (tolerance("--rtol=")?, tolerance("--atol=")?);
+    let (rtol, atol) = (positive("--rtol=", "tolerance")?, positive("--atol=", "tolerance")?);
     let coach_rail = match args.iter().find_map(|a| a.strip_prefix("--coach-rail=")) {
         None => None,
         Some(s) => {

@@ -222,6 +222,19 @@ impl Model {
     fn ir(&self) -> &IrModel {
         &self.asm.model
     }
+
+    /// The model with every wheelset on profiles on the creep law `creep`
+    /// (`rail hunting --creep`; `IrModel::set_creep_law`), or itself.
+    fn with_creep(&self, creep: Option<&str>) -> Res<Arc<Assembler>> {
+        match creep {
+            None => Ok(self.asm.clone()),
+            Some(c) => {
+                let mut ir = self.ir().clone();
+                ir.set_creep_law(c).map_err(|m| Fail::Rail(format!("creep='{c}': {m}")))?;
+                Ok(Arc::new(Assembler::new(ir)?))
+            }
+        }
+    }
 }
 
 #[pymethods]
@@ -727,8 +740,10 @@ impl Model {
     /// `rail_vertical_damping` (and optionally `rail_vertical_mass`): a
     /// vertically flexible one, for wheelsets standing on their Hertz
     /// contacts (SI units per rail head or wheel, as the CLI's options).
+    /// `creep`: the creep law of every wheelset on profiles instead of the
+    /// model's (`"fastsim"`, `"polach"`, `"shen"`, `"linear"`; `--creep`).
     #[allow(clippy::too_many_arguments)]
-    #[pyo3(signature = (low, high, step, duration = 12.0, window = 2.0, disturbance = 3e-3, small_disturbance = 2e-5, dead = 2e-6, refine = 2.0 / 3.6, mu = None, rtol = 1e-4, atol = 1e-7, rail_mass = None, rail_stiffness = None, rail_damping = None, rail_vertical_mass = None, rail_vertical_stiffness = None, rail_vertical_damping = None))]
+    #[pyo3(signature = (low, high, step, duration = 12.0, window = 2.0, disturbance = 3e-3, small_disturbance = 2e-5, dead = 2e-6, refine = 2.0 / 3.6, mu = None, rtol = 1e-4, atol = 1e-7, rail_mass = None, rail_stiffness = None, rail_damping = None, rail_vertical_mass = None, rail_vertical_stiffness = None, rail_vertical_damping = None, creep = None))]
     fn hunting_continuation<'py>(
         &self,
         py: Python<'py>,
@@ -750,13 +765,15 @@ impl Model {
         rail_vertical_mass: Option<f64>,
         rail_vertical_stiffness: Option<f64>,
         rail_vertical_damping: Option<f64>,
+        creep: Option<&str>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let grid = (low, high, step);
         let mut req =
             continuation_request(grid, duration, window, disturbance, small_disturbance, dead, refine, mu, rtol, atol)?;
         req.rail_support = rail_support(rail_mass, rail_stiffness, rail_damping)?;
         req.vertical_support = vertical_support(rail_vertical_mass, rail_vertical_stiffness, rail_vertical_damping)?;
-        let r = py.detach(|| jobs::hunting::continuation(&self.asm, &self.params, &req)).map_err(Fail::from)?;
+        let asm = self.with_creep(creep)?;
+        let r = py.detach(|| jobs::hunting::continuation(&asm, &self.params, &req)).map_err(Fail::from)?;
         to_dict(py, &r)
     }
 
@@ -768,7 +785,7 @@ impl Model {
     /// Returns `rows` (per wheel: `wheel`, `conicity`, `hunting`) and
     /// `amplitudes_m`.
     #[allow(clippy::too_many_arguments)]
-    #[pyo3(signature = (wheels, low, high, step, amplitudes = vec![3e-3], duration = 12.0, window = 2.0, disturbance = 3e-3, small_disturbance = 2e-5, dead = 2e-6, refine = 2.0 / 3.6, mu = None, rtol = 1e-4, atol = 1e-7, rail_mass = None, rail_stiffness = None, rail_damping = None, rail_vertical_mass = None, rail_vertical_stiffness = None, rail_vertical_damping = None))]
+    #[pyo3(signature = (wheels, low, high, step, amplitudes = vec![3e-3], duration = 12.0, window = 2.0, disturbance = 3e-3, small_disturbance = 2e-5, dead = 2e-6, refine = 2.0 / 3.6, mu = None, rtol = 1e-4, atol = 1e-7, rail_mass = None, rail_stiffness = None, rail_damping = None, rail_vertical_mass = None, rail_vertical_stiffness = None, rail_vertical_damping = None, creep = None))]
     fn conicity_map<'py>(
         &self,
         py: Python<'py>,
@@ -792,6 +809,7 @@ impl Model {
         rail_vertical_mass: Option<f64>,
         rail_vertical_stiffness: Option<f64>,
         rail_vertical_damping: Option<f64>,
+        creep: Option<&str>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let grid = (low, high, step);
         let mut continuation =
@@ -800,7 +818,8 @@ impl Model {
         continuation.vertical_support =
             vertical_support(rail_vertical_mass, rail_vertical_stiffness, rail_vertical_damping)?;
         let req = jobs::hunting::ConicityMapRequest { continuation, wheels, base: None, amplitudes_m: amplitudes };
-        let r = py.detach(|| jobs::hunting::conicity_map(&self.asm, &self.params, &req)).map_err(Fail::from)?;
+        let asm = self.with_creep(creep)?;
+        let r = py.detach(|| jobs::hunting::conicity_map(&asm, &self.params, &req)).map_err(Fail::from)?;
         to_dict(py, &r)
     }
 

@@ -238,6 +238,19 @@ def test_hunting_continuation_on_a_flexible_track(tmp_path):
         model.hunting_continuation(200 * KMH, 240 * KMH, 40 * KMH, rail_mass=58.2)
 
 
+def test_hunting_continuation_with_another_creep_law(tmp_path):
+    # `--creep fastsim` and `creep="fastsim"`: the restrained wheelset (its
+    # file names Polach) runs on FASTSIM, the same runs from both.
+    py = continuation_both(tmp_path, "wheelset_s1002.toml", (200, 240, 40), 4.0, 1.0, ["--creep", "fastsim"],
+                           creep="fastsim")
+    assert "FASTSIM (Kalker 1982)" in py["contact"][0] and "Polach" not in py["contact"][0]
+    from conftest import ROOT
+
+    model = rail.Model.load(str(ROOT / "models" / "wheelset_s1002.toml"))
+    with pytest.raises(Exception, match="expected one of fastsim, polach, shen, linear"):
+        model.hunting_continuation(200 * KMH, 240 * KMH, 40 * KMH, creep="kalker")
+
+
 def test_hunting_continuation_on_a_vertically_flexible_track(tmp_path):
     # The vertically flexible track with the rail's mass (docs/simulation.md,
     # "Vertical track flexibility") under the 31-dof coach's wheelsets, which

@@ -72,6 +72,15 @@ pub(crate) fn prepare(m: &ModelArgs) -> anyhow::Result<(Assembler, Vec<f64>)> {
     prepare_with(m, |_| Ok(()))
 }
 
+/// `--creep LAW`: every wheelset on profiles of `model` takes that creep
+/// law ([`Model::set_creep_law`]; nothing without the option).
+pub(crate) fn apply_creep(model: &mut Model, creep: Option<&str>) -> anyhow::Result<()> {
+    if let Some(c) = creep {
+        model.set_creep_law(c).map_err(|m| anyhow::anyhow!("--creep {c}: {m}"))?;
+    }
+    Ok(())
+}
+
 /// [`prepare`] with the model changed by `edit` before it is assembled
 /// (a command's override of the model's meaning, e.g. `--creep`).
 pub(crate) fn prepare_with(

@@ -4,7 +4,7 @@
 //! forces, T gamma, cant deficiency and the car body's quasi-static
 //! lateral acceleration; text, CSV, JSON and plots.
 
-use super::common::{prepare, print_json, ExportArgs, ModelArgs};
+use super::common::{apply_creep, prepare_with, print_json, ExportArgs, ModelArgs};
 use clap::Args;
 use rail_core::analysis::curving::{Limits, Newton};
 use rail_core::analysis::wheelrail::linear::LinearFlange;
@@ -45,6 +45,10 @@ pub struct CurvingArgs {
     /// without it the creep is linear.
     #[arg(long)]
     mu: Option<f64>,
+    /// Creep-force law of every wheelset on profiles, instead of the
+    /// model's `creep`: fastsim, polach, shen or linear.
+    #[arg(long, value_name = "LAW")]
+    creep: Option<String>,
     /// Flangeway clearance of every wheelset (9mm), with --flange-angle and
     /// --flange-stiffness (replaces the model's flange = { ... }).
     #[arg(long, value_parser = super::common::metres)]
@@ -90,7 +94,7 @@ fn lengths(list: &[String]) -> anyhow::Result<Vec<f64>> {
 
 /// Runs `rail curving`.
 pub fn run(a: &CurvingArgs) -> anyhow::Result<()> {
-    let (asm, p) = prepare(&a.m)?;
+    let (asm, p) = prepare_with(&a.m, |m| apply_creep(m, a.creep.as_deref()))?;
     let mut radii = lengths(&a.radius)?;
     let mut cant = parse_length(&a.cant).map_err(anyhow::Error::msg)?;
     let mut widening = parse_length(&a.gauge_widening).map_err(anyhow::Error::msg)?;
@@ -179,6 +183,10 @@ pub struct CurveArgs {
     /// curve does not change the linearised equations).
     #[arg(long = "curve-mu", requires = "radius")]
     pub(crate) mu: Option<f64>,
+    /// Creep-force law of every wheelset on profiles in that curve,
+    /// instead of the model's `creep`: fastsim, polach, shen or linear.
+    #[arg(long, value_name = "LAW", requires = "radius")]
+    pub(crate) creep: Option<String>,
 }
 
 /// Runs `rail stability --radius ...`.

@@ -121,10 +121,7 @@ impl ContactArgs {
     /// `--creep`: every profile wheelset of `model` takes that law
     /// ([`rail_core::model::Model::set_creep_law`]).
     pub(crate) fn apply_creep(&self, model: &mut rail_core::model::Model) -> anyhow::Result<()> {
-        if let Some(c) = &self.creep {
-            model.set_creep_law(c).map_err(|m| anyhow::anyhow!("--creep {c}: {m}"))?;
-        }
-        Ok(())
+        super::common::apply_creep(model, self.creep.as_deref())
     }
 
     /// The library's contact options.

@@ -2,7 +2,7 @@
 //! unstable interval and the hunting critical speed
 //! (`rail_core::jobs::stability`): a table, bounded JSON, arrays, plots.
 
-use super::common::{prepare, print_json, ExportArgs, ModelArgs};
+use super::common::{apply_creep, prepare_with, print_json, ExportArgs, ModelArgs};
 use super::damped::{mode_header, mode_row};
 use clap::Args;
 use rail_core::jobs::stability::{self as job, Request, Stability};
@@ -86,7 +86,7 @@ pub fn run(a: &StabilityArgs) -> anyhow::Result<()> {
         Some(s) => parse_speed_range(s).map_err(|e| anyhow::anyhow!("--shapes-at: {e}"))?,
         None => Vec::new(),
     };
-    let (asm, p) = prepare(&a.m)?;
+    let (asm, p) = prepare_with(&a.m, |m| apply_creep(m, a.curve.creep.as_deref()))?;
     if a.curve.radius.is_some() {
         return super::curving::stability_in_curve(&asm, &p, &a.curve, &speeds, tol, a.json, &a.export);
     }

@@ -274,6 +274,16 @@ fn curving_and_whole_track_with_profile_contact() {
     let jq = json(&["curving", shen_path, "--radius", "600m", "--cant", "100mm", "--speeds", "80km/h", "--json"]);
     let yq_static = jq["points"][0]["state"]["wheelsets"][0]["wheels"][0]["y_over_q"].as_f64().expect("Y/Q");
     assert!((yq_run - yq_static).abs() < 0.2 * yq_static, "Y/Q run {yq_run}, quasi-static {yq_static}");
+    // `--creep shen` on the file that names FASTSIM is the file that names
+    // Shen-Hedrick-Elkins, to the bit.
+    let jc =
+        json(&["curving", m, "--radius", "600m", "--cant", "100mm", "--speeds", "80km/h", "--creep", "shen", "--json"]);
+    assert!(jc["contact"][0].as_str().is_some_and(|c| c.contains("Shen-Hedrick-Elkins")), "{}", jc["contact"][0]);
+    assert_eq!(jc["points"][0]["state"], jq["points"][0]["state"]);
+    fails_with(
+        &["stability", "emu17", "--radius", "600m", "--curve-mu", "0.3", "--creep", "polach"],
+        "model 'emu17' has no wheelset on profiles",
+    );
     // The synthesized-track nonlinear run of a model with profiles runs on
     // its contact tables: the whole-track run over a straight track.
     let jn = json(&[
