@@ -289,14 +289,22 @@ def bench_nonlinear(rail, note):
             "rail_steps": lead["rail_steps"], "rail_rejected": lead["rail_rejected"],
             "rail_f_evals": lead["rail_f_evals"], "peer_f_evals": {m: peer[m]["peer_f_evals"] for m in methods},
             "target": "-"})
-    for c in rail_doc.get("coach", []):
-        law = "Polach" if "Polach" in c["law"] else "FASTSIM" if "FASTSIM" in c["law"] else c["law"]
-        rows.append({"case": f"emu17_s1002 ({law}), {c['duration_s']:g} s at 100 km/h", "rail_cpu_s": round(c["cpu_s"], 3),
-                     "rail_steps": c["stats"]["steps"], "rail_rejected": c["stats"]["rejected"],
-                     "amplitude_rail_mm": round(c["lead_amplitude_last_2s_m"] * 1e3, 3),
-                     "frequency_rail_hz": None if c.get("lead_frequency_hz") is None
-                     else round(c["lead_frequency_hz"], 3),
-                     "target": "<= 2 s per 100 s"})
+    # The item-8 row again at atol 1e-5 (docs/simulation.md, "What the
+    # tolerances cost": the same flange cycle to 1 um and 0.02 %).
+    with tempfile.TemporaryDirectory() as tmp:
+        subprocess.run(["cargo", "run", "--release", "--example", "nonlinear_cpu_time", "--", tmp, "--coach=100",
+                        "--only-coach", "--atol=1e-5"], cwd=ROOT, check=True, capture_output=True)
+        loose = json.loads((Path(tmp) / "rail.json").read_text())
+    for doc, label in ((rail_doc, ""), (loose, ", atol 1e-5")):
+        for c in doc.get("coach", []):
+            law = "Polach" if "Polach" in c["law"] else "FASTSIM" if "FASTSIM" in c["law"] else c["law"]
+            rows.append({"case": f"emu17_s1002 ({law}), {c['duration_s']:g} s at 100 km/h{label}",
+                         "rail_cpu_s": round(c["cpu_s"], 3),
+                         "rail_steps": c["stats"]["steps"], "rail_rejected": c["stats"]["rejected"],
+                         "amplitude_rail_mm": round(c["lead_amplitude_last_2s_m"] * 1e3, 3),
+                         "frequency_rail_hz": None if c.get("lead_frequency_hz") is None
+                         else round(c["lead_frequency_hz"], 3),
+                         "target": "<= 2 s per 100 s"})
     fc = res["force_check"]
     write("nonlinear", "cargo run --release --example nonlinear_cpu_time (in process) vs "
           "benches/nonlinear_peer.py (solve_ivp, in process)",
