@@ -302,11 +302,12 @@ fn wheelset_rms(text: &str) -> f64 {
 
 /// `--creep LAW` puts every profile wheelset on that creep law instead of
 /// the model's: the restrained wheelset's run on FASTSIM names it and
-/// moves differently from Polach's (FASTSIM's simplified theory has its
-/// own creep coefficients, so the two agree only roughly: within a factor
-/// 2 here, not to round-off); the shen law runs too. The option needs
-/// the profile contact of a nonlinear run, and an unknown name says which
-/// laws there are.
+/// moves differently from Polach's, though little (the wheelset follows
+/// the alignment: RMS 4.2072 against 4.2060 mm measured; FASTSIM's
+/// simplified theory has its own creep coefficients, so not to round-off;
+/// within 5 % is asked); the shen law runs too. The option needs the
+/// profile contact of a nonlinear run, and an unknown name says which laws
+/// there are.
 #[test]
 fn creep_option_chooses_the_profile_contacts_law() {
     let out = tmp("simulate-creep");
@@ -317,7 +318,7 @@ fn creep_option_chooses_the_profile_contacts_law() {
     assert!(fastsim.contains("FASTSIM (Kalker 1982)") && !fastsim.contains("Polach"), "{fastsim}");
     assert!(shen.contains("Shen-Hedrick-Elkins (1983)"), "{shen}");
     let (rp, rf) = (wheelset_rms(&polach), wheelset_rms(&fastsim));
-    assert!(rp != rf && rf > 0.5 * rp && rf < 2.0 * rp, "Polach {rp} m, FASTSIM {rf} m");
+    assert!(rp != rf && (rf - rp).abs() < 0.05 * rp, "Polach {rp} m, FASTSIM {rf} m");
     // The model's own law is Polach: the option naming it changes nothing.
     assert_eq!(rp, wheelset_rms(&ok(&[&PROFILE_RUN[..], &["--out", dir]].concat())));
     fails_with(
