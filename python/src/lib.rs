@@ -628,7 +628,12 @@ impl Model {
     /// contact with friction `mu` (required), `rtol`, `atol`,
     /// `contact_half_distance` [m] and `normal_load` [N] (numbers, strings
     /// with a unit or parameter names; defaults `l_0`, `N_w`),
-    /// `flange_clearance` [m] with `flange_stiffness` [N/m].
+    /// `flange_clearance` [m] with `flange_stiffness` [N/m]. A model whose
+    /// wheelsets name profiles runs as `rail simulate --nonlinear` runs it:
+    /// the whole-track run on a straight track of `length` carrying the
+    /// `psd` alignment, on the contact tables (friction `mu`, default 0.3;
+    /// `creep`: the creep law instead of the model's, as `--creep`), and
+    /// returns that run's result (`wheels`, `sum_y`, `channels`, ...).
     ///
     /// Returns `t_s`, `channels` (per channel: `output`, `quantity`, `unit`,
     /// `rms`, `peak`, `values` (n_channels x n_samples)), `inputs` (`name`,
@@ -636,7 +641,7 @@ impl Model {
     /// `path`, `nonlinear` (steps, ... for a nonlinear run). Runs with the
     /// GIL released.
     #[allow(clippy::too_many_arguments)]
-    #[pyo3(signature = (speed, psd = "fra5-alignment", length = 2000.0, seed = 1, amplitudes = "deterministic", outputs = None, rate = 1000.0, f_min = 0.1, f_max = 50.0, start = "periodic", nonlinear = false, mu = None, contact_half_distance = None, normal_load = None, flange_clearance = None, flange_stiffness = None, rtol = 1e-4, atol = 1e-7))]
+    #[pyo3(signature = (speed, psd = "fra5-alignment", length = 2000.0, seed = 1, amplitudes = "deterministic", outputs = None, rate = 1000.0, f_min = 0.1, f_max = 50.0, start = "periodic", nonlinear = false, mu = None, contact_half_distance = None, normal_load = None, flange_clearance = None, flange_stiffness = None, rtol = 1e-4, atol = 1e-7, creep = None))]
     fn simulate<'py>(
         &self,
         py: Python<'py>,
@@ -658,6 +663,7 @@ impl Model {
         flange_stiffness: Option<Spec>,
         rtol: f64,
         atol: f64,
+        creep: Option<&str>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let outputs: Vec<String> = match outputs {
             None => vec![],
@@ -668,6 +674,53 @@ impl Model {
                 })?,
             },
         };
+        if creep.is_some() && !nonlinear {
+            return Err(RailError::new_err(
+                "creep= chooses the creep law of the nonlinear profile contact: it needs nonlinear=True",
+            ));
+        }
+        if nonlinear && jobs::hunting::has_profiles(&self.asm) {
+            if start != "periodic" && start != "rest" {
+                return Err(RailError::new_err(format!("start='{start}': expected 'periodic' or 'rest'")));
+            }
+            if flange_clearance.is_some() || flange_stiffness.is_some() {
+                return Err(RailError::new_err(
+                    "flange_clearance, flange_stiffness: a model on profiles takes its flange from the profiles",
+                ));
+            }
+            let asm = self.with_creep(creep)?;
+            let spectrum = jobs::response::load_psd(psd).map_err(Fail::from)?;
+            let amplitudes = rail_core::inputs::synthesis::Amplitudes::parse(amplitudes).map_err(Fail::Rail)?;
+            let integrator = rail_core::simulate::nonlinear::Rosenbrock23 { rtol, atol, h_max: 1.0 / rate };
+            let params = &self.params;
+            let r = py
+                .detach(|| -> Result<_, String> {
+                    use rail_core::analysis::curving::vehicle::{laws_of, Vehicle};
+                    let track = rail_core::track_file::Track::straight_alignment_at(
+                        length,
+                        spectrum,
+                        seed,
+                        amplitudes,
+                        (f_min, f_max),
+                        speed,
+                    )
+                    .map_err(|e| e.to_string())?;
+                    let veh = Vehicle::new(&asm, params, laws_of(&asm.model, params, mu, None)?)?;
+                    let job = rail_core::simulate::whole_track::WholeTrackJob {
+                        asm: &asm,
+                        params,
+                        vehicle: &veh,
+                        track: &track,
+                        speed_m_s: speed,
+                        rate_hz: rate,
+                        outputs: &outputs,
+                        integration: rail_core::simulate::whole_track::Integration::Nonlinear(integrator),
+                    };
+                    jobs::whole_track::run(&job).map_err(|e| e.to_string())
+                })
+                .map_err(Fail::Rail)?;
+            return to_dict(py, &r);
+        }
         let contact = nonlinear.then(|| {
             simulation::contact(mu, contact_half_distance, normal_load, flange_clearance, flange_stiffness, rtol, atol)
         });

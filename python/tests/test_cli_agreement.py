@@ -182,6 +182,26 @@ def test_simulate(tmp_path):
     assert_views_agree(j, py, npz)
 
 
+def test_simulate_on_profiles(tmp_path):
+    """A model on profiles, nonlinear: the whole-track run on a straight
+    track (as `rail simulate --nonlinear` runs it), here on FASTSIM instead
+    of the file's Polach, 20 m at 100 km/h of the FRA class 6 alignment."""
+    from conftest import ROOT
+
+    f = str(ROOT / "models" / "wheelset_s1002.toml")
+    j, npz = both(tmp_path, "simulate", f, "--nonlinear", "--speed", f"{100 * KMH!r}m/s", "--length", "20m", "--psd",
+                  "fra6-alignment", "--output", "w.y", "--creep", "fastsim", "--out", tmp_path / "o")
+    model = rail.Model.load(f)
+    py = model.simulate(100 * KMH, psd="fra6-alignment", length=20.0, outputs="w.y", nonlinear=True, creep="fastsim")
+    assert_views_agree(j, py, npz)
+    assert "FASTSIM (Kalker 1982)" in py["contact"][0]
+    assert py["track"].startswith("straight, 20 m, alignment fra6-alignment")
+    with pytest.raises(Exception, match="it needs nonlinear=True"):
+        model.simulate(100 * KMH, length=20.0, creep="fastsim")
+    with pytest.raises(Exception, match="f_min"):
+        model.simulate(100 * KMH, length=20.0, nonlinear=True, f_min=0.0)
+
+
 def test_hunting(tmp_path):
     args = ["hunting", "models/wheelset_restrained.toml", "--from", "400km/h", "--to", "300km/h", "--ramp-rate",
             "20km/h", "--mu", "0.3", "--flange-clearance", "0.008", "--flange-stiffness", "1e7", "--out", tmp_path]

@@ -100,15 +100,7 @@ pub(crate) fn straight(
     c: &Common,
 ) -> anyhow::Result<()> {
     let (integration, veh) = vehicle(asm, p, c)?;
-    let (f_min, f_max) = band_hz;
-    if !(f_min > 0.0 && f_max > f_min) {
-        anyhow::bail!("--f-min {f_min} Hz, --f-max {f_max} Hz: expected 0 < f-min < f-max");
-    }
-    // The band's wavelengths inside 3-70 m, the D1 and D2 alignment ranges
-    // of EN 13848-1: longer waves move the rails by more than the
-    // flangeway clearance, and the run starts centred.
-    let band = ((c.speed_m_s / f_max).max(3.0), (c.speed_m_s / f_min).min(70.0));
-    let track = Track::straight_alignment(length_m, spectrum, c.seed, amplitudes, band)?;
+    let track = Track::straight_alignment_at(length_m, spectrum, c.seed, amplitudes, band_hz, c.speed_m_s)?;
     run_on(asm, p, &veh, integration, &track, c)
 }
 

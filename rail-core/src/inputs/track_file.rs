@@ -610,6 +610,34 @@ impl Track {
         })
     }
 
+    /// [`Track::straight_alignment`] for a run at `speed_m_s` [m/s] with
+    /// the irregularity's band `band_hz` (lowest, highest) [Hz]: the band's
+    /// wavelengths kept inside 3-70 m, the D1 and D2 alignment ranges of
+    /// EN 13848-1 (longer waves move the rails by more than the flangeway
+    /// clearance, and the run starts centred). The one home of that choice,
+    /// for `rail simulate --nonlinear` on profiles and the Python package's
+    /// `simulate`.
+    pub fn straight_alignment_at(
+        length_m: f64,
+        spectrum: TrackSpectrum,
+        seed: u64,
+        amplitudes: crate::inputs::synthesis::Amplitudes,
+        band_hz: (f64, f64),
+        speed_m_s: f64,
+    ) -> Result<Track, TrackFileError> {
+        let (f_min, f_max) = band_hz;
+        if !(f_min > 0.0 && f_max > f_min && f_max.is_finite()) {
+            return Err(TrackFileError::Spec(format!(
+                "irregularity band f_min = {f_min} Hz, f_max = {f_max} Hz (--f-min, --f-max): expected 0 < f_min < f_max"
+            )));
+        }
+        if !(speed_m_s.is_finite() && speed_m_s > 0.0) {
+            return Err(TrackFileError::Spec(format!("speed {speed_m_s} m/s: expected > 0")));
+        }
+        let band = ((speed_m_s / f_max).max(3.0), (speed_m_s / f_min).min(70.0));
+        Track::straight_alignment(length_m, spectrum, seed, amplitudes, band)
+    }
+
     /// Parses a track file (TOML, docs/track-file.md); `file` names it in
     /// messages, `base` is the folder a measured record's path is relative
     /// to. `default_cant_base_m` is used when the file gives none.
