@@ -691,11 +691,11 @@ impl Model {
             let asm = self.with_creep(creep)?;
             let spectrum = jobs::response::load_psd(psd).map_err(Fail::from)?;
             let amplitudes = rail_core::inputs::synthesis::Amplitudes::parse(amplitudes).map_err(Fail::Rail)?;
-            let integrator = rail_core::simulate::nonlinear::Rosenbrock23 { rtol, atol, h_max: 1.0 / rate };
+            let integration = rail_core::simulate::whole_track::Integration::nonlinear_at_rate(rtol, atol, rate);
             let params = &self.params;
             let r = py
                 .detach(|| -> Result<_, String> {
-                    use rail_core::analysis::curving::vehicle::{laws_of, Vehicle};
+                    use rail_core::analysis::curving::vehicle::Vehicle;
                     let track = rail_core::track_file::Track::straight_alignment_at(
                         length,
                         spectrum,
@@ -705,7 +705,7 @@ impl Model {
                         speed,
                     )
                     .map_err(|e| e.to_string())?;
-                    let veh = Vehicle::new(&asm, params, laws_of(&asm.model, params, mu, None)?)?;
+                    let veh = Vehicle::linear(&asm, params, mu)?;
                     let job = rail_core::simulate::whole_track::WholeTrackJob {
                         asm: &asm,
                         params,
@@ -714,7 +714,7 @@ impl Model {
                         speed_m_s: speed,
                         rate_hz: rate,
                         outputs: &outputs,
-                        integration: rail_core::simulate::whole_track::Integration::Nonlinear(integrator),
+                        integration,
                     };
                     jobs::whole_track::run(&job).map_err(|e| e.to_string())
                 })

@@ -279,7 +279,7 @@ impl SimulateArgs {
             Some((
                 c.mu,
                 flange,
-                rail_core::simulate::nonlinear::Rosenbrock23 { rtol: c.rtol, atol: c.atol, h_max: 1.0 / self.rate },
+                rail_core::simulate::whole_track::Integration::nonlinear_at_rate(c.rtol, c.atol, self.rate),
             ))
         } else {
             None

@@ -8,7 +8,6 @@ use clap::Args;
 use rail_core::analysis::curving::vehicle::{laws_of, linear_laws_of, Vehicle};
 use rail_core::analysis::wheelrail::linear::LinearFlange;
 use rail_core::assemble::Assembler;
-use rail_core::simulate::nonlinear::Rosenbrock23;
 use rail_core::simulate::whole_track::{Integration, WholeTrackJob};
 use rail_core::track_file::{Irregularities, ShortCurve, SynthChannel, Track, SHORT_CURVE_M, SHORT_STRAIGHT_M};
 use rail_core::units::parse_length;
@@ -63,7 +62,7 @@ pub(crate) struct Common<'a> {
     pub(crate) png: bool,
     pub(crate) seed: u64,
     /// `Some`: nonlinear, with the creep saturation friction and flange.
-    pub(crate) nonlinear: Option<(Option<f64>, Option<LinearFlange>, Rosenbrock23)>,
+    pub(crate) nonlinear: Option<(Option<f64>, Option<LinearFlange>, Integration)>,
     /// A laterally flexible track (nonlinear runs only).
     pub(crate) rail_support: Option<rail_core::wheelrail::RailSupport>,
     /// The vertically flexible track, if any.
@@ -78,7 +77,7 @@ fn vehicle(asm: &Assembler, p: &[f64], c: &Common) -> anyhow::Result<(Integratio
     let (integration, veh) = match &c.nonlinear {
         // The linear run's force histories use the linear element as it is.
         None => (Integration::Linear, linear_laws_of(model, p)),
-        Some((mu, flange, integ)) => (Integration::Nonlinear(*integ), laws_of(model, p, *mu, *flange)),
+        Some((mu, flange, integ)) => (*integ, laws_of(model, p, *mu, *flange)),
     };
     let v = Vehicle::new(asm, p, veh.map_err(anyhow::Error::msg)?).map_err(anyhow::Error::msg)?;
     let v = v.with_rail_support(c.rail_support).map_err(anyhow::Error::msg)?;

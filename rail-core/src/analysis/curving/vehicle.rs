@@ -205,9 +205,11 @@ const ROLL: usize = 3;
 const YAW: usize = 5;
 
 impl Vehicle {
-    /// The vehicle of `asm` at `params`, with the linear `[[wheelset]]`
-    /// element of each wheelset body as its wheel-rail law, saturated at
-    /// `mu` if given. Errors when the model has no `[[wheelset]]`.
+    /// The vehicle of `asm` at `params`, each wheelset body with its law
+    /// from [`laws_of`]: the linear `[[wheelset]]` element saturated at
+    /// `mu` if given, or the profile contact (friction `mu` or
+    /// [`PROFILE_MU_DEFAULT`]) of a wheelset that names profiles. Errors
+    /// when the model has no `[[wheelset]]`.
     pub fn linear(asm: &Assembler, params: &[f64], mu: Option<f64>) -> Result<Vehicle, String> {
         Vehicle::new(asm, params, laws_of(&asm.model, params, mu, None)?)
     }

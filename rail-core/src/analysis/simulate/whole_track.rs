@@ -48,6 +48,15 @@ pub enum Integration {
     Nonlinear(Rosenbrock23),
 }
 
+impl Integration {
+    /// The nonlinear run of `rail simulate --nonlinear` (and the Python
+    /// package's `simulate`) at the output rate `rate_hz` [Hz]: Rosenbrock23
+    /// at `rtol`, `atol`, its steps at most one output step.
+    pub fn nonlinear_at_rate(rtol: f64, atol: f64, rate_hz: f64) -> Integration {
+        Integration::Nonlinear(Rosenbrock23 { rtol, atol, h_max: 1.0 / rate_hz })
+    }
+}
+
 /// A whole-track run (module docs).
 pub struct WholeTrackJob<'a> {
     /// The model.
